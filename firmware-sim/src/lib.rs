@@ -1,1 +1,1 @@
-pub fn x(){}
+pub mod neck; pub mod trajectory; pub mod baseline;

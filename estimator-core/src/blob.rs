@@ -1,0 +1,350 @@
+//! The model blob: what host-trainer writes and the core reads in place from flash.
+//!
+//! ```text
+//! offset  size  field
+//! 0       4     magic  b"NKPS"
+//! 4       2     format version, u16 LE
+//! 6       2     header length H, u16 LE
+//! 8       4     total blob length T, u32 LE
+//! 12      H     Header, serialised with postcard
+//! …       0..3  zero padding to a 4-byte boundary
+//! C       4·n   coefficients, f32 LE, model by model (masks.rs order), feature by feature,
+//!               6 outputs per feature (features.rs order)
+//! T-4     4     CRC-32 (ISO-HDLC) of bytes 0..T-4, u32 LE
+//! ```
+//! The coefficients are never copied: [`ModelSet`] keeps a `&[[f32; 6]]` into the blob, which
+//! is why the blob must be 4-byte aligned in memory ([`AlignedBlob`] does that for `static`s).
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::features::{predict, ModelKind, N_DOF};
+use crate::masks::{
+    stage_index, stage_of_model, FIRST_STAGE, LAST_STAGE, MASKS, N_MODELS, N_SENSORS, N_STAGES,
+    STAGE_LEN, STAGE_START, USED,
+};
+
+/// First bytes of every blob.
+pub const MAGIC: [u8; 4] = *b"NKPS";
+/// Format version this core reads and writes.
+pub const FORMAT_VERSION: u16 = 1;
+/// Bytes before the postcard header.
+pub const PREFIX_LEN: usize = 12;
+/// Upper bound of the serialised header, for sizing buffers.
+pub const MAX_HEADER_LEN: usize = 1024;
+
+const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
+
+/// How the coefficients are laid out after the header.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Layout {
+    /// Models in mask order, features in `features.rs` order, 6 outputs per feature.
+    FeatureMajorDof6,
+}
+
+/// Everything in a blob but the coefficients.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    /// Number of sensors, 8.
+    pub n_sensors: u8,
+    /// Linear or quadratic models.
+    pub kind: ModelKind,
+    /// First mask stage, 2.
+    pub first_stage: u8,
+    /// Last mask stage, 5.
+    pub last_stage: u8,
+    /// Coefficient layout.
+    pub layout: Layout,
+    /// Number of models, 210.
+    pub n_models: u16,
+    /// Number of f32 coefficients after the header.
+    pub n_coefficients: u32,
+    /// Standardisation: `z = (reading - offset) / scale`, per sensor.
+    pub offset: [f32; N_SENSORS],
+    /// Standardisation scale per sensor (> 0).
+    pub scale: [f32; N_SENSORS],
+    /// Smallest reading of each sensor in the calibration data.
+    pub range_lo: [f32; N_SENSORS],
+    /// Largest reading of each sensor in the calibration data.
+    pub range_hi: [f32; N_SENSORS],
+    /// Variance thresholds of a sub-ensemble, per stage (2..=5) and pose component (mm², deg²).
+    pub threshold: [[f32; N_DOF]; N_STAGES],
+    /// Leave-one-out RMS error of a sub-ensemble's mean, per stage and pose component (mm, deg).
+    pub accuracy: [[f32; N_DOF]; N_STAGES],
+    /// Per-test false-alarm rate the thresholds were set for.
+    pub false_alarm_rate: f32,
+    /// Multiplier applied to the calibrated thresholds at training time.
+    pub threshold_scale: f32,
+    /// Calibration rows the models were fitted on.
+    pub train_rows: u32,
+    /// Seed of the training-row selection.
+    pub seed: u64,
+}
+
+/// Number of coefficients of the 210 models of a kind.
+pub const fn n_coefficients(kind: ModelKind) -> usize {
+    let mut n = 0;
+    let mut s = 0;
+    while s < N_STAGES {
+        n += STAGE_LEN[s] * kind.n_features(N_SENSORS - FIRST_STAGE as usize - s);
+        s += 1;
+    }
+    n * N_DOF
+}
+
+/// A blob placed at a 4-byte boundary, e.g.
+/// `static BLOB: AlignedBlob<N> = AlignedBlob(*include_bytes!("models.bin"));`
+#[repr(C, align(4))]
+pub struct AlignedBlob<const N: usize>(pub [u8; N]);
+
+impl<const N: usize> AlignedBlob<N> {
+    /// The blob's bytes.
+    pub const fn bytes(&self) -> &[u8] {
+        &self.0
+    }
+}
+
+/// A validated model blob: the header, read once, and the coefficients, left in place.
+#[derive(Clone, Debug)]
+pub struct ModelSet<'a> {
+    header: Header,
+    coef: &'a [[f32; N_DOF]],
+    inv_scale: [f32; N_SENSORS],
+    /// Start row (feature index over all models) of each stage.
+    stage_row: [usize; N_STAGES],
+}
+
+fn u16_at(b: &[u8], at: usize) -> Option<u16> {
+    let s = b.get(at..at + 2)?;
+    Some(u16::from_le_bytes([*s.first()?, *s.get(1)?]))
+}
+
+fn u32_at(b: &[u8], at: usize) -> Option<u32> {
+    let s: [u8; 4] = b.get(at..at + 4)?.try_into().ok()?;
+    Some(u32::from_le_bytes(s))
+}
+
+const fn align4(n: usize) -> usize {
+    (n + 3) & !3
+}
+
+fn positive(x: f32) -> bool {
+    x.is_finite() && x > 0.0
+}
+
+impl<'a> ModelSet<'a> {
+    /// Validates a blob and returns the model set that reads its coefficients in place.
+    ///
+    /// Checks, in this order: length of the prefix, magic, version, declared length, CRC,
+    /// header, every count against the 210 masks, alignment, finiteness of every number.
+    pub fn from_bytes(bytes: &'a [u8]) -> Result<Self> {
+        let found = bytes.len() as u32;
+        let truncated = |needed: usize| Error::Truncated { needed: needed as u32, found };
+        if bytes.len() < PREFIX_LEN + 4 {
+            return Err(truncated(PREFIX_LEN + 4));
+        }
+        if bytes.get(..4) != Some(&MAGIC[..]) {
+            return Err(Error::BadMagic);
+        }
+        let version = u16_at(bytes, 4).ok_or(truncated(PREFIX_LEN))?;
+        if version != FORMAT_VERSION {
+            return Err(Error::UnsupportedVersion { found: version, supported: FORMAT_VERSION });
+        }
+        let header_len = usize::from(u16_at(bytes, 6).ok_or(truncated(PREFIX_LEN))?);
+        let total = u32_at(bytes, 8).ok_or(truncated(PREFIX_LEN))? as usize;
+        if bytes.len() < total {
+            return Err(truncated(total));
+        }
+        if bytes.len() > total {
+            return Err(Error::TrailingBytes { expected: total as u32, found });
+        }
+        let coef_start = align4(PREFIX_LEN + header_len);
+        if total < coef_start + 4 {
+            return Err(Error::HeaderInvalid);
+        }
+        let body_end = total - 4;
+        let body = bytes.get(..body_end).ok_or(truncated(total))?;
+        let stored = u32_at(bytes, body_end).ok_or(truncated(total))?;
+        let computed = CRC.checksum(body);
+        if stored != computed {
+            return Err(Error::CrcMismatch { stored, computed });
+        }
+        let header_bytes = bytes.get(PREFIX_LEN..PREFIX_LEN + header_len).ok_or(Error::HeaderInvalid)?;
+        let header: Header = match postcard::from_bytes(header_bytes) {
+            Ok(h) => h,
+            Err(_) => return Err(Error::HeaderInvalid),
+        };
+        Self::check_header(&header)?;
+        let coef_bytes = body.get(coef_start..).ok_or(Error::HeaderInvalid)?;
+        let n_coef = header.n_coefficients as usize;
+        if coef_bytes.len() != n_coef * 4 {
+            return Err(Error::CoefficientCount {
+                found: (coef_bytes.len() / 4) as u32,
+                expected: header.n_coefficients,
+            });
+        }
+        let coef: &[[f32; N_DOF]] = match bytemuck::try_cast_slice(coef_bytes) {
+            Ok(c) => c,
+            Err(_) => return Err(Error::Misaligned),
+        };
+        if let Some(index) = coef.iter().flatten().position(|c| !c.is_finite()) {
+            return Err(Error::NonFiniteCoefficient { index: index as u32 });
+        }
+        let mut stage_row = [0; N_STAGES];
+        let mut row = 0;
+        for (s, start) in stage_row.iter_mut().enumerate() {
+            *start = row;
+            let k = N_SENSORS - FIRST_STAGE as usize - s;
+            row += STAGE_LEN.get(s).copied().unwrap_or(0) * header.kind.n_features(k);
+        }
+        let inv_scale = header.scale.map(|s| 1.0 / s);
+        Ok(ModelSet { header, coef, inv_scale, stage_row })
+    }
+
+    fn check_header(h: &Header) -> Result<()> {
+        if usize::from(h.n_sensors) != N_SENSORS {
+            return Err(Error::SensorCount { found: h.n_sensors });
+        }
+        if h.first_stage != FIRST_STAGE || h.last_stage != LAST_STAGE {
+            return Err(Error::Stages { first: h.first_stage, last: h.last_stage });
+        }
+        if usize::from(h.n_models) != N_MODELS {
+            return Err(Error::ModelCount { found: h.n_models, expected: N_MODELS as u16 });
+        }
+        let expected = n_coefficients(h.kind) as u32;
+        if h.n_coefficients != expected {
+            return Err(Error::CoefficientCount { found: h.n_coefficients, expected });
+        }
+        for s in 0..N_SENSORS {
+            let (Some(&o), Some(&sc), Some(&lo), Some(&hi)) =
+                (h.offset.get(s), h.scale.get(s), h.range_lo.get(s), h.range_hi.get(s))
+            else {
+                return Err(Error::BadSensorCalibration { sensor: s as u8 });
+            };
+            if !o.is_finite() || !positive(sc) || !lo.is_finite() || !hi.is_finite() || lo > hi {
+                return Err(Error::BadSensorCalibration { sensor: s as u8 });
+            }
+        }
+        for (s, (thr, acc)) in h.threshold.iter().zip(&h.accuracy).enumerate() {
+            for (d, (&t, &a)) in thr.iter().zip(acc).enumerate() {
+                if !positive(t) || !(a.is_finite() && a >= 0.0) {
+                    return Err(Error::BadThreshold { stage: FIRST_STAGE + s as u8, dof: d as u8 });
+                }
+            }
+        }
+        if !(h.false_alarm_rate.is_finite() && positive(h.threshold_scale)) {
+            return Err(Error::HeaderInvalid);
+        }
+        Ok(())
+    }
+
+    /// The blob's header.
+    pub fn header(&self) -> &Header {
+        &self.header
+    }
+
+    /// Linear or quadratic.
+    pub fn kind(&self) -> ModelKind {
+        self.header.kind
+    }
+
+    /// All coefficients, one `[f32; 6]` row per feature, in blob order.
+    pub fn coefficients(&self) -> &'a [[f32; N_DOF]] {
+        self.coef
+    }
+
+    /// Coefficient rows of one model (empty for an index ≥ 210).
+    pub fn model_coefficients(&self, model: usize) -> &'a [[f32; N_DOF]] {
+        let m = stage_of_model(model);
+        let s = stage_index(m);
+        let nf = self.header.kind.n_features(N_SENSORS - m as usize);
+        let (Some(&row0), Some(&first)) = (self.stage_row.get(s), STAGE_START.get(s)) else {
+            return &[];
+        };
+        let start = row0 + (model.saturating_sub(first)) * nf;
+        self.coef.get(start..start + nf).unwrap_or(&[])
+    }
+
+    /// Standardised readings `z = (reading - offset) / scale`. Non-finite readings must be
+    /// replaced by the caller (the estimator uses the offset, i.e. `z = 0`).
+    pub fn standardise(&self, readings: &[f32; N_SENSORS]) -> [f32; N_SENSORS] {
+        let mut z = [0.0; N_SENSORS];
+        for (((z, r), o), s) in z.iter_mut().zip(readings).zip(&self.header.offset).zip(&self.inv_scale) {
+            *z = (r - o) * s;
+        }
+        z
+    }
+
+    /// Prediction of model `model` (0..210) from all 8 standardised readings; the model reads
+    /// only its unmasked ones.
+    pub fn predict(&self, model: usize, z: &[f32; N_SENSORS]) -> [f32; N_DOF] {
+        let c = self.model_coefficients(model);
+        let used = USED.get(model).copied().unwrap_or([0; 6]);
+        let kind = self.header.kind;
+        match stage_of_model(model) {
+            2 => predict::<6>(kind, &gather(z, &used), c),
+            3 => predict::<5>(kind, &gather(z, &used), c),
+            4 => predict::<4>(kind, &gather(z, &used), c),
+            _ => predict::<3>(kind, &gather(z, &used), c),
+        }
+    }
+
+    /// Mask (sensors not read) of model `model`.
+    pub fn mask(&self, model: usize) -> u8 {
+        MASKS.get(model).copied().unwrap_or(0)
+    }
+}
+
+#[inline(always)]
+fn gather<const K: usize>(z: &[f32; N_SENSORS], used: &[u8; 6]) -> [f32; K] {
+    let mut out = [0.0; K];
+    for (o, &u) in out.iter_mut().zip(used) {
+        *o = z.get(usize::from(u & 7)).copied().unwrap_or(0.0);
+    }
+    out
+}
+
+/// Writes a blob of `header` and `coefficients` into `out`; returns its length.
+/// Used by host-trainer, so that writer and reader share this one definition.
+pub fn encode(header: &Header, coefficients: &[f32], out: &mut [u8]) -> Result<usize> {
+    ModelSet::check_header(header)?;
+    if coefficients.len() != header.n_coefficients as usize {
+        return Err(Error::CoefficientCount {
+            found: coefficients.len() as u32,
+            expected: header.n_coefficients,
+        });
+    }
+    if let Some(index) = coefficients.iter().position(|c| !c.is_finite()) {
+        return Err(Error::NonFiniteCoefficient { index: index as u32 });
+    }
+    let too_small = |needed: usize| Error::BufferTooSmall { needed: needed as u32 };
+    let header_len = {
+        let dst = out.get_mut(PREFIX_LEN..).ok_or(too_small(PREFIX_LEN + MAX_HEADER_LEN))?;
+        match postcard::to_slice(header, dst) {
+            Ok(s) => s.len(),
+            Err(_) => return Err(too_small(PREFIX_LEN + MAX_HEADER_LEN)),
+        }
+    };
+    let coef_start = align4(PREFIX_LEN + header_len);
+    let total = coef_start + 4 * coefficients.len() + 4;
+    if out.len() < total {
+        return Err(too_small(total));
+    }
+    let put = |out: &mut [u8], at: usize, b: &[u8]| {
+        if let Some(d) = out.get_mut(at..at + b.len()) {
+            d.copy_from_slice(b);
+        }
+    };
+    put(out, 0, &MAGIC);
+    put(out, 4, &FORMAT_VERSION.to_le_bytes());
+    put(out, 6, &(header_len as u16).to_le_bytes());
+    put(out, 8, &(total as u32).to_le_bytes());
+    put(out, PREFIX_LEN + header_len, &[0; 3][..coef_start - PREFIX_LEN - header_len]);
+    for (i, c) in coefficients.iter().enumerate() {
+        put(out, coef_start + 4 * i, &c.to_le_bytes());
+    }
+    let crc = CRC.checksum(out.get(..total - 4).unwrap_or(&[]));
+    put(out, total - 4, &crc.to_le_bytes());
+    Ok(total)
+}

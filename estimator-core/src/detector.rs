@@ -1,0 +1,157 @@
+//! Staged fault detection and isolation (paper §4.3), starting from the sensors already known
+//! to be faulty.
+//!
+//! Given the set `F` of sensors excluded before the search (latched, invalid or stale):
+//! - `F = ∅`: at stage 2, test the 8 sub-ensembles `H = {i}`. All consistent: nominal.
+//! - `F ≠ ∅`: at stage `|F| + 1`, test the one sub-ensemble `H = F`. Consistent: degraded, no
+//!   new fault.
+//! - Otherwise, stage by stage up to 5, test every `H ⊇ F` of `m − 1` sensors; the passing one
+//!   with the lowest score isolates the new faults `H \ F`. None passes at stage 5: unreliable,
+//!   and the pose comes from the least inconsistent sub-ensemble seen.
+//! - `|F| ≥ 5`: fewer than 4 sensors left, nothing can be checked: unreliable, pose from the
+//!   least inconsistent stage-5 sub-ensemble inside `F`.
+//!
+//! Every loop runs over a fixed table: the worst case evaluates all 210 models once.
+
+use crate::ensemble::{stats, Ensemble, SubEnsemble};
+use crate::features::N_DOF;
+use crate::masks::{FIRST_STAGE, LAST_STAGE, N_SENSORS};
+
+/// Hypotheses (sets of 1..=4 sensors), by size, increasing within a size.
+const HYPOTHESES: [u8; 162] = build_hypotheses();
+/// First index of each size in [`HYPOTHESES`] (size 1..=4), and the end.
+const HYP_START: [usize; 5] = [0, 8, 36, 92, 162];
+
+const fn build_hypotheses() -> [u8; 162] {
+    let mut out = [0u8; 162];
+    let mut n = 0;
+    let mut k = 1;
+    while k <= 4 {
+        let mut v: u32 = 1;
+        while v < 256 {
+            if v.count_ones() == k {
+                out[n] = v as u8;
+                n += 1;
+            }
+            v += 1;
+        }
+        k += 1;
+    }
+    out
+}
+
+fn hypotheses(size: u8) -> &'static [u8] {
+    let s = usize::from(size.clamp(1, 4));
+    let (Some(&a), Some(&b)) = (HYP_START.get(s - 1), HYP_START.get(s)) else {
+        return &[];
+    };
+    HYPOTHESES.get(a..b).unwrap_or(&[])
+}
+
+/// Outcome of the search.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Verdict {
+    /// Every stage-2 sub-ensemble is consistent.
+    Nominal,
+    /// The sub-ensemble avoiding the excluded sensors is consistent.
+    Isolated,
+    /// No consistent sub-ensemble: the pose is the least inconsistent one's.
+    Unreliable,
+}
+
+/// What the search decided.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Decision {
+    pub(crate) verdict: Verdict,
+    /// Sub-ensemble the pose comes from (for nominal: the 28 stage-2 models, `h = 0`).
+    pub(crate) chosen: SubEnsemble,
+    /// Score of `F ∪ {i}` per sensor `i` where that stage was searched (0 elsewhere).
+    pub(crate) hyp_score: [f32; N_SENSORS],
+}
+
+fn better(best: Option<SubEnsemble>, e: SubEnsemble) -> Option<SubEnsemble> {
+    match best {
+        Some(b) if b.score <= e.score => Some(b),
+        _ => Some(e),
+    }
+}
+
+/// Runs the staged search with `forced` sensors excluded from the start.
+pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8) -> Decision {
+    let f = forced.count_ones() as u8;
+    let mut hyp_score = [0.0; N_SENSORS];
+    let mut least: Option<SubEnsemble> = None;
+    if f > LAST_STAGE - 1 {
+        for &h in hypotheses(LAST_STAGE - 1) {
+            if h & forced == h {
+                least = better(least, ens.evaluate(h));
+            }
+        }
+        return unreliable(least, forced, hyp_score);
+    }
+    if f > 0 {
+        let e = ens.evaluate(forced);
+        if e.score <= 1.0 {
+            return Decision { verdict: Verdict::Isolated, chosen: e, hyp_score };
+        }
+        least = Some(e);
+    }
+    for m in (f + 2).max(FIRST_STAGE)..=LAST_STAGE {
+        let mut pass: Option<SubEnsemble> = None;
+        // Nominal bookkeeping (stage 2, nothing excluded): the mean of the 8 sub-ensembles'
+        // sums is the 28-model ensemble, each model counted twice.
+        let mut all = ([0.0f32; N_DOF], [0.0f32; N_DOF], [0.0f32; N_DOF]);
+        let mut all_pass = true;
+        for &h in hypotheses(m - 1) {
+            if h & forced != forced {
+                continue;
+            }
+            let (s, ss, n) = ens.sums(h);
+            let inv = ens.inv_threshold.get(usize::from(m - FIRST_STAGE)).copied().unwrap_or([0.0; N_DOF]);
+            let e = stats(h, m, &s, &ss, f32::from(n.max(1)), &inv);
+            if m == f + 2 {
+                if let Some(slot) = hyp_score.get_mut((h & !forced).trailing_zeros() as usize) {
+                    *slot = e.score;
+                }
+            }
+            if m == FIRST_STAGE {
+                for d in 0..N_DOF {
+                    if let (Some(a), Some(b), Some(r)) = (all.0.get_mut(d), all.1.get_mut(d), all.2.get_mut(d)) {
+                        *a += s.get(d).copied().unwrap_or(0.0);
+                        *b += ss.get(d).copied().unwrap_or(0.0);
+                        *r = r.max(e.ratio.get(d).copied().unwrap_or(0.0));
+                    }
+                }
+            }
+            if e.score <= 1.0 {
+                pass = better(pass, e);
+            } else {
+                all_pass = false;
+            }
+            least = better(least, e);
+        }
+        if m == FIRST_STAGE && f == 0 && all_pass {
+            // 8 hypotheses × 7 models = 56 = 2 × 28 model predictions.
+            let mut chosen = stats(0, m, &all.0, &all.1, 56.0, &[0.0; N_DOF]);
+            chosen.ratio = all.2;
+            chosen.score = all.2.iter().fold(0.0f32, |a, &b| a.max(b));
+            return Decision { verdict: Verdict::Nominal, chosen, hyp_score };
+        }
+        if let Some(e) = pass {
+            return Decision { verdict: Verdict::Isolated, chosen: e, hyp_score };
+        }
+    }
+    unreliable(least, forced, hyp_score)
+}
+
+fn unreliable(least: Option<SubEnsemble>, forced: u8, hyp_score: [f32; N_SENSORS]) -> Decision {
+    let chosen = least.unwrap_or(SubEnsemble {
+        h: forced,
+        stage: LAST_STAGE,
+        mean: [0.0; N_DOF],
+        var: [0.0; N_DOF],
+        ratio: [0.0; N_DOF],
+        score: 0.0,
+    });
+    Decision { verdict: Verdict::Unreliable, chosen, hyp_score }
+}

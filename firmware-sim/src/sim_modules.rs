@@ -1,0 +1,1 @@
+pub mod neck; pub mod trajectory; pub mod baseline;
