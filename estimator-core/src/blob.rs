@@ -140,7 +140,10 @@ impl<'a> ModelSet<'a> {
     /// header, every count against the 210 masks, alignment, finiteness of every number.
     pub fn from_bytes(bytes: &'a [u8]) -> Result<Self> {
         let found = bytes.len() as u32;
-        let truncated = |needed: usize| Error::Truncated { needed: needed as u32, found };
+        let truncated = |needed: usize| Error::Truncated {
+            needed: needed as u32,
+            found,
+        };
         if bytes.len() < PREFIX_LEN + 4 {
             return Err(truncated(PREFIX_LEN + 4));
         }
@@ -149,7 +152,10 @@ impl<'a> ModelSet<'a> {
         }
         let version = u16_at(bytes, 4).ok_or(truncated(PREFIX_LEN))?;
         if version != FORMAT_VERSION {
-            return Err(Error::UnsupportedVersion { found: version, supported: FORMAT_VERSION });
+            return Err(Error::UnsupportedVersion {
+                found: version,
+                supported: FORMAT_VERSION,
+            });
         }
         let header_len = usize::from(u16_at(bytes, 6).ok_or(truncated(PREFIX_LEN))?);
         let total = u32_at(bytes, 8).ok_or(truncated(PREFIX_LEN))? as usize;
@@ -157,7 +163,10 @@ impl<'a> ModelSet<'a> {
             return Err(truncated(total));
         }
         if bytes.len() > total {
-            return Err(Error::TrailingBytes { expected: total as u32, found });
+            return Err(Error::TrailingBytes {
+                expected: total as u32,
+                found,
+            });
         }
         let coef_start = align4(PREFIX_LEN + header_len);
         if total < coef_start + 4 {
@@ -170,7 +179,9 @@ impl<'a> ModelSet<'a> {
         if stored != computed {
             return Err(Error::CrcMismatch { stored, computed });
         }
-        let header_bytes = bytes.get(PREFIX_LEN..PREFIX_LEN + header_len).ok_or(Error::HeaderInvalid)?;
+        let header_bytes = bytes
+            .get(PREFIX_LEN..PREFIX_LEN + header_len)
+            .ok_or(Error::HeaderInvalid)?;
         let header: Header = match postcard::from_bytes(header_bytes) {
             Ok(h) => h,
             Err(_) => return Err(Error::HeaderInvalid),
@@ -189,7 +200,9 @@ impl<'a> ModelSet<'a> {
             Err(_) => return Err(Error::Misaligned),
         };
         if let Some(index) = coef.iter().flatten().position(|c| !c.is_finite()) {
-            return Err(Error::NonFiniteCoefficient { index: index as u32 });
+            return Err(Error::NonFiniteCoefficient {
+                index: index as u32,
+            });
         }
         let mut stage_row = [0; N_STAGES];
         let mut row = 0;
@@ -199,7 +212,12 @@ impl<'a> ModelSet<'a> {
             row += STAGE_LEN.get(s).copied().unwrap_or(0) * header.kind.n_features(k);
         }
         let inv_scale = header.scale.map(|s| 1.0 / s);
-        Ok(ModelSet { header, coef, inv_scale, stage_row })
+        Ok(ModelSet {
+            header,
+            coef,
+            inv_scale,
+            stage_row,
+        })
     }
 
     fn check_header(h: &Header) -> Result<()> {
@@ -207,19 +225,31 @@ impl<'a> ModelSet<'a> {
             return Err(Error::SensorCount { found: h.n_sensors });
         }
         if h.first_stage != FIRST_STAGE || h.last_stage != LAST_STAGE {
-            return Err(Error::Stages { first: h.first_stage, last: h.last_stage });
+            return Err(Error::Stages {
+                first: h.first_stage,
+                last: h.last_stage,
+            });
         }
         if usize::from(h.n_models) != N_MODELS {
-            return Err(Error::ModelCount { found: h.n_models, expected: N_MODELS as u16 });
+            return Err(Error::ModelCount {
+                found: h.n_models,
+                expected: N_MODELS as u16,
+            });
         }
         let expected = n_coefficients(h.kind) as u32;
         if h.n_coefficients != expected {
-            return Err(Error::CoefficientCount { found: h.n_coefficients, expected });
+            return Err(Error::CoefficientCount {
+                found: h.n_coefficients,
+                expected,
+            });
         }
         for s in 0..N_SENSORS {
-            let (Some(&o), Some(&sc), Some(&lo), Some(&hi)) =
-                (h.offset.get(s), h.scale.get(s), h.range_lo.get(s), h.range_hi.get(s))
-            else {
+            let (Some(&o), Some(&sc), Some(&lo), Some(&hi)) = (
+                h.offset.get(s),
+                h.scale.get(s),
+                h.range_lo.get(s),
+                h.range_hi.get(s),
+            ) else {
                 return Err(Error::BadSensorCalibration { sensor: s as u8 });
             };
             if !o.is_finite() || !positive(sc) || !lo.is_finite() || !hi.is_finite() || lo > hi {
@@ -229,7 +259,10 @@ impl<'a> ModelSet<'a> {
         for (s, (thr, acc)) in h.threshold.iter().zip(&h.accuracy).enumerate() {
             for (d, (&t, &a)) in thr.iter().zip(acc).enumerate() {
                 if !positive(t) || !(a.is_finite() && a >= 0.0) {
-                    return Err(Error::BadThreshold { stage: FIRST_STAGE + s as u8, dof: d as u8 });
+                    return Err(Error::BadThreshold {
+                        stage: FIRST_STAGE + s as u8,
+                        dof: d as u8,
+                    });
                 }
             }
         }
@@ -270,7 +303,12 @@ impl<'a> ModelSet<'a> {
     /// replaced by the caller (the estimator uses the offset, i.e. `z = 0`).
     pub fn standardise(&self, readings: &[f32; N_SENSORS]) -> [f32; N_SENSORS] {
         let mut z = [0.0; N_SENSORS];
-        for (((z, r), o), s) in z.iter_mut().zip(readings).zip(&self.header.offset).zip(&self.inv_scale) {
+        for (((z, r), o), s) in z
+            .iter_mut()
+            .zip(readings)
+            .zip(&self.header.offset)
+            .zip(&self.inv_scale)
+        {
             *z = (r - o) * s;
         }
         z
@@ -316,11 +354,17 @@ pub fn encode(header: &Header, coefficients: &[f32], out: &mut [u8]) -> Result<u
         });
     }
     if let Some(index) = coefficients.iter().position(|c| !c.is_finite()) {
-        return Err(Error::NonFiniteCoefficient { index: index as u32 });
+        return Err(Error::NonFiniteCoefficient {
+            index: index as u32,
+        });
     }
-    let too_small = |needed: usize| Error::BufferTooSmall { needed: needed as u32 };
+    let too_small = |needed: usize| Error::BufferTooSmall {
+        needed: needed as u32,
+    };
     let header_len = {
-        let dst = out.get_mut(PREFIX_LEN..).ok_or(too_small(PREFIX_LEN + MAX_HEADER_LEN))?;
+        let dst = out
+            .get_mut(PREFIX_LEN..)
+            .ok_or(too_small(PREFIX_LEN + MAX_HEADER_LEN))?;
         match postcard::to_slice(header, dst) {
             Ok(s) => s.len(),
             Err(_) => return Err(too_small(PREFIX_LEN + MAX_HEADER_LEN)),
@@ -340,7 +384,11 @@ pub fn encode(header: &Header, coefficients: &[f32], out: &mut [u8]) -> Result<u
     put(out, 4, &FORMAT_VERSION.to_le_bytes());
     put(out, 6, &(header_len as u16).to_le_bytes());
     put(out, 8, &(total as u32).to_le_bytes());
-    put(out, PREFIX_LEN + header_len, &[0; 3][..coef_start - PREFIX_LEN - header_len]);
+    put(
+        out,
+        PREFIX_LEN + header_len,
+        &[0; 3][..coef_start - PREFIX_LEN - header_len],
+    );
     for (i, c) in coefficients.iter().enumerate() {
         put(out, coef_start + 4 * i, &c.to_le_bytes());
     }

@@ -92,7 +92,11 @@ pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8) -> Decision {
     if f > 0 {
         let e = ens.evaluate(forced);
         if e.score <= 1.0 {
-            return Decision { verdict: Verdict::Isolated, chosen: e, hyp_score };
+            return Decision {
+                verdict: Verdict::Isolated,
+                chosen: e,
+                hyp_score,
+            };
         }
         least = Some(e);
     }
@@ -107,7 +111,11 @@ pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8) -> Decision {
                 continue;
             }
             let (s, ss, n) = ens.sums(h);
-            let inv = ens.inv_threshold.get(usize::from(m - FIRST_STAGE)).copied().unwrap_or([0.0; N_DOF]);
+            let inv = ens
+                .inv_threshold
+                .get(usize::from(m - FIRST_STAGE))
+                .copied()
+                .unwrap_or([0.0; N_DOF]);
             let e = stats(h, m, &s, &ss, f32::from(n.max(1)), &inv);
             if m == f + 2 {
                 if let Some(slot) = hyp_score.get_mut((h & !forced).trailing_zeros() as usize) {
@@ -116,7 +124,9 @@ pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8) -> Decision {
             }
             if m == FIRST_STAGE {
                 for d in 0..N_DOF {
-                    if let (Some(a), Some(b), Some(r)) = (all.0.get_mut(d), all.1.get_mut(d), all.2.get_mut(d)) {
+                    if let (Some(a), Some(b), Some(r)) =
+                        (all.0.get_mut(d), all.1.get_mut(d), all.2.get_mut(d))
+                    {
                         *a += s.get(d).copied().unwrap_or(0.0);
                         *b += ss.get(d).copied().unwrap_or(0.0);
                         *r = r.max(e.ratio.get(d).copied().unwrap_or(0.0));
@@ -135,10 +145,18 @@ pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8) -> Decision {
             let mut chosen = stats(0, m, &all.0, &all.1, 56.0, &[0.0; N_DOF]);
             chosen.ratio = all.2;
             chosen.score = all.2.iter().fold(0.0f32, |a, &b| a.max(b));
-            return Decision { verdict: Verdict::Nominal, chosen, hyp_score };
+            return Decision {
+                verdict: Verdict::Nominal,
+                chosen,
+                hyp_score,
+            };
         }
         if let Some(e) = pass {
-            return Decision { verdict: Verdict::Isolated, chosen: e, hyp_score };
+            return Decision {
+                verdict: Verdict::Isolated,
+                chosen: e,
+                hyp_score,
+            };
         }
     }
     unreliable(least, forced, hyp_score)
@@ -153,5 +171,9 @@ fn unreliable(least: Option<SubEnsemble>, forced: u8, hyp_score: [f32; N_SENSORS
         ratio: [0.0; N_DOF],
         score: 0.0,
     });
-    Decision { verdict: Verdict::Unreliable, chosen, hyp_score }
+    Decision {
+        verdict: Verdict::Unreliable,
+        chosen,
+        hyp_score,
+    }
 }

@@ -35,7 +35,11 @@ pub(crate) struct StageCache {
 
 impl StageCache {
     pub(crate) const fn new() -> Self {
-        StageCache { stage: 0, have: 0, d: [[0.0; N_DOF]; MAX_STAGE_LEN] }
+        StageCache {
+            stage: 0,
+            have: 0,
+            d: [[0.0; N_DOF]; MAX_STAGE_LEN],
+        }
     }
 }
 
@@ -106,7 +110,11 @@ impl Ensemble<'_, '_> {
     pub(crate) fn evaluate(&mut self, h: u8) -> SubEnsemble {
         let (s, ss, n) = self.sums(h);
         let stage = h.count_ones() as u8 + 1;
-        let inv = self.inv_threshold.get(stage_index(stage)).copied().unwrap_or([0.0; N_DOF]);
+        let inv = self
+            .inv_threshold
+            .get(stage_index(stage))
+            .copied()
+            .unwrap_or([0.0; N_DOF]);
         stats(h, stage, &s, &ss, f32::from(n.max(1)), &inv)
     }
 }
@@ -121,7 +129,14 @@ pub(crate) fn stats(
     inv_threshold: &[f32; N_DOF],
 ) -> SubEnsemble {
     let inv_n = 1.0 / n;
-    let mut e = SubEnsemble { h, stage, mean: [0.0; N_DOF], var: [0.0; N_DOF], ratio: [0.0; N_DOF], score: 0.0 };
+    let mut e = SubEnsemble {
+        h,
+        stage,
+        mean: [0.0; N_DOF],
+        var: [0.0; N_DOF],
+        ratio: [0.0; N_DOF],
+        score: 0.0,
+    };
     for d in 0..N_DOF {
         let (Some(&s), Some(&ss), Some(&inv)) = (s.get(d), ss.get(d), inv_threshold.get(d)) else {
             continue;
@@ -129,7 +144,9 @@ pub(crate) fn stats(
         let mean = s * inv_n;
         let var = (ss * inv_n - mean * mean).max(0.0);
         let ratio = var * inv;
-        if let (Some(m), Some(v), Some(r)) = (e.mean.get_mut(d), e.var.get_mut(d), e.ratio.get_mut(d)) {
+        if let (Some(m), Some(v), Some(r)) =
+            (e.mean.get_mut(d), e.var.get_mut(d), e.ratio.get_mut(d))
+        {
             *m = mean;
             *v = var;
             *r = ratio;

@@ -32,7 +32,13 @@ pub struct Config {
 impl Default for Config {
     /// Defaults for a 300 Hz loop: stale after 0.2 s, re-admission after 1 s.
     fn default() -> Self {
-        Config { stale_samples: 60, moving_sensors: 3, readmit_samples: 300, range_margin: 0.5, threshold_scale: 1.0 }
+        Config {
+            stale_samples: 60,
+            moving_sensors: 3,
+            readmit_samples: 300,
+            range_margin: 0.5,
+            threshold_scale: 1.0,
+        }
     }
 }
 
@@ -195,7 +201,12 @@ impl<'s, 'a> Estimator<'s, 'a> {
         }
         let mut lo = [0.0; N_SENSORS];
         let mut hi = [0.0; N_SENSORS];
-        for (((lo, hi), a), b) in lo.iter_mut().zip(hi.iter_mut()).zip(&h.range_lo).zip(&h.range_hi) {
+        for (((lo, hi), a), b) in lo
+            .iter_mut()
+            .zip(hi.iter_mut())
+            .zip(&h.range_lo)
+            .zip(&h.range_hi)
+        {
             let margin = (b - a) * config.range_margin;
             *lo = a - margin;
             *hi = b + margin;
@@ -270,7 +281,9 @@ impl<'s, 'a> Estimator<'s, 'a> {
             let bit = 1u8 << i;
             if changed & bit != 0 {
                 s.repeats = 0;
-            } else if (changed & !bit & !invalid).count_ones() >= u32::from(self.config.moving_sensors) {
+            } else if (changed & !bit & !invalid).count_ones()
+                >= u32::from(self.config.moving_sensors)
+            {
                 s.repeats = s.repeats.saturating_add(1);
             }
             if s.repeats >= self.config.stale_samples {
@@ -316,7 +329,11 @@ impl<'s, 'a> Estimator<'s, 'a> {
         };
 
         // Latch what was excluded; an unreliable search isolates nothing new.
-        let newly = if status == Status::Unreliable { forced } else { chosen.h } & !self.latched;
+        let newly = if status == Status::Unreliable {
+            forced
+        } else {
+            chosen.h
+        } & !self.latched;
         for i in 0..N_SENSORS as u8 {
             let bit = 1u8 << i;
             if newly & bit != 0 {
@@ -327,7 +344,12 @@ impl<'s, 'a> Estimator<'s, 'a> {
                 } else {
                     FaultKind::Inconsistent
                 };
-                self.push(Event::Fault { sample, sensor: i, kind, stage: chosen.stage });
+                self.push(Event::Fault {
+                    sample,
+                    sensor: i,
+                    kind,
+                    stage: chosen.stage,
+                });
                 if let Some(s) = self.sensors.get_mut(usize::from(i)) {
                     s.clean_since = None;
                 }
@@ -339,14 +361,21 @@ impl<'s, 'a> Estimator<'s, 'a> {
         }
         let evaluations = ens.evaluations;
 
-        let faulty = if status == Status::Unreliable { forced | chosen.h } else { chosen.h | self.latched };
+        let faulty = if status == Status::Unreliable {
+            forced | chosen.h
+        } else {
+            chosen.h | self.latched
+        };
         if faulty != !self.in_use {
             self.in_use = !faulty;
             self.resets = self.resets.wrapping_add(1);
         }
         if (status == Status::Unreliable) != self.unreliable {
             self.unreliable = status == Status::Unreliable;
-            self.push(Event::Unreliable { sample, entered: self.unreliable });
+            self.push(Event::Unreliable {
+                sample,
+                entered: self.unreliable,
+            });
         }
 
         let mut pose = [0.0; N_DOF];
@@ -355,7 +384,11 @@ impl<'s, 'a> Estimator<'s, 'a> {
         }
         self.reference = Some(pose);
         let stage = chosen.stage.max(FIRST_STAGE);
-        let acc = h.accuracy.get(stage_index(stage)).copied().unwrap_or([0.0; N_DOF]);
+        let acc = h
+            .accuracy
+            .get(stage_index(stage))
+            .copied()
+            .unwrap_or([0.0; N_DOF]);
         let mut std = [0.0; N_DOF];
         for ((s, v), a) in std.iter_mut().zip(&chosen.var).zip(&acc) {
             *s = libm::sqrtf(v + a * a);
@@ -415,7 +448,10 @@ impl<'s, 'a> Estimator<'s, 'a> {
         if sample.wrapping_sub(since).saturating_add(1) >= u32::from(self.config.readmit_samples) {
             state.clean_since = None;
             self.latched &= !bit;
-            self.push(Event::Readmitted { sample, sensor: candidate });
+            self.push(Event::Readmitted {
+                sample,
+                sensor: candidate,
+            });
         }
     }
 }

@@ -105,7 +105,8 @@ mod tests {
         let zu = [0.5f32, -1.25, 2.0];
         let kind = ModelKind::Quadratic;
         let nf = kind.n_features(3);
-        let c: [[f32; 6]; 10] = core::array::from_fn(|f| core::array::from_fn(|d| (f * 6 + d) as f32 * 0.1 - 2.0));
+        let c: [[f32; 6]; 10] =
+            core::array::from_fn(|f| core::array::from_fn(|d| (f * 6 + d) as f32 * 0.1 - 2.0));
         let mut phi = [0.0; 10];
         assert_eq!(features(kind, &zu, &mut phi), nf);
         let p = predict(kind, &zu, &c);

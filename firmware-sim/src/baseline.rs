@@ -285,13 +285,22 @@ mod tests {
         for s in &tr {
             let r = mb.estimate(&s.readings);
             max_it = max_it.max(r.iterations);
-            worst = worst.max((0..3).map(|k| (r.pose[k] - s.true_pose[k]).abs()).fold(0.0, f64::max));
+            worst = worst.max(
+                (0..3)
+                    .map(|k| (r.pose[k] - s.true_pose[k]).abs())
+                    .fold(0.0, f64::max),
+            );
         }
         println!("trajectory worst position error {worst:.3} mm, max LM iterations {max_it}");
         assert!(worst < 8.0);
         // Dropping two sensors (6 left) still gives a pose of similar quality.
-        mb.reset();
-        let est: Vec<Pose> = calib.iter().map(|s| mb.estimate_masked(&s.readings, 0b1101_1110).pose).collect();
+        let est: Vec<Pose> = calib
+            .iter()
+            .map(|s| {
+                mb.reset();
+                mb.estimate_masked(&s.readings, 0b1111_1100).pose
+            })
+            .collect();
         let truth: Vec<Pose> = calib.iter().map(|s| s.true_pose).collect();
         let (ep, ea) = errors(&est, &truth);
         println!("6 sensors: {ep:.3} mm / {ea:.3} deg");
@@ -307,45 +316,13 @@ mod tests {
         let mut neck = Neck::with_params(params, 3);
         let calib = calibration_poses(&mut neck, 50, 1);
         let mut mb = ModelBased::calibrate(neck.nominal_geometry().clone(), &calib);
-        let est: Vec<Pose> = calib.iter().map(|s| mb.estimate(&s.readings).pose).collect();
+        let est: Vec<Pose> = calib
+            .iter()
+            .map(|s| mb.estimate(&s.readings).pose)
+            .collect();
         let truth: Vec<Pose> = calib.iter().map(|s| s.true_pose).collect();
         let (ep, ea) = errors(&est, &truth);
         println!("variant geometry: {ep:.3} mm / {ea:.3} deg");
         assert!(ep < 5.0 && ea < 5.0);
-    }
-}
-#[cfg(test)]
-mod diag {
-    use super::*;
-    use crate::neck::Neck;
-    use crate::trajectory::calibration_poses;
-    #[test]
-    fn diag_components() {
-        let mut neck = Neck::new(42);
-        let calib = calibration_poses(&mut neck, 200, 11);
-        let test = calibration_poses(&mut neck, 200, 12);
-        for noisefree in [false, true] {
-            let get = |s: &Sample| if noisefree { (neck.sensor_values(&s.true_pose), s.true_pose) } else { (s.readings, s.truth) };
-            let feats = |r: &[f64; 8]| {
-                let x: Vec<f64> = r.iter().map(|v| (v - 100.0) / 20.0).collect();
-                let mut f = vec![1.0];
-                f.extend(&x);
-                for i in 0..8 { for j in i..8 { f.push(x[i] * x[j]); } }
-                f
-            };
-            let phi = DMatrix::from_fn(200, 45, |r, c| feats(&get(&calib[r]).0)[c]);
-            let y = DMatrix::from_fn(200, 6, |r, c| get(&calib[r]).1[c]);
-            let w = phi.svd(true, true).solve(&y, 1e-12).unwrap();
-            let mut e = [0.0; 6];
-            for s in &test {
-                let p = w.transpose() * DVector::from_vec(feats(&get(s).0));
-                for k in 0..6 { e[k] += (p[k] - s.true_pose[k]).abs() / 200.0; }
-            }
-            println!("noisefree {noisefree}: per-component MAE {e:?}");
-        }
-        let mut mb = ModelBased::calibrate(neck.nominal_geometry().clone(), &calib);
-        let mut e = [0.0; 6];
-        for s in &test { let p = mb.estimate(&s.readings).pose; for k in 0..6 { e[k] += (p[k] - s.true_pose[k]).abs() / 200.0; } }
-        println!("baseline per-component MAE {e:?}");
     }
 }

@@ -1,1 +1,12 @@
-pub mod neck; pub mod trajectory; pub mod baseline;
+//! firmware-sim: a simulated tendon-driven neck with sensor faults, and the host side of the
+//! firmware: replay of the no_std estimator core sample by sample, scenarios and reports.
+#![deny(missing_docs)]
+
+pub mod baseline;
+pub mod faults;
+pub mod neck;
+pub mod pipeline;
+pub mod replay;
+pub mod scenario;
+pub mod stream;
+pub mod trajectory;

@@ -210,7 +210,7 @@ impl Default for NeckParams {
             tendon_skew_deg: 20.0,
             sensor_base_radius: 40.0,
             sensor_top_radius: 35.0,
-            sensor_skew_deg: -10.0,
+            sensor_skew_deg: -25.0,
             k_bend: 6500.0,
             k_torsion: 12000.0,
             k_shear: 150.0,
@@ -220,15 +220,15 @@ impl Default for NeckParams {
             gravity: 9.81,
             tension_min: 5.0,
             tension_max: 60.0,
-            offset_std_mm: 0.8,
+            offset_std_mm: 1.0,
             encoder_scale_std: 0.003,
-            tendon_quad: 2e-4,
+            tendon_quad: 5e-4,
             sensor_gain: 1.0,
             sensor_quad: 2.5e-3,
             sensor_offset: 2.0,
             sensor_gain_std: 0.003,
             sensor_offset_std: 0.3,
-            reading_noise_mm: 0.03,
+            reading_noise_mm: 0.02,
             track_pos_noise_mm: 0.03,
             track_ang_noise_deg: 0.03,
         }
@@ -483,7 +483,12 @@ impl Neck {
             m[(i, i)] = (self.energy(&xp, t) - 2.0 * e0 + self.energy(&xm, t)) / (4.0 * H * H);
             for j in 0..i {
                 let mut e = 0.0;
-                for (si, sj, sg) in [(1.0, 1.0, 1.0), (1.0, -1.0, -1.0), (-1.0, 1.0, -1.0), (-1.0, -1.0, 1.0)] {
+                for (si, sj, sg) in [
+                    (1.0, 1.0, 1.0),
+                    (1.0, -1.0, -1.0),
+                    (-1.0, 1.0, -1.0),
+                    (-1.0, -1.0, 1.0),
+                ] {
                     let mut y = *x;
                     y[i] += si * H;
                     y[j] += sj * H;
@@ -511,7 +516,11 @@ impl Neck {
                 if let Some(ch) = hd.cholesky() {
                     break -ch.solve(&g);
                 }
-                lambda = if lambda == 0.0 { 1e-6 * scale } else { lambda * 10.0 };
+                lambda = if lambda == 0.0 {
+                    1e-6 * scale
+                } else {
+                    lambda * 10.0
+                };
             };
             // Backtracking line search (Armijo), tolerant of round-off near the minimum.
             let slope = g.dot(&dx);
@@ -603,7 +612,10 @@ mod tests {
         let q = neck.equilibrium([20.0; 4]);
         println!("equal 20 N: {q:?}");
         assert!(q[0].abs() < 1e-6 && q[1].abs() < 1e-6, "{q:?}");
-        assert!(q[3].abs() < 1e-6 && q[4].abs() < 1e-6 && q[5].abs() < 1e-6, "{q:?}");
+        assert!(
+            q[3].abs() < 1e-6 && q[4].abs() < 1e-6 && q[5].abs() < 1e-6,
+            "{q:?}"
+        );
         assert!(q[2] < 100.0 && q[2] > 95.0, "{q:?}");
         let q2 = neck.equilibrium([50.0; 4]);
         assert!(q2[2] < q[2] - 0.5, "more tension compresses: {q:?} {q2:?}");
@@ -667,7 +679,9 @@ mod tests {
             let eq = neck.solve(t);
             assert!(eq.converged, "{t:?} -> {eq:?}");
         }
-        println!("pose ranges over 200 random tensions: lo {lo:?} hi {hi:?}; max Newton it {max_it}");
+        println!(
+            "pose ranges over 200 random tensions: lo {lo:?} hi {hi:?}; max Newton it {max_it}"
+        );
         assert!(hi[4] - lo[4] > 25.0 && hi[3] - lo[3] > 25.0);
         assert!(hi[0] - lo[0] > 20.0 && hi[1] - lo[1] > 20.0);
     }

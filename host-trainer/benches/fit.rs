@@ -30,7 +30,13 @@ impl Rng {
 fn data(n: usize, seed: u64) -> (DMatrix<f64>, DMatrix<f64>) {
     let mut rng = Rng(seed);
     let p = 1 + M + M * (M + 1) / 2;
-    let truth = DMatrix::from_fn(p, 6, |r, _| if r <= M { rng.normal() } else { 0.3 * rng.normal() });
+    let truth = DMatrix::from_fn(p, 6, |r, _| {
+        if r <= M {
+            rng.normal()
+        } else {
+            0.3 * rng.normal()
+        }
+    });
     let mut x = DMatrix::zeros(n, p);
     for i in 0..n {
         let s: Vec<f64> = (0..M).map(|_| rng.normal()).collect();

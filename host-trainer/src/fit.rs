@@ -256,11 +256,15 @@ fn plain_solve(
     y: &DMatrix<f64>,
 ) -> Result<(DMatrix<f64>, DVector<f64>), FitError> {
     let (n, p) = x.shape();
-    let svd = x
-        .clone()
+    // nalgebra's SVD is markedly faster on tall matrices, so decompose Xᵀ
+    // when X is wide (X = V' S U'ᵀ).
+    let wide = n < p;
+    let src = if wide { x.transpose() } else { x.clone() };
+    let svd = src
         .try_svd(true, true, f64::EPSILON, MAX_ITER)
         .ok_or(FitError::NoConvergence)?;
-    let (u, vt) = match (svd.u.as_ref(), svd.v_t.as_ref()) {
+    let (u, vt) = match (svd.u, svd.v_t) {
+        (Some(u), Some(vt)) if wide => (vt.transpose(), u.transpose()),
         (Some(u), Some(vt)) => (u, vt),
         _ => return Err(FitError::NoConvergence),
     };
@@ -337,6 +341,7 @@ enum Side {
     /// `n − 1 ≤ q`: work in the `(n−1)`-dim complement of the ones vector.
     Dual {
         q_basis: DMatrix<f64>, // n × (n−1), orthonormal, ⟂ 1
+        q_t: DMatrix<f64>,     // (n−1) × n = Qᵀ
         xp: DMatrix<f64>,      // (n−1) × q = Qᵀ X_c
         yp: DMatrix<f64>,      // (n−1) × 6 = Qᵀ y_c
         k_lin: DMatrix<f64>,   // (n−1)²
@@ -370,33 +375,43 @@ fn fit_ridge(
     let mut cands = candidates(layout, grid_lin, grid_quad)?;
     let prep = prepare(x, y, layout);
 
-    // Group candidates by the quadratic scaling (i.e. by the ratio).
-    cands.sort_by(|a, b| a.s2.total_cmp(&b.s2).then(a.lam.total_cmp(&b.lam)));
-    let mut best: Option<(f64, Candidate, Spectral)> = None;
-    let mut start = 0;
-    while start < cands.len() {
-        let s2 = cands[start].s2;
-        let mut end = start + 1;
-        while end < cands.len() && (cands[end].s2 - s2).abs() <= 1e-12 * s2 {
-            end += 1;
-        }
-        let spec = spectral(&prep, s2)?;
-        let mut group_best: Option<(f64, Candidate)> = None;
-        for cand in &cands[start..end] {
-            let (e, omh) = spec.loo_parts(&prep, cand.lam);
-            let score = loo_score(&e, &omh, &prep.weights);
-            if score.is_finite() && group_best.as_ref().is_none_or(|(s, _)| score < *s) {
-                group_best = Some((score, *cand));
+    let cand = if matches!(prep.side, Side::Dual { .. }) {
+        // Few rows: one (n−1)×(n−1) Cholesky per grid point is far cheaper
+        // than an eigendecomposition per ratio.
+        let mut best: Option<(f64, Candidate)> = None;
+        for cand in &cands {
+            let score = prep.dual_score_cholesky(cand.s2, cand.lam);
+            if score.is_finite() && best.as_ref().is_none_or(|(s, _)| score < *s) {
+                best = Some((score, *cand));
             }
         }
-        if let Some((score, cand)) = group_best {
-            if best.as_ref().is_none_or(|(s, _, _)| score < *s) {
-                best = Some((score, cand, spec));
+        best.ok_or(FitError::Singular)?.1
+    } else {
+        // Many rows: group candidates by the quadratic scaling (i.e. by the
+        // ratio); one q×q eigendecomposition serves the whole group.
+        cands.sort_by(|a, b| a.s2.total_cmp(&b.s2).then(a.lam.total_cmp(&b.lam)));
+        let mut best: Option<(f64, Candidate)> = None;
+        let mut start = 0;
+        while start < cands.len() {
+            let s2 = cands[start].s2;
+            let mut end = start + 1;
+            while end < cands.len() && (cands[end].s2 - s2).abs() <= 1e-12 * s2 {
+                end += 1;
             }
+            let spec = spectral(&prep, s2)?;
+            for cand in &cands[start..end] {
+                let (e, omh) = spec.loo_parts(&prep, cand.lam);
+                let score = loo_score(&e, &omh, &prep.weights);
+                if score.is_finite() && best.as_ref().is_none_or(|(s, _)| score < *s) {
+                    best = Some((score, *cand));
+                }
+            }
+            start = end;
         }
-        start = end;
-    }
-    let (_, cand, spec) = best.ok_or(FitError::Singular)?;
+        best.ok_or(FitError::Singular)?.1
+    };
+    // Final quantities from the (more accurate) spectral form.
+    let spec = spectral(&prep, cand.s2)?;
 
     // Coefficients at the chosen pair.
     let lam = cand.lam;
@@ -523,6 +538,7 @@ fn prepare(x: &DMatrix<f64>, y: &DMatrix<f64>, layout: FeatureLayout) -> Prep {
         let k_lin = &xl * xl.transpose();
         let k_quad = &xq * xq.transpose();
         Side::Dual {
+            q_t: q_basis.transpose(),
             q_basis,
             xp,
             yp,
@@ -530,8 +546,9 @@ fn prepare(x: &DMatrix<f64>, y: &DMatrix<f64>, layout: FeatureLayout) -> Prep {
             k_quad,
         }
     } else {
-        let gram = xc.tr_mul(&xc);
-        let b = xc.tr_mul(&yc);
+        let xct = xc.transpose();
+        let gram = &xct * &xc;
+        let b = &xct * &yc;
         Side::Primal { xc, gram, b }
     };
     Prep {
@@ -567,8 +584,13 @@ fn spectral(prep: &Prep, s2: f64) -> Result<Spectral, FitError> {
             yp,
             k_lin,
             k_quad,
+            ..
         } => {
-            let k = if nq > 0 { k_lin + k_quad * s2 } else { k_lin.clone() };
+            let k = if nq > 0 {
+                k_lin + k_quad * s2
+            } else {
+                k_lin.clone()
+            };
             let (up, d) = sym_eigen(k)?;
             let c = up.tr_mul(yp);
             let basis = q_basis * &up;
@@ -601,6 +623,43 @@ fn spectral(prep: &Prep, s2: f64) -> Result<Spectral, FitError> {
                 coef_map: dv,
             })
         }
+    }
+}
+
+impl Prep {
+    /// Closed-form LOO score at one grid point on the kernel side, via a
+    /// Cholesky factor `L Lᵀ = K + λI` of the centred kernel in the
+    /// complement of 1: `e = λ Q (K+λI)⁻¹ y_p`, `1 − H_ii = λ ‖L⁻¹ Qᵀ e_i‖²`.
+    fn dual_score_cholesky(&self, s2: f64, lam: f64) -> f64 {
+        let Side::Dual {
+            q_basis,
+            q_t,
+            yp,
+            k_lin,
+            k_quad,
+            ..
+        } = &self.side
+        else {
+            return f64::INFINITY;
+        };
+        let mut a = if self.n_quad > 0 {
+            k_lin + k_quad * s2
+        } else {
+            k_lin.clone()
+        };
+        for i in 0..a.nrows() {
+            a[(i, i)] += lam;
+        }
+        let Some(chol) = a.cholesky() else {
+            return f64::INFINITY;
+        };
+        let e = q_basis * chol.solve(yp) * lam;
+        let Some(b) = chol.l_dirty().solve_lower_triangular(q_t) else {
+            return f64::INFINITY;
+        };
+        let omh =
+            DVector::from_iterator(self.n, b.column_iter().map(|col| lam * col.norm_squared()));
+        loo_score(&e, &omh, &self.weights)
     }
 }
 
@@ -656,7 +715,7 @@ mod tests {
     use super::*;
 
     /// SplitMix64 + Box–Muller: deterministic, dependency-free test data.
-    struct Rng(u64);
+    pub(super) struct Rng(pub u64);
     impl Rng {
         fn next_u64(&mut self) -> u64 {
             self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
@@ -689,11 +748,11 @@ mod tests {
     }
 
     /// Random quadratic ground truth: per output `a + bᵀs + sᵀCs`.
-    struct Truth {
+    pub(super) struct Truth {
         coef: DMatrix<f64>, // p_quad × 6 in feature space
     }
     impl Truth {
-        fn new(rng: &mut Rng, m: usize, quad_scale: f64) -> Self {
+        pub(super) fn new(rng: &mut Rng, m: usize, quad_scale: f64) -> Self {
             let p = 1 + m + m * (m + 1) / 2;
             let mut coef = DMatrix::zeros(p, N_OUT);
             for j in 0..N_OUT {
@@ -712,7 +771,7 @@ mod tests {
             Truth { coef }
         }
         /// `(x, y)` with `n` rows; `x` has quadratic columns iff `quad`.
-        fn sample(
+        pub(super) fn sample(
             &self,
             rng: &mut Rng,
             n: usize,
@@ -827,7 +886,10 @@ mod tests {
         let mut rng = Rng(4);
         let m = 8;
         let t = Truth::new(&mut rng, m, 0.1);
-        let layout = FeatureLayout { n_lin: m, n_quad: 0 };
+        let layout = FeatureLayout {
+            n_lin: m,
+            n_quad: 0,
+        };
         for &n in &[6usize, 20] {
             let (x, y) = t.sample(&mut rng, n, m, false, 0.2);
             let method = FitMethod::Ridge {
@@ -852,7 +914,7 @@ mod tests {
         let m = 4;
         let t = Truth::new(&mut rng, m, 0.3);
         let layout = quad_layout(m); // p = 15
-        // n > p: hat-matrix formula.  n ≤ p: explicit refits.
+                                     // n > p: hat-matrix formula.  n ≤ p: explicit refits.
         for &n in &[40usize, 12] {
             let (x, y) = t.sample(&mut rng, n, m, true, 0.2);
             let f = fit(&x, &y, layout, &FitMethod::Plain).unwrap();
@@ -1018,17 +1080,26 @@ mod tests {
         for method in [FitMethod::Plain, FitMethod::default()] {
             let mut xb = x.clone();
             xb[(3, 2)] = f64::NAN;
-            assert_eq!(fit(&xb, &y, layout, &method).unwrap_err(), FitError::NotFinite);
+            assert_eq!(
+                fit(&xb, &y, layout, &method).unwrap_err(),
+                FitError::NotFinite
+            );
             let mut yb = y.clone();
             yb[(0, 5)] = f64::INFINITY;
-            assert_eq!(fit(&x, &yb, layout, &method).unwrap_err(), FitError::NotFinite);
+            assert_eq!(
+                fit(&x, &yb, layout, &method).unwrap_err(),
+                FitError::NotFinite
+            );
             let x1 = x.rows(0, 1).into_owned();
             let y1 = y.rows(0, 1).into_owned();
             assert_eq!(
                 fit(&x1, &y1, layout, &method).unwrap_err(),
                 FitError::TooFewRows { rows: 1, needed: 2 }
             );
-            let bad_layout = FeatureLayout { n_lin: 3, n_quad: 0 };
+            let bad_layout = FeatureLayout {
+                n_lin: 3,
+                n_quad: 0,
+            };
             assert!(matches!(
                 fit(&x, &y, bad_layout, &method),
                 Err(FitError::LayoutMismatch { .. })
@@ -1049,7 +1120,10 @@ mod tests {
                 grid_lin: bad.clone(),
                 grid_quad: vec![1.0],
             };
-            assert_eq!(fit(&x, &y, layout, &method).unwrap_err(), FitError::InvalidGrid);
+            assert_eq!(
+                fit(&x, &y, layout, &method).unwrap_err(),
+                FitError::InvalidGrid
+            );
         }
         assert!(!FitError::NotFinite.to_string().is_empty());
     }
@@ -1068,7 +1142,10 @@ mod tests {
         }
         // Intercept-only: coefficient is the mean, LOO is the mean of the others.
         let (x, y) = t.sample(&mut rng, 5, 0, false, 1.0);
-        let layout0 = FeatureLayout { n_lin: 0, n_quad: 0 };
+        let layout0 = FeatureLayout {
+            n_lin: 0,
+            n_quad: 0,
+        };
         for method in [FitMethod::Plain, FitMethod::default()] {
             let f = fit(&x, &y, layout0, &method).unwrap();
             let brute = brute_loo(&x, &y, layout0, &method);
@@ -1086,10 +1163,122 @@ mod tests {
         let mut xq = DMatrix::zeros(30, 1 + 10);
         xq.column_mut(0).fill(1.0);
         xq.columns_mut(1, 10).copy_from(&x.columns(1 + m, 10));
-        let layout = FeatureLayout { n_lin: 0, n_quad: 10 };
+        let layout = FeatureLayout {
+            n_lin: 0,
+            n_quad: 10,
+        };
         let method = FitMethod::ridge_fixed(1.0, 0.7);
         let f = fit(&xq, &y, layout, &method).unwrap();
         assert_eq!((f.lambda_lin, f.lambda_quad), (0.0, 0.7));
         assert!(rel_diff(&brute_loo(&xq, &y, layout, &method), &f.loo_pred) < 1e-9);
+    }
+}
+#[cfg(test)]
+mod diag {
+    use super::*;
+    #[test]
+    fn diag_print() {
+        let m = 8;
+        let layout = FeatureLayout {
+            n_lin: m,
+            n_quad: 36,
+        };
+        for &noise in &[0.1, 0.3, 1.0, 3.0] {
+            for &qs in &[0.1, 0.3, 1.0] {
+                let mut s = String::new();
+                for seed in 0..8 {
+                    let mut rng = tests::Rng(200 + seed);
+                    let t = tests::Truth::new(&mut rng, m, qs);
+                    let (x, y) = t.sample(&mut rng, 20, m, true, noise);
+                    let f = fit(&x, &y, layout, &FitMethod::default()).unwrap();
+                    s += &format!(" ({:.0e},{:.0e})", f.lambda_lin, f.lambda_quad);
+                }
+                println!("noise {noise} qs {qs}: {s}");
+            }
+        }
+    }
+}
+#[cfg(test)]
+mod timing {
+    use nalgebra::DMatrix;
+    use std::time::Instant;
+    #[test]
+    fn timing_print() {
+        let a = DMatrix::<f64>::from_fn(19, 45, |i, j| {
+            ((i * 7 + j * 13) % 17) as f64 / 17.0 + if i == j { 1.0 } else { 0.0 }
+        });
+        let k = &a * a.transpose();
+        let at = a.transpose();
+        let g = at.transpose() * &at; // 45x45 wait
+        let _ = g;
+        let reps = 2000;
+        let t = Instant::now();
+        for _ in 0..reps {
+            std::hint::black_box(a.clone().try_svd(true, true, f64::EPSILON, 100000));
+        }
+        println!("svd 19x45 {:?}", t.elapsed() / reps);
+        let t = Instant::now();
+        for _ in 0..reps {
+            std::hint::black_box(at.clone().try_svd(true, true, f64::EPSILON, 100000));
+        }
+        println!("svd 45x19 {:?}", t.elapsed() / reps);
+        let t = Instant::now();
+        for _ in 0..reps {
+            std::hint::black_box(k.clone().try_symmetric_eigen(f64::EPSILON, 100000));
+        }
+        println!("eig 19x19 {:?}", t.elapsed() / reps);
+        let g = a.transpose() * &a;
+        let t = Instant::now();
+        for _ in 0..reps {
+            std::hint::black_box(g.clone().try_symmetric_eigen(f64::EPSILON, 100000));
+        }
+        println!("eig 45x45 {:?}", t.elapsed() / reps);
+        let t = Instant::now();
+        for _ in 0..reps {
+            std::hint::black_box(k.clone().cholesky());
+        }
+        println!("chol 19 {:?}", t.elapsed() / reps);
+        let t = Instant::now();
+        for _ in 0..reps {
+            std::hint::black_box((k.clone() * 2.0).symmetric_eigenvalues());
+        }
+        println!("eigvals 19 {:?}", t.elapsed() / reps);
+    }
+}
+#[cfg(test)]
+mod timing2 {
+    use super::*;
+    use std::time::Instant;
+    #[test]
+    fn timing2_print() {
+        let m = 8;
+        let layout = FeatureLayout {
+            n_lin: m,
+            n_quad: 36,
+        };
+        for n in [20usize, 2000] {
+            let mut rng = tests::Rng(5);
+            let t = tests::Truth::new(&mut rng, m, 0.3);
+            let (x, y) = t.sample(&mut rng, n, m, true, 0.3);
+            let reps = if n == 20 { 2000 } else { 20 };
+            let t0 = Instant::now();
+            for _ in 0..reps {
+                std::hint::black_box(prepare(&x, &y, layout));
+            }
+            println!("n={n} prepare {:?}", t0.elapsed() / reps);
+            let prep = prepare(&x, &y, layout);
+            let t0 = Instant::now();
+            for _ in 0..reps {
+                std::hint::black_box(spectral(&prep, 0.1).unwrap());
+            }
+            println!("n={n} spectral {:?}", t0.elapsed() / reps);
+            let sp = spectral(&prep, 0.1).unwrap();
+            let t0 = Instant::now();
+            for _ in 0..reps {
+                let (e, o) = sp.loo_parts(&prep, 0.3);
+                std::hint::black_box(loo_score(&e, &o, &prep.weights));
+            }
+            println!("n={n} eval {:?}", t0.elapsed() / reps);
+        }
     }
 }

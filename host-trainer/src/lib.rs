@@ -1,2 +1,15 @@
-pub fn x(){}
+//! host-trainer: fits the 210-model ensemble of neck-pose from static calibration poses,
+//! calibrates its fault-detection thresholds, and writes the model blob the core reads.
+#![deny(missing_docs)]
+
+pub mod blobfile;
+pub mod csv;
+pub mod eval;
+#[allow(missing_docs)]
 pub mod fit;
+pub mod metrics;
+pub mod train;
+
+pub use blobfile::BlobBuf;
+pub use csv::{Calibration, DataError};
+pub use train::{train, TrainError, TrainOptions, Trained};

@@ -1,0 +1,181 @@
+//! Sensor faults injected into simulated streams.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+/// What goes wrong with a sensor.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FaultKind {
+    /// Reads 0: a slack tendon, a broken wire.
+    Zero,
+    /// Repeats the last good value.
+    Freeze,
+    /// Reads NaN: the bus delivers no number.
+    Nan,
+    /// A constant offset appears (mm).
+    Bias(f64),
+    /// An offset grows linearly (mm/s).
+    Drift(f64),
+    /// Extra white noise (standard deviation, mm).
+    NoiseBurst(f64),
+    /// Drops to 0 for `off` seconds, every `period` seconds, then comes back (dropouts).
+    Intermittent {
+        /// Cycle length (s).
+        period: f64,
+        /// Time (s) per cycle the sensor reads 0.
+        off: f64,
+    },
+}
+
+impl FaultKind {
+    /// Short name for tables and file names.
+    pub fn name(&self) -> &'static str {
+        match self {
+            FaultKind::Zero => "zero",
+            FaultKind::Freeze => "freeze",
+            FaultKind::Nan => "nan",
+            FaultKind::Bias(_) => "bias",
+            FaultKind::Drift(_) => "drift",
+            FaultKind::NoiseBurst(_) => "noise",
+            FaultKind::Intermittent { .. } => "intermittent",
+        }
+    }
+}
+
+/// One fault on one sensor over a time window.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fault {
+    /// Sensor index, 0-based (`l{sensor+1}`).
+    pub sensor: usize,
+    /// What happens.
+    pub kind: FaultKind,
+    /// Onset (s).
+    pub start: f64,
+    /// End (s); `None` = until the end of the stream.
+    pub end: Option<f64>,
+}
+
+impl Fault {
+    /// A fault from `start` to the end of the stream.
+    pub fn new(sensor: usize, kind: FaultKind, start: f64) -> Fault {
+        Fault {
+            sensor,
+            kind,
+            start,
+            end: None,
+        }
+    }
+
+    /// Whether the fault acts at time `t` (for intermittent faults: only while the sensor is
+    /// off, so the injected mask shows when it is really wrong).
+    pub fn active(&self, t: f64) -> bool {
+        if t < self.start || self.end.is_some_and(|e| t >= e) {
+            return false;
+        }
+        match self.kind {
+            FaultKind::Intermittent { period, off } => (t - self.start).rem_euclid(period) < off,
+            _ => true,
+        }
+    }
+}
+
+/// Applies `faults` to a stream of readings sampled at times `t`; returns the faulty readings
+/// and, per sample, the mask of faults acting (bit `i` = sensor `l{i+1}`).
+pub fn inject(
+    t: &[f64],
+    readings: &[[f64; 8]],
+    faults: &[Fault],
+    seed: u64,
+) -> (Vec<[f64; 8]>, Vec<u8>) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xfa17);
+    let unit = Normal::new(0.0, 1.0).expect("unit normal");
+    let mut out = Vec::with_capacity(readings.len());
+    let mut masks = Vec::with_capacity(readings.len());
+    let mut last_good = readings.first().copied().unwrap_or([0.0; 8]);
+    let mut frozen: [Option<f64>; 8] = [None; 8];
+    for (&ti, r) in t.iter().zip(readings) {
+        let mut v = *r;
+        let mut mask = 0u8;
+        for f in faults {
+            let s = f.sensor;
+            if !f.active(ti) {
+                if matches!(f.kind, FaultKind::Freeze) && f.end.is_some_and(|e| ti >= e) {
+                    frozen[s] = None;
+                }
+                continue;
+            }
+            mask |= 1 << s;
+            let dt = ti - f.start;
+            v[s] = match f.kind {
+                FaultKind::Zero | FaultKind::Intermittent { .. } => 0.0,
+                FaultKind::Nan => f64::NAN,
+                FaultKind::Freeze => *frozen[s].get_or_insert(last_good[s]),
+                FaultKind::Bias(b) => v[s] + b,
+                FaultKind::Drift(rate) => v[s] + rate * dt,
+                FaultKind::NoiseBurst(sd) => v[s] + sd * unit.sample(&mut rng),
+            };
+        }
+        for s in 0..8 {
+            if mask & (1 << s) == 0 {
+                last_good[s] = r[s];
+            }
+        }
+        out.push(v);
+        masks.push(mask);
+    }
+    (out, masks)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn faults_do_what_they_say() {
+        let t: Vec<f64> = (0..10).map(|i| i as f64 * 0.1).collect();
+        let r: Vec<[f64; 8]> = (0..10).map(|i| [100.0 + i as f64; 8]).collect();
+        let faults = [
+            Fault::new(0, FaultKind::Zero, 0.45),
+            Fault::new(1, FaultKind::Freeze, 0.25),
+            Fault::new(2, FaultKind::Nan, 0.85),
+            Fault::new(3, FaultKind::Bias(2.0), 0.0),
+            Fault {
+                sensor: 4,
+                kind: FaultKind::Drift(10.0),
+                start: 0.5,
+                end: Some(0.75),
+            },
+        ];
+        let (v, m) = inject(&t, &r, &faults, 1);
+        assert_eq!(v[4][0], 104.0);
+        assert_eq!(v[5][0], 0.0);
+        assert_eq!(v[2][1], 102.0);
+        assert_eq!(v[3][1], 102.0);
+        assert_eq!(v[9][1], 102.0);
+        assert!(v[9][2].is_nan() && !v[8][2].is_nan());
+        assert_eq!(v[0][3], 102.0);
+        assert!((v[6][4] - (106.0 + 1.0)).abs() < 1e-9);
+        assert_eq!(v[8][4], 108.0);
+        assert_eq!(m[0], 0b1000);
+        assert_eq!(m[6], 0b11011);
+        assert_eq!(m[9], 0b1111);
+        assert_eq!(v[9][5], 109.0);
+    }
+
+    #[test]
+    fn intermittent_fault_comes_back() {
+        let f = Fault::new(
+            2,
+            FaultKind::Intermittent {
+                period: 2.0,
+                off: 0.5,
+            },
+            1.0,
+        );
+        assert!(!f.active(0.9));
+        assert!(f.active(1.2));
+        assert!(!f.active(1.6));
+        assert!(f.active(3.1));
+    }
+}

@@ -1,0 +1,202 @@
+//! `firmware-sim`: simulate the neck and its faults, replay streams through the core, demo.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use estimator_core::Config;
+use firmware_sim::pipeline::{demo, simulate, write_simulation, DemoReport, STREAM_SECONDS};
+use firmware_sim::replay::replay_file;
+use host_trainer::train::mask_names;
+use host_trainer::BlobBuf;
+
+#[derive(Parser)]
+#[command(
+    name = "firmware-sim",
+    version,
+    about = "Neck simulator, fault injection and firmware-style replay of the estimator core"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Write a calibration set (calib.csv, 200 static poses) and fault streams at 300 Hz.
+    Simulate {
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Static calibration poses.
+        #[arg(long, default_value_t = 200)]
+        poses: usize,
+        /// Length of each stream (s).
+        #[arg(long, default_value_t = STREAM_SECONDS)]
+        duration: f64,
+    },
+    /// Run the estimator core on a sensor stream, sample by sample, as the firmware does.
+    Replay {
+        #[arg(long)]
+        models: PathBuf,
+        /// Stream CSV with l1..l8 (NaN allowed) and optional t; other columns are ignored.
+        #[arg(long)]
+        input: PathBuf,
+        /// Estimate CSV to write.
+        #[arg(long)]
+        output: PathBuf,
+        /// Multiplier of the blob's detection thresholds.
+        #[arg(long, default_value_t = 1.0)]
+        threshold_scale: f32,
+    },
+    /// The whole pipeline: simulate, fit on 20 poses, blob, core, replay fault scenarios.
+    Demo {
+        #[arg(long, default_value = "demo-out")]
+        out: PathBuf,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Calibration poses used for fitting (the rest are test poses).
+        #[arg(long, default_value_t = 20)]
+        train_rows: usize,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Simulate {
+            out,
+            seed,
+            poses,
+            duration,
+        } => {
+            if poses < 3 || !(duration > 0.0 && duration <= 3600.0) {
+                Err(format!(
+                    "--poses must be ≥ 3 and --duration in (0, 3600] s, got {poses} and {duration}"
+                ))
+            } else {
+                let sim = simulate(seed, poses, duration);
+                write_simulation(&sim, &out).map_err(|e| e.to_string()).map(|()| {
+                    println!("wrote {}/calib.csv ({poses} static poses) and {} streams of {duration} s at 300 Hz:", out.display(), sim.streams.len());
+                    for (sc, _) in &sim.streams {
+                        println!("  {}/{}.csv", out.display(), sc.name);
+                    }
+                })
+            }
+        }
+        Command::Replay {
+            models,
+            input,
+            output,
+            threshold_scale,
+        } => replay_cmd(&models, &input, &output, threshold_scale),
+        Command::Demo {
+            out,
+            seed,
+            train_rows,
+        } => demo(&out, seed, train_rows).map(|r| print_demo(&r, &out)),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(msg) => {
+            eprintln!("firmware-sim: error: {msg}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn replay_cmd(
+    models: &Path,
+    input: &Path,
+    output: &Path,
+    threshold_scale: f32,
+) -> Result<(), String> {
+    let buf = BlobBuf::read(models).map_err(|e| e.to_string())?;
+    let set = buf.models(models).map_err(|e| e.to_string())?;
+    let config = Config::default().threshold_scale(threshold_scale);
+    let s = replay_file(&set, config, input, output).map_err(|e| e.to_string())?;
+    println!(
+        "replayed {} rows of {} -> {}: {} nominal, {} degraded, {} unreliable; faulty at the end: {}",
+        s.rows,
+        input.display(),
+        output.display(),
+        s.status[0],
+        s.status[1],
+        s.status[2],
+        mask_names(s.last_faulty)
+    );
+    Ok(())
+}
+
+fn print_demo(r: &DemoReport, out: &Path) {
+    println!("neck-pose demo: simulated neck, quadratic ridge ensemble fitted on {} poses, blob {} bytes", r.rows.0, r.blob_len);
+    println!();
+    println!(
+        "Static accuracy on the other {} poses (as Table 1):",
+        r.rows.1
+    );
+    println!("| position error (mm) | orientation error (deg) |");
+    println!("|---|---|");
+    println!(
+        "| {:.3} | {:.3} |",
+        r.static_nominal.position, r.static_nominal.orientation
+    );
+    println!();
+    println!("Fault scenarios ({STREAM_SECONDS} s at 300 Hz; latency in samples from onset to flag; mask agreement from 0.5 s after each change):");
+    println!("| scenario | injected (onset s) | latency (samples) | isolated at end | mask agreement | false-flag samples | unreliable samples | pose error while isolated (mm / deg) |");
+    println!("|---|---|---|---|---|---|---|---|");
+    for (sc, res) in &r.scenarios {
+        let injected = if sc.faults.is_empty() {
+            "-".to_string()
+        } else {
+            sc.faults
+                .iter()
+                .map(|f| format!("l{} {} ({})", f.sensor + 1, f.kind.name(), f.start))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let lat = if res.latency.is_empty() {
+            "-".to_string()
+        } else {
+            res.latency
+                .iter()
+                .map(|(s, l)| {
+                    format!(
+                        "l{}: {}",
+                        s + 1,
+                        l.map_or("missed".to_string(), |v| v.to_string())
+                    )
+                })
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let iso = if sc.faults.is_empty() {
+            format!(
+                "{:.3} / {:.3} (all samples)",
+                res.pos_all.mean, res.ang_all.mean
+            )
+        } else {
+            format!(
+                "{:.3} / {:.3}",
+                res.pos_isolated.mean, res.ang_isolated.mean
+            )
+        };
+        println!(
+            "| {} | {} | {} | {} | {:.1}% | {} | {} | {} |",
+            sc.name,
+            injected,
+            lat,
+            mask_names(res.final_mask),
+            100.0 * res.agreement(),
+            res.false_flags,
+            res.unreliable,
+            iso
+        );
+    }
+    println!();
+    println!(
+        "files in {}: calib.csv, models.bin, <scenario>.csv (streams), <scenario>.estimates.csv",
+        out.display()
+    );
+}

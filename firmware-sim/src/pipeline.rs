@@ -1,0 +1,150 @@
+//! The simulate → fit → blob → core → replay pipeline behind `simulate` and `demo`.
+
+use std::path::Path;
+
+use estimator_core::{Config, Estimate, ModelKind};
+use host_trainer::csv::{write_file, Calibration, DataError};
+use host_trainer::eval::{static_accuracy, Accuracy};
+use host_trainer::fit::FitMethod;
+use host_trainer::train::{train, TrainOptions};
+use host_trainer::{BlobBuf, TrainError};
+use rand::seq::SliceRandom;
+use rand::SeedableRng;
+
+use crate::neck::Neck;
+use crate::replay::{replay, write_row, ESTIMATE_HEADER};
+use crate::scenario::{demo_scenarios, evaluate, Scenario, ScenarioResult};
+use crate::stream::Stream;
+use crate::trajectory::{calibration_poses, trajectory, Sample};
+
+/// Sample rate of the simulated streams (Hz), as on the real neck.
+pub const RATE_HZ: f64 = 300.0;
+/// Length of the demo's fault streams (s).
+pub const STREAM_SECONDS: f64 = 12.0;
+
+/// Calibration samples as the calibration CSV holds them (readings and tracked poses).
+pub fn to_calibration(samples: &[Sample], file: &Path) -> Calibration {
+    Calibration {
+        readings: samples.iter().map(|s| s.readings).collect(),
+        poses: samples.iter().map(|s| s.truth).collect(),
+        lines: (2..samples.len() + 2).collect(),
+        file: file.to_path_buf(),
+    }
+}
+
+/// A simulated data set: calibration poses and fault streams on one trajectory.
+pub struct Simulation {
+    /// The simulated neck (true geometry).
+    pub neck: Neck,
+    /// Static calibration poses.
+    pub calib: Vec<Sample>,
+    /// The clean trajectory.
+    pub trajectory: Vec<Sample>,
+    /// Scenarios and their streams.
+    pub streams: Vec<(Scenario, Stream)>,
+}
+
+/// Simulates `poses` calibration poses and the demo scenarios on one trajectory.
+pub fn simulate(seed: u64, poses: usize, seconds: f64) -> Simulation {
+    let mut neck = Neck::new(seed);
+    let calib = calibration_poses(&mut neck, poses, seed);
+    neck.reset_warm_start();
+    let traj = trajectory(&mut neck, seconds, RATE_HZ, seed.wrapping_add(1));
+    let streams = demo_scenarios()
+        .into_iter()
+        .map(|sc| {
+            let st = Stream::from_samples(&traj, &sc.faults, seed);
+            (sc, st)
+        })
+        .collect();
+    Simulation {
+        neck,
+        calib,
+        trajectory: traj,
+        streams,
+    }
+}
+
+/// Writes `calib.csv` and one `<scenario>.csv` per stream into `dir`.
+pub fn write_simulation(sim: &Simulation, dir: &Path) -> Result<(), DataError> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| DataError::file(dir, format!("cannot create directory: {e}")))?;
+    let calib_path = dir.join("calib.csv");
+    to_calibration(&sim.calib, &calib_path).write(&calib_path)?;
+    for (sc, st) in &sim.streams {
+        st.write(&dir.join(format!("{}.csv", sc.name)))?;
+    }
+    Ok(())
+}
+
+/// Splits a calibration set into `n` random training rows and the rest.
+pub fn split(calib: &Calibration, n: usize, seed: u64) -> (Calibration, Calibration) {
+    let mut idx: Vec<usize> = (0..calib.len()).collect();
+    idx.shuffle(&mut rand_chacha::ChaCha8Rng::seed_from_u64(seed));
+    let (a, b) = idx.split_at(n.min(idx.len()));
+    let (mut a, mut b) = (a.to_vec(), b.to_vec());
+    a.sort_unstable();
+    b.sort_unstable();
+    (calib.select(&a), calib.select(&b))
+}
+
+/// Fits a quadratic ridge blob on `calib` with the default options.
+pub fn fit_blob(calib: &Calibration, kind: ModelKind, seed: u64) -> Result<Vec<u8>, TrainError> {
+    let opts = TrainOptions {
+        kind,
+        method: FitMethod::default(),
+        seed,
+        ..TrainOptions::default()
+    };
+    train(calib, &opts)?.to_blob()
+}
+
+/// Writes estimates as the estimate CSV.
+pub fn write_estimates(path: &Path, t: &[f64], est: &[Estimate]) -> Result<(), DataError> {
+    let mut out = Vec::with_capacity(est.len() * 160);
+    out.extend_from_slice(ESTIMATE_HEADER.as_bytes());
+    out.push(b'\n');
+    for (t, e) in t.iter().zip(est) {
+        write_row(&mut out, *t, e).map_err(|e| DataError::file(path, e.to_string()))?;
+    }
+    write_file(path, &out)
+}
+
+/// The demo's results.
+pub struct DemoReport {
+    /// Static accuracy on the held-out poses, nominal.
+    pub static_nominal: Accuracy,
+    /// Blob size (bytes).
+    pub blob_len: usize,
+    /// Training rows and test rows.
+    pub rows: (usize, usize),
+    /// Per scenario.
+    pub scenarios: Vec<(Scenario, ScenarioResult)>,
+}
+
+/// Runs the whole pipeline; writes every file into `dir`.
+pub fn demo(dir: &Path, seed: u64, train_rows: usize) -> Result<DemoReport, String> {
+    let sim = simulate(seed, 200, STREAM_SECONDS);
+    write_simulation(&sim, dir).map_err(|e| e.to_string())?;
+    let calib = Calibration::read(&dir.join("calib.csv")).map_err(|e| e.to_string())?;
+    let (train_set, test_set) = split(&calib, train_rows, seed);
+    let blob = fit_blob(&train_set, ModelKind::Quadratic, seed).map_err(|e| e.to_string())?;
+    let blob_path = dir.join("models.bin");
+    write_file(&blob_path, &blob).map_err(|e| e.to_string())?;
+    let buf = BlobBuf::read(&blob_path).map_err(|e| e.to_string())?;
+    let set = buf.models(&blob_path).map_err(|e| e.to_string())?;
+    let static_nominal = static_accuracy(&set, &test_set, 0);
+    let mut scenarios = Vec::new();
+    for (sc, st) in &sim.streams {
+        let est = replay(&set, Config::default(), st);
+        write_estimates(&dir.join(format!("{}.estimates.csv", sc.name)), &st.t, &est)
+            .map_err(|e| e.to_string())?;
+        scenarios.push((sc.clone(), evaluate(st, &est, 0.5)));
+    }
+    Ok(DemoReport {
+        static_nominal,
+        blob_len: blob.len(),
+        rows: (train_set.len(), test_set.len()),
+        scenarios,
+    })
+}

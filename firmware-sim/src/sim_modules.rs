@@ -1,1 +1,0 @@
-pub mod neck; pub mod trajectory; pub mod baseline;

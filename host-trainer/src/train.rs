@@ -1,0 +1,382 @@
+//! Fitting the 210 models from calibration data and calibrating the detection thresholds from
+//! their leave-one-out predictions.
+
+use estimator_core::blob::{n_coefficients, Header, Layout};
+use estimator_core::features::{features, ModelKind, N_DOF};
+use estimator_core::masks::{FIRST_STAGE, LAST_STAGE, MASKS, N_MODELS, N_SENSORS, N_STAGES, USED};
+use nalgebra::DMatrix;
+
+use crate::csv::{Calibration, DataError};
+use crate::fit::{fit, FeatureLayout, Fit, FitMethod};
+
+/// Options of a fit.
+#[derive(Debug, Clone)]
+pub struct TrainOptions {
+    /// Linear or quadratic models.
+    pub kind: ModelKind,
+    /// Ridge (default) or plain least squares.
+    pub method: FitMethod,
+    /// Per-test false-alarm rate the thresholds are set for.
+    pub false_alarm_rate: f64,
+    /// Multiplier of the calibrated thresholds (1 = as calibrated).
+    pub threshold_scale: f64,
+    /// Recorded in the blob: seed of the row selection.
+    pub seed: u64,
+}
+
+impl Default for TrainOptions {
+    fn default() -> Self {
+        TrainOptions {
+            kind: ModelKind::Quadratic,
+            method: FitMethod::default(),
+            false_alarm_rate: 1e-6,
+            threshold_scale: 1.0,
+            seed: 0,
+        }
+    }
+}
+
+/// Per-stage figures of a fit, for the summary.
+#[derive(Debug, Clone, Default)]
+pub struct StageSummary {
+    /// Stage (masked sensors).
+    pub stage: u8,
+    /// Mean over the stage's models of the training RMS error per component.
+    pub train_rmse: [f64; N_DOF],
+    /// Mean over the stage's models of the leave-one-out RMS error per component.
+    pub loo_rmse: [f64; N_DOF],
+    /// LOO RMS error of a sub-ensemble's mean prediction.
+    pub ensemble_loo_rmse: [f64; N_DOF],
+    /// Variance thresholds per component.
+    pub threshold: [f64; N_DOF],
+    /// Smallest and largest chosen λ (linear, quadratic) over the stage's models.
+    pub lambda_lin: (f64, f64),
+    /// Same for the quadratic penalty.
+    pub lambda_quad: (f64, f64),
+}
+
+/// The result of a fit: header and coefficients of a blob, and what it took.
+#[derive(Debug, Clone)]
+pub struct Trained {
+    /// The blob header.
+    pub header: Header,
+    /// The coefficients in blob order.
+    pub coefficients: Vec<f32>,
+    /// Per-stage figures.
+    pub stages: Vec<StageSummary>,
+    /// Leave-one-out predictions of every model on every calibration row (model, row).
+    pub loo: Vec<DMatrix<f64>>,
+}
+
+/// Why a fit failed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TrainError {
+    /// Bad data, pointing into the file.
+    Data(DataError),
+    /// The least-squares solver failed for a model.
+    Fit {
+        /// Mask of the model.
+        mask: u8,
+        /// What failed.
+        message: String,
+    },
+    /// Writing the blob failed.
+    Blob(estimator_core::Error),
+}
+
+impl std::fmt::Display for TrainError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            TrainError::Data(e) => e.fmt(f),
+            TrainError::Fit { mask, message } => {
+                write!(
+                    f,
+                    "fit of the model masking {} failed: {message}",
+                    mask_names(*mask)
+                )
+            }
+            TrainError::Blob(e) => write!(f, "cannot encode the blob: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for TrainError {}
+
+impl From<DataError> for TrainError {
+    fn from(e: DataError) -> Self {
+        TrainError::Data(e)
+    }
+}
+
+/// `l1,l4` style names of a sensor set.
+pub fn mask_names(mask: u8) -> String {
+    let v: Vec<String> = (0..8)
+        .filter(|i| mask & (1 << i) != 0)
+        .map(|i| format!("l{}", i + 1))
+        .collect();
+    if v.is_empty() {
+        "-".into()
+    } else {
+        v.join(",")
+    }
+}
+
+/// Standardisation of each sensor: (mean, standard deviation) over the calibration rows.
+pub fn standardisation(calib: &Calibration) -> Result<([f64; 8], [f64; 8]), DataError> {
+    let n = calib.len() as f64;
+    let mut offset = [0.0; 8];
+    let mut scale = [0.0; 8];
+    for s in 0..N_SENSORS {
+        let mean = calib.readings.iter().map(|r| r[s]).sum::<f64>() / n;
+        let var = calib
+            .readings
+            .iter()
+            .map(|r| (r[s] - mean).powi(2))
+            .sum::<f64>()
+            / n;
+        if var.sqrt() <= 1e-9 * mean.abs().max(1.0) {
+            return Err(DataError::file(
+                &calib.file,
+                format!(
+                    "column l{}: the sensor reads the same value in every calibration row",
+                    s + 1
+                ),
+            ));
+        }
+        offset[s] = mean;
+        scale[s] = var.sqrt();
+    }
+    Ok((offset, scale))
+}
+
+/// Feature matrix of model `model` on the rows of `readings` (standardised with offset/scale),
+/// computed in f32 exactly as the core does, then widened.
+pub fn feature_matrix(kind: ModelKind, model: usize, z: &[[f32; 8]]) -> DMatrix<f64> {
+    let k = N_SENSORS - MASKS[model].count_ones() as usize;
+    let nf = kind.n_features(k);
+    let used = &USED[model][..k];
+    DMatrix::from_fn(z.len(), nf, |r, c| {
+        let zu: Vec<f32> = used.iter().map(|&u| z[r][u as usize]).collect();
+        let mut phi = [0.0f32; 45];
+        features(kind, &zu, &mut phi);
+        phi[c] as f64
+    })
+}
+
+/// Standardised readings, in f32 as the core computes them.
+pub fn standardise(readings: &[[f64; 8]], offset: &[f64; 8], scale: &[f64; 8]) -> Vec<[f32; 8]> {
+    let (o, s) = (offset.map(|v| v as f32), scale.map(|v| 1.0 / v as f32));
+    readings
+        .iter()
+        .map(|r| std::array::from_fn(|i| (r[i] as f32 - o[i]) * s[i]))
+        .collect()
+}
+
+/// Standard normal quantile for the upper tail probability `alpha` (Acklam's approximation,
+/// relative error < 1.2e-9).
+pub fn normal_quantile_upper(alpha: f64) -> f64 {
+    let p = 1.0 - alpha.clamp(1e-300, 0.5);
+    let a = [
+        -3.969683028665376e1,
+        2.209460984245205e2,
+        -2.759285104469687e2,
+        1.383577518672690e2,
+        -3.066479806614716e1,
+        2.506628277459239,
+    ];
+    let b = [
+        -5.447609879822406e1,
+        1.615858368580409e2,
+        -1.556989798598866e2,
+        6.680131188771972e1,
+        -1.328068155288572e1,
+    ];
+    let c = [
+        -7.784894002430293e-3,
+        -3.223964580411365e-1,
+        -2.400758277161838,
+        -2.549732539343734,
+        4.374664141464968,
+        2.938163982698783,
+    ];
+    let d = [
+        7.784695709041462e-3,
+        3.224671290700398e-1,
+        2.445134137142996,
+        3.754408661907416,
+    ];
+    if p > 1.0 - 0.02425 {
+        let q = (-2.0 * (1.0 - p).ln()).sqrt();
+        -(((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5])
+            / ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1.0)
+    } else {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q
+            / (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1.0)
+    }
+}
+
+/// Fits all 210 models on `calib` and calibrates the thresholds.
+///
+/// Thresholds: for every stage, hypothesis and calibration row, the variance of the
+/// sub-ensemble's leave-one-out predictions (each model predicting a pose it was not fitted
+/// on) is one sample of what a consistent sub-ensemble shows on unseen data. Per stage and
+/// component, a log-normal is fitted to those samples and the threshold is its upper quantile
+/// at the false-alarm rate, times `threshold_scale`.
+pub fn train(calib: &Calibration, opts: &TrainOptions) -> Result<Trained, TrainError> {
+    let n = calib.len();
+    let kind = opts.kind;
+    let needed = 3;
+    if n < needed {
+        return Err(DataError::file(
+            &calib.file,
+            format!(
+                "{n} calibration rows: at least {needed} are needed to fit and validate a model"
+            ),
+        )
+        .into());
+    }
+    let (offset, scale) = standardisation(calib)?;
+    let z = standardise(&calib.readings, &offset, &scale);
+    let y = DMatrix::from_fn(n, N_DOF, |r, c| calib.poses[r][c]);
+    let mut fits: Vec<Fit> = Vec::with_capacity(N_MODELS);
+    for model in 0..N_MODELS {
+        let x = feature_matrix(kind, model, &z);
+        let k = x.ncols() - 1;
+        let n_lin = N_SENSORS - MASKS[model].count_ones() as usize;
+        let layout = FeatureLayout {
+            n_lin,
+            n_quad: k - n_lin,
+        };
+        let f = fit(&x, &y, layout, &opts.method).map_err(|e| TrainError::Fit {
+            mask: MASKS[model],
+            message: e.to_string(),
+        })?;
+        fits.push(f);
+    }
+    let mut coefficients = Vec::with_capacity(n_coefficients(kind));
+    for f in &fits {
+        for r in 0..f.coef.nrows() {
+            for d in 0..N_DOF {
+                coefficients.push(f.coef[(r, d)] as f32);
+            }
+        }
+    }
+    let z_alpha = normal_quantile_upper(opts.false_alarm_rate);
+    let mut stages = Vec::new();
+    let mut threshold = [[0f32; N_DOF]; N_STAGES];
+    let mut accuracy = [[0f32; N_DOF]; N_STAGES];
+    for (s, m) in (FIRST_STAGE..=LAST_STAGE).enumerate() {
+        let models: Vec<usize> = (0..N_MODELS)
+            .filter(|&i| MASKS[i].count_ones() == m as u32)
+            .collect();
+        let mut st = StageSummary {
+            stage: m,
+            lambda_lin: (f64::MAX, 0.0),
+            lambda_quad: (f64::MAX, 0.0),
+            ..Default::default()
+        };
+        for &i in &models {
+            let f = &fits[i];
+            for d in 0..N_DOF {
+                let e: f64 = (0..n)
+                    .map(|r| (f.train_pred[(r, d)] - y[(r, d)]).powi(2))
+                    .sum::<f64>()
+                    / n as f64;
+                st.train_rmse[d] += e.sqrt() / models.len() as f64;
+                st.loo_rmse[d] += f.loo_rmse[d] / models.len() as f64;
+            }
+            st.lambda_lin = (
+                st.lambda_lin.0.min(f.lambda_lin),
+                st.lambda_lin.1.max(f.lambda_lin),
+            );
+            st.lambda_quad = (
+                st.lambda_quad.0.min(f.lambda_quad),
+                st.lambda_quad.1.max(f.lambda_quad),
+            );
+        }
+        // Sub-ensembles: hypotheses of m-1 sensors.
+        let mut logs: Vec<Vec<f64>> = vec![Vec::new(); N_DOF];
+        let mut sq_err = [0.0; N_DOF];
+        let mut count = 0usize;
+        for h in 1u16..256 {
+            let h = h as u8;
+            if h.count_ones() != m as u32 - 1 {
+                continue;
+            }
+            let members: Vec<usize> = (0..N_MODELS)
+                .filter(|&i| MASKS[i].count_ones() == m as u32 && MASKS[i] & h == h)
+                .collect();
+            for r in 0..n {
+                for d in 0..N_DOF {
+                    let p: Vec<f64> = members.iter().map(|&i| fits[i].loo_pred[(r, d)]).collect();
+                    let mean = p.iter().sum::<f64>() / p.len() as f64;
+                    let var = p.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / p.len() as f64;
+                    logs[d].push(var.max(1e-12).ln());
+                    sq_err[d] += (mean - y[(r, d)]).powi(2);
+                }
+                count += 1;
+            }
+        }
+        for d in 0..N_DOF {
+            let v = &logs[d];
+            let mu = v.iter().sum::<f64>() / v.len() as f64;
+            let sd = (v.iter().map(|x| (x - mu).powi(2)).sum::<f64>()
+                / (v.len() as f64 - 1.0).max(1.0))
+            .sqrt();
+            st.threshold[d] = (mu + z_alpha * sd).exp() * opts.threshold_scale;
+            st.ensemble_loo_rmse[d] = (sq_err[d] / count as f64).sqrt();
+            threshold[s][d] = st.threshold[d] as f32;
+            accuracy[s][d] = st.ensemble_loo_rmse[d] as f32;
+        }
+        stages.push(st);
+    }
+    let range_lo: [f64; 8] =
+        std::array::from_fn(|s| calib.readings.iter().map(|r| r[s]).fold(f64::MAX, f64::min));
+    let range_hi: [f64; 8] =
+        std::array::from_fn(|s| calib.readings.iter().map(|r| r[s]).fold(f64::MIN, f64::max));
+    let header = Header {
+        n_sensors: N_SENSORS as u8,
+        kind,
+        first_stage: FIRST_STAGE,
+        last_stage: LAST_STAGE,
+        layout: Layout::FeatureMajorDof6,
+        n_models: N_MODELS as u16,
+        n_coefficients: coefficients.len() as u32,
+        offset: offset.map(|v| v as f32),
+        scale: scale.map(|v| v as f32),
+        range_lo: range_lo.map(|v| v as f32),
+        range_hi: range_hi.map(|v| v as f32),
+        threshold,
+        accuracy,
+        false_alarm_rate: opts.false_alarm_rate as f32,
+        threshold_scale: opts.threshold_scale as f32,
+        train_rows: n as u32,
+        seed: opts.seed,
+    };
+    let loo = fits.into_iter().map(|f| f.loo_pred).collect();
+    Ok(Trained {
+        header,
+        coefficients,
+        stages,
+        loo,
+    })
+}
+
+impl Trained {
+    /// The blob bytes.
+    pub fn to_blob(&self) -> Result<Vec<u8>, TrainError> {
+        let mut out = vec![
+            0u8;
+            estimator_core::blob::PREFIX_LEN
+                + estimator_core::blob::MAX_HEADER_LEN
+                + 4 * self.coefficients.len()
+                + 8
+        ];
+        let n = estimator_core::encode(&self.header, &self.coefficients, &mut out)
+            .map_err(TrainError::Blob)?;
+        out.truncate(n);
+        Ok(out)
+    }
+}
