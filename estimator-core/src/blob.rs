@@ -83,6 +83,7 @@ pub struct Header {
 }
 
 /// Number of coefficients of the 210 models of a kind.
+#[allow(clippy::indexing_slicing)] // const-evaluated for the fixed tables
 pub const fn n_coefficients(kind: ModelKind) -> usize {
     let mut n = 0;
     let mut s = 0;
@@ -258,7 +259,7 @@ impl<'a> ModelSet<'a> {
         }
         for (s, (thr, acc)) in h.threshold.iter().zip(&h.accuracy).enumerate() {
             for (d, (&t, &a)) in thr.iter().zip(acc).enumerate() {
-                if !positive(t) || !(a.is_finite() && a >= 0.0) {
+                if !positive(t) || !a.is_finite() || a < 0.0 {
                     return Err(Error::BadThreshold {
                         stage: FIRST_STAGE + s as u8,
                         dof: d as u8,
@@ -266,7 +267,7 @@ impl<'a> ModelSet<'a> {
                 }
             }
         }
-        if !(h.false_alarm_rate.is_finite() && positive(h.threshold_scale)) {
+        if !h.false_alarm_rate.is_finite() || !positive(h.threshold_scale) {
             return Err(Error::HeaderInvalid);
         }
         Ok(())
@@ -384,11 +385,13 @@ pub fn encode(header: &Header, coefficients: &[f32], out: &mut [u8]) -> Result<u
     put(out, 4, &FORMAT_VERSION.to_le_bytes());
     put(out, 6, &(header_len as u16).to_le_bytes());
     put(out, 8, &(total as u32).to_le_bytes());
-    put(
-        out,
-        PREFIX_LEN + header_len,
-        &[0; 3][..coef_start - PREFIX_LEN - header_len],
-    );
+    for pad in out
+        .iter_mut()
+        .take(coef_start)
+        .skip(PREFIX_LEN + header_len)
+    {
+        *pad = 0;
+    }
     for (i, c) in coefficients.iter().enumerate() {
         put(out, coef_start + 4 * i, &c.to_le_bytes());
     }

@@ -22,6 +22,8 @@ const HYPOTHESES: [u8; 162] = build_hypotheses();
 /// First index of each size in [`HYPOTHESES`] (size 1..=4), and the end.
 const HYP_START: [usize; 5] = [0, 8, 36, 92, 162];
 
+// Evaluated at compile time: an out-of-range index is a build error, not a panic.
+#[allow(clippy::indexing_slicing)]
 const fn build_hypotheses() -> [u8; 162] {
     let mut out = [0u8; 162];
     let mut n = 0;

@@ -36,7 +36,7 @@ impl Default for Config {
             stale_samples: 60,
             moving_sensors: 3,
             readmit_samples: 300,
-            range_margin: 0.5,
+            range_margin: 1.0,
             threshold_scale: 1.0,
         }
     }

@@ -34,6 +34,8 @@ pub const NO_MODEL: u8 = u8::MAX;
 /// For every model, the sensors it reads, ascending (only the first `8 - m` entries are used).
 pub const USED: [[u8; 6]; N_MODELS] = build_used();
 
+// Evaluated at compile time: an out-of-range index is a build error, not a panic.
+#[allow(clippy::indexing_slicing)]
 const fn build_masks() -> [u8; N_MODELS] {
     let mut out = [0u8; N_MODELS];
     let mut n = 0;
@@ -52,6 +54,8 @@ const fn build_masks() -> [u8; N_MODELS] {
     out
 }
 
+// Evaluated at compile time: an out-of-range index is a build error, not a panic.
+#[allow(clippy::indexing_slicing)]
 const fn build_model_of_mask() -> [u8; 256] {
     let mut out = [NO_MODEL; 256];
     let mut i = 0;
@@ -62,6 +66,8 @@ const fn build_model_of_mask() -> [u8; 256] {
     out
 }
 
+// Evaluated at compile time: an out-of-range index is a build error, not a panic.
+#[allow(clippy::indexing_slicing)]
 const fn build_used() -> [[u8; 6]; N_MODELS] {
     let mut out = [[0u8; 6]; N_MODELS];
     let mut i = 0;

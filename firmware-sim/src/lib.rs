@@ -6,6 +6,7 @@ pub mod baseline;
 pub mod faults;
 pub mod neck;
 pub mod pipeline;
+pub mod plot;
 pub mod replay;
 pub mod scenario;
 pub mod stream;

@@ -174,6 +174,7 @@ pub fn standardise(readings: &[[f64; 8]], offset: &[f64; 8], scale: &[f64; 8]) -
 
 /// Standard normal quantile for the upper tail probability `alpha` (Acklam's approximation,
 /// relative error < 1.2e-9).
+#[allow(clippy::excessive_precision)]
 pub fn normal_quantile_upper(alpha: f64) -> f64 {
     let p = 1.0 - alpha.clamp(1e-300, 0.5);
     let a = [
@@ -241,16 +242,16 @@ pub fn train(calib: &Calibration, opts: &TrainOptions) -> Result<Trained, TrainE
     let z = standardise(&calib.readings, &offset, &scale);
     let y = DMatrix::from_fn(n, N_DOF, |r, c| calib.poses[r][c]);
     let mut fits: Vec<Fit> = Vec::with_capacity(N_MODELS);
-    for model in 0..N_MODELS {
+    for (model, &mask) in MASKS.iter().enumerate() {
         let x = feature_matrix(kind, model, &z);
         let k = x.ncols() - 1;
-        let n_lin = N_SENSORS - MASKS[model].count_ones() as usize;
+        let n_lin = N_SENSORS - mask.count_ones() as usize;
         let layout = FeatureLayout {
             n_lin,
             n_quad: k - n_lin,
         };
         let f = fit(&x, &y, layout, &opts.method).map_err(|e| TrainError::Fit {
-            mask: MASKS[model],
+            mask,
             message: e.to_string(),
         })?;
         fits.push(f);
