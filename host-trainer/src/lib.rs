@@ -5,7 +5,6 @@
 pub mod blobfile;
 pub mod csv;
 pub mod eval;
-#[allow(missing_docs)]
 pub mod fit;
 pub mod metrics;
 pub mod train;
