@@ -2,7 +2,8 @@
 //! to be faulty.
 //!
 //! Given the set `F` of sensors excluded before the search (latched, invalid or stale):
-//! - `F = ∅`: at stage 2, test the 8 sub-ensembles `H = {i}`. All consistent: nominal.
+//! - `F = ∅`: at stage 2, test the 8 sub-ensembles `H = {i}`. No sensor blamed by every
+//!   consistent one (in particular: all consistent): nominal.
 //! - `F ≠ ∅`: at stage `|F| + 1`, test the one sub-ensemble `H = F`. Consistent: degraded, no
 //!   new fault.
 //! - Otherwise, stage by stage up to 5, test every `H ⊇ F` of `m − 1` sensors; the passing one
@@ -11,7 +12,8 @@
 //! - `|F| ≥ 5`: fewer than 4 sensors left, nothing can be checked: unreliable, pose from the
 //!   least inconsistent stage-5 sub-ensemble inside `F`.
 //!
-//! Every loop runs over a fixed table: the worst case evaluates all 210 models once.
+//! Every loop runs over a fixed table: the worst case evaluates all 210 models once (the
+//! estimator's re-admission check adds at most one stage-2 pass, on steps that isolate nothing).
 
 use crate::ensemble::{stats, Ensemble, SubEnsemble};
 use crate::features::N_DOF;
@@ -53,7 +55,8 @@ fn hypotheses(size: u8) -> &'static [u8] {
 /// Outcome of the search.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum Verdict {
-    /// Every stage-2 sub-ensemble is consistent.
+    /// No sensor can be blamed: every stage-2 sub-ensemble is consistent, or the
+    /// inconsistency points at no common sensor.
     Nominal,
     /// The sub-ensemble avoiding the excluded sensors is consistent.
     Isolated,
@@ -67,6 +70,8 @@ pub(crate) struct Decision {
     pub(crate) verdict: Verdict,
     /// Sub-ensemble the pose comes from (for nominal: the 28 stage-2 models, `h = 0`).
     pub(crate) chosen: SubEnsemble,
+    /// Sensors judged faulty: the excluded ones and the newly isolated ones.
+    pub(crate) faulty: u8,
     /// Score of `F ∪ {i}` per sensor `i` where that stage was searched (0 elsewhere).
     pub(crate) hyp_score: [f32; N_SENSORS],
 }
@@ -78,7 +83,20 @@ fn better(best: Option<SubEnsemble>, e: SubEnsemble) -> Option<SubEnsemble> {
     }
 }
 
+fn add6(acc: &mut [f32; N_DOF], v: &[f32; N_DOF]) {
+    for (a, v) in acc.iter_mut().zip(v) {
+        *a += v;
+    }
+}
+
 /// Runs the staged search with `forced` sensors excluded from the start.
+///
+/// Each consistent hypothesis `H ⊇ F` claims `H \ F` faulty. With nothing excluded, a
+/// stage-2 sensor is isolated only when every consistent hypothesis claims it: a lone
+/// sub-ensemble that exceeds its threshold while others reading the same sensors pass blames
+/// nobody, which keeps clean streams free of false alarms at the edge of the calibrated
+/// workspace. Once sensors are excluded, or when stage 2 has no consistent sub-ensemble,
+/// the most consistent sub-ensemble decides.
 pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8) -> Decision {
     let f = forced.count_ones() as u8;
     let mut hyp_score = [0.0; N_SENSORS];
@@ -97,6 +115,7 @@ pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8) -> Decision {
             return Decision {
                 verdict: Verdict::Isolated,
                 chosen: e,
+                faulty: forced,
                 hyp_score,
             };
         }
@@ -104,20 +123,21 @@ pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8) -> Decision {
     }
     for m in (f + 2).max(FIRST_STAGE)..=LAST_STAGE {
         let mut pass: Option<SubEnsemble> = None;
-        // Nominal bookkeeping (stage 2, nothing excluded): the mean of the 8 sub-ensembles'
-        // sums is the 28-model ensemble, each model counted twice.
-        let mut all = ([0.0f32; N_DOF], [0.0f32; N_DOF], [0.0f32; N_DOF]);
-        let mut all_pass = true;
+        let mut common = !0u8;
+        // Stage 2 with nothing excluded: the 8 sub-ensembles together hold each of the 28
+        // models twice, so their summed sums are the whole ensemble's.
+        let (mut all_s, mut all_ss, mut all_ratio) =
+            ([0.0f32; N_DOF], [0.0f32; N_DOF], [0.0f32; N_DOF]);
+        let inv = ens
+            .inv_threshold
+            .get(usize::from(m - FIRST_STAGE))
+            .copied()
+            .unwrap_or([0.0; N_DOF]);
         for &h in hypotheses(m - 1) {
             if h & forced != forced {
                 continue;
             }
             let (s, ss, n) = ens.sums(h);
-            let inv = ens
-                .inv_threshold
-                .get(usize::from(m - FIRST_STAGE))
-                .copied()
-                .unwrap_or([0.0; N_DOF]);
             let e = stats(h, m, &s, &ss, f32::from(n.max(1)), &inv);
             if m == f + 2 {
                 if let Some(slot) = hyp_score.get_mut((h & !forced).trailing_zeros() as usize) {
@@ -125,41 +145,40 @@ pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8) -> Decision {
                 }
             }
             if m == FIRST_STAGE {
-                for d in 0..N_DOF {
-                    if let (Some(a), Some(b), Some(r)) =
-                        (all.0.get_mut(d), all.1.get_mut(d), all.2.get_mut(d))
-                    {
-                        *a += s.get(d).copied().unwrap_or(0.0);
-                        *b += ss.get(d).copied().unwrap_or(0.0);
-                        *r = r.max(e.ratio.get(d).copied().unwrap_or(0.0));
-                    }
+                add6(&mut all_s, &s);
+                add6(&mut all_ss, &ss);
+                for (r, x) in all_ratio.iter_mut().zip(&e.ratio) {
+                    *r = r.max(*x);
                 }
             }
             if e.score <= 1.0 {
                 pass = better(pass, e);
-            } else {
-                all_pass = false;
+                common &= h & !forced;
             }
             least = better(least, e);
         }
-        if m == FIRST_STAGE && f == 0 && all_pass {
-            // 8 hypotheses × 7 models = 56 = 2 × 28 model predictions.
-            let mut chosen = stats(0, m, &all.0, &all.1, 56.0, &[0.0; N_DOF]);
-            chosen.ratio = all.2;
-            chosen.score = all.2.iter().fold(0.0f32, |a, &b| a.max(b));
+        let Some(best) = pass else { continue };
+        if f == 0 && m == FIRST_STAGE && common == 0 {
+            // Consistent sub-ensembles that blame no common sensor: nothing is isolated,
+            // the pose comes from the whole stage-2 ensemble.
+            let mut chosen = stats(0, m, &all_s, &all_ss, 56.0, &[0.0; N_DOF]);
+            chosen.ratio = all_ratio;
+            chosen.score = all_ratio.iter().fold(0.0f32, |a, &b| a.max(b));
             return Decision {
                 verdict: Verdict::Nominal,
                 chosen,
+                faulty: 0,
                 hyp_score,
             };
         }
-        if let Some(e) = pass {
-            return Decision {
-                verdict: Verdict::Isolated,
-                chosen: e,
-                hyp_score,
-            };
-        }
+        // Once the sensors in use are known to be inconsistent, the most consistent
+        // sub-ensemble isolates its sensors.
+        return Decision {
+            verdict: Verdict::Isolated,
+            chosen: best,
+            faulty: best.h,
+            hyp_score,
+        };
     }
     unreliable(least, forced, hyp_score)
 }
@@ -176,6 +195,7 @@ fn unreliable(least: Option<SubEnsemble>, forced: u8, hyp_score: [f32; N_SENSORS
     Decision {
         verdict: Verdict::Unreliable,
         chosen,
+        faulty: forced | chosen.h,
         hyp_score,
     }
 }

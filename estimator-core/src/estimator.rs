@@ -5,7 +5,7 @@ use heapless::Deque;
 
 use crate::blob::ModelSet;
 use crate::detector::{search, Verdict};
-use crate::ensemble::{Ensemble, StageCache, SubEnsemble};
+use crate::ensemble::{Ensemble, StageCache};
 use crate::features::N_DOF;
 use crate::masks::{stage_index, FIRST_STAGE, N_SENSORS, N_STAGES};
 
@@ -22,6 +22,10 @@ pub struct Config {
     pub moving_sensors: u8,
     /// Samples a latched sensor must stay consistent before it is re-admitted.
     pub readmit_samples: u16,
+    /// Largest score (test ratio) of the re-admission check. Recovery is stricter than
+    /// detection, which excludes above 1: hysteresis, so a sensor near the limit does not
+    /// flicker in and out.
+    pub readmit_ratio: f32,
     /// Margin around the calibrated range of each sensor, as a fraction of that range,
     /// outside which a reading is invalid.
     pub range_margin: f32,
@@ -36,6 +40,7 @@ impl Default for Config {
             stale_samples: 60,
             moving_sensors: 3,
             readmit_samples: 300,
+            readmit_ratio: 0.5,
             range_margin: 1.0,
             threshold_scale: 1.0,
         }
@@ -51,6 +56,13 @@ impl Config {
     /// Sets [`Config::readmit_samples`] (at least 1).
     pub fn readmit_samples(mut self, n: u16) -> Self {
         self.readmit_samples = n.max(1);
+        self
+    }
+    /// Sets [`Config::readmit_ratio`] (in (0, 1]; otherwise unchanged).
+    pub fn readmit_ratio(mut self, ratio: f32) -> Self {
+        if ratio > 0.0 && ratio <= 1.0 {
+            self.readmit_ratio = ratio;
+        }
         self
     }
     /// Sets [`Config::range_margin`] (non-negative; NaN leaves it unchanged).
@@ -332,7 +344,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
         let newly = if status == Status::Unreliable {
             forced
         } else {
-            chosen.h
+            decision.faulty
         } & !self.latched;
         for i in 0..N_SENSORS as u8 {
             let bit = 1u8 << i;
@@ -356,16 +368,12 @@ impl<'s, 'a> Estimator<'s, 'a> {
             }
         }
         self.latched |= newly;
-        if status != Status::Unreliable {
+        if status != Status::Unreliable && newly == 0 && chosen.h == self.latched {
             self.readmission(&mut ens, sample, invalid | stale);
         }
         let evaluations = ens.evaluations;
 
-        let faulty = if status == Status::Unreliable {
-            forced | chosen.h
-        } else {
-            chosen.h | self.latched
-        };
+        let faulty = decision.faulty;
         if faulty != !self.in_use {
             self.in_use = !faulty;
             self.resets = self.resets.wrapping_add(1);
@@ -430,17 +438,19 @@ impl<'s, 'a> Estimator<'s, 'a> {
         if bad_now & bit != 0 {
             return;
         }
-        // Test the sub-ensemble that masks the other latched sensors and one healthy sensor:
-        // all but one of its models read the candidate.
-        let healthy = !latched;
-        let Some(j) = nth_bit(healthy, (sample / 4) % healthy.count_ones().max(1)) else {
-            return;
+        // The sensors in use plus the candidate must be consistent: the sub-ensemble of the
+        // other latched sensors (every model reads the candidate and keeps the redundancy of
+        // the sensors in use), or with nothing else latched the 8 stage-2 sub-ensembles.
+        let rest = latched & !bit;
+        let consistent = if rest == 0 {
+            (0..N_SENSORS).all(|i| ens.evaluate(1 << i).score <= self.config.readmit_ratio)
+        } else {
+            ens.evaluate(rest).score <= self.config.readmit_ratio
         };
-        let e: SubEnsemble = ens.evaluate((latched & !bit) | (1 << j));
         let Some(state) = self.sensors.get_mut(usize::from(candidate)) else {
             return;
         };
-        if e.score > 1.0 {
+        if !consistent {
             state.clean_since = None;
             return;
         }

@@ -4,6 +4,7 @@
 
 pub mod baseline;
 pub mod faults;
+pub mod matrix;
 pub mod neck;
 pub mod pipeline;
 pub mod plot;

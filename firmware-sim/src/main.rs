@@ -50,6 +50,19 @@ enum Command {
         #[arg(long, default_value_t = 1.0)]
         threshold_scale: f32,
     },
+    /// The fault scenario matrix (every sensor × fault kind, multiple and intermittent faults)
+    /// and long clean streams, summarised as a markdown table.
+    Matrix {
+        /// Seeds (each: a new neck, calibration, blob and trajectory).
+        #[arg(long, default_value = "1,2,3", value_delimiter = ',')]
+        seeds: Vec<u64>,
+        /// Seconds of clean motion per seed.
+        #[arg(long, default_value_t = 600.0)]
+        clean_seconds: f64,
+        /// Also write the table to this file.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// The whole pipeline: simulate, fit on 20 poses, blob, core, replay fault scenarios.
     Demo {
         #[arg(long, default_value = "demo-out")]
@@ -91,6 +104,11 @@ fn main() -> ExitCode {
             output,
             threshold_scale,
         } => replay_cmd(&models, &input, &output, threshold_scale),
+        Command::Matrix {
+            seeds,
+            clean_seconds,
+            out,
+        } => matrix_cmd(&seeds, clean_seconds, out.as_deref()),
         Command::Demo {
             out,
             seed,
@@ -126,6 +144,38 @@ fn replay_cmd(
         s.status[2],
         mask_names(s.last_faulty)
     );
+    Ok(())
+}
+
+fn matrix_cmd(seeds: &[u64], clean_seconds: f64, out: Option<&Path>) -> Result<(), String> {
+    use firmware_sim::matrix::{clean_run, markdown, run_seed, summarize};
+    let mut results = Vec::new();
+    let mut text = String::new();
+    for &seed in seeds {
+        results.extend(run_seed(seed));
+    }
+    for (_, sc, r) in &results {
+        if r.agreement() < 0.99 || r.latency.iter().any(|(_, l)| l.is_none()) {
+            text.push_str(&format!(
+                "weak case: {} agreement {:.2}% latency {:?}\n",
+                sc.name,
+                100.0 * r.agreement(),
+                r.latency
+            ));
+        }
+    }
+    text.push_str(&markdown(&summarize(&results), seeds));
+    let (mut samples, mut flagged) = (0, 0);
+    for &seed in seeds {
+        let (n, f) = clean_run(seed, clean_seconds);
+        samples += n;
+        flagged += f;
+    }
+    text.push_str(&format!("\nClean streams: {samples} samples ({clean_seconds} s of motion per seed), {flagged} samples with a flag.\n"));
+    print!("{text}");
+    if let Some(p) = out {
+        host_trainer::csv::write_file(p, text.as_bytes()).map_err(|e| e.to_string())?;
+    }
     Ok(())
 }
 

@@ -13,7 +13,7 @@ use rand::SeedableRng;
 
 use crate::neck::Neck;
 use crate::replay::{replay, write_row, ESTIMATE_HEADER};
-use crate::scenario::{demo_scenarios, evaluate, Scenario, ScenarioResult};
+use crate::scenario::{demo_scenarios, evaluate, Grace, Scenario, ScenarioResult};
 use crate::stream::Stream;
 use crate::trajectory::{calibration_poses, trajectory, Sample};
 
@@ -139,7 +139,7 @@ pub fn demo(dir: &Path, seed: u64, train_rows: usize) -> Result<DemoReport, Stri
         let est = replay(&set, Config::default(), st);
         write_estimates(&dir.join(format!("{}.estimates.csv", sc.name)), &st.t, &est)
             .map_err(|e| e.to_string())?;
-        scenarios.push((sc.clone(), evaluate(st, &est, 0.5)));
+        scenarios.push((sc.clone(), evaluate(st, &est, Grace::default())));
     }
     Ok(DemoReport {
         static_nominal,

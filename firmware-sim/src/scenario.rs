@@ -87,13 +87,34 @@ impl ScenarioResult {
     }
 }
 
-/// Scores estimates against the stream's truth. Samples within `grace` seconds after a change
-/// of the injected mask are not compared.
-pub fn evaluate(stream: &Stream, est: &[Estimate], grace: f64) -> ScenarioResult {
+/// How long after a change of the injected mask samples are not compared (s): after an
+/// onset, and after a fault ends (the sensor must first be consistent for the re-admission
+/// time, 1 s by default).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Grace {
+    /// After a fault appears.
+    pub onset: f64,
+    /// After a fault ends.
+    pub recovery: f64,
+}
+
+impl Default for Grace {
+    fn default() -> Self {
+        Grace {
+            onset: 0.5,
+            recovery: 1.0 + 1.0 / 300.0,
+        }
+    }
+}
+
+/// Scores estimates against the stream's truth, leaving out the samples within the grace
+/// windows. A re-admission is only looked for when the stream goes on for the recovery time.
+pub fn evaluate(stream: &Stream, est: &[Estimate], grace: Grace) -> ScenarioResult {
     let mut r = ScenarioResult::default();
     let n = stream.len().min(est.len());
     // Latency per fault onset.
-    let mut last_change = f64::NEG_INFINITY;
+    let mut quiet_from = f64::NEG_INFINITY;
+    let end = stream.t.last().copied().unwrap_or(0.0);
     let mut prev = 0u8;
     let (mut pi, mut ai, mut pa, mut aa) = (vec![], vec![], vec![], vec![]);
     for i in 0..n {
@@ -106,15 +127,18 @@ pub fn evaluate(stream: &Stream, est: &[Estimate], grace: f64) -> ScenarioResult
                     .map(|j| j - i);
                 r.latency.push((s, lat));
             }
-            if prev & !truth & (1 << s) != 0 {
+            if prev & !truth & (1 << s) != 0 && end - stream.t[i] >= grace.recovery {
                 let back = (i..n)
                     .find(|&j| est[j].faulty & (1 << s) == 0)
                     .map(|j| j - i);
                 r.readmission.push((s, back));
             }
         }
-        if truth != prev {
-            last_change = stream.t[i];
+        if truth & !prev != 0 {
+            quiet_from = quiet_from.max(stream.t[i] + grace.onset);
+        }
+        if prev & !truth != 0 {
+            quiet_from = quiet_from.max(stream.t[i] + grace.recovery);
         }
         prev = truth;
         let e = &est[i];
@@ -130,7 +154,7 @@ pub fn evaluate(stream: &Stream, est: &[Estimate], grace: f64) -> ScenarioResult
                 ai.push(da);
             }
         }
-        if stream.t[i] - last_change >= grace {
+        if stream.t[i] >= quiet_from {
             r.compared += 1;
             r.agree += usize::from(e.faulty == truth);
             r.false_flags += usize::from(e.faulty & !truth != 0);
