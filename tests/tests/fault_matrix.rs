@@ -1,0 +1,202 @@
+//! The fault scenario matrix, written as GIVEN / WHEN / THEN.
+//!
+//! GIVEN a blob fitted on 20 static poses of a simulated neck (3 seeds: 3 necks with their own
+//! manufacturing offsets, calibration sets and trajectories), WHEN faults are injected on a
+//! moving neck, THEN they are isolated within the stated latency, the estimated faulty mask
+//! equals the injected one, and the pose stays accurate while they are isolated.
+
+use std::sync::OnceLock;
+
+use firmware_sim::matrix::{clean_run, run_seed, Group};
+use firmware_sim::scenario::{Scenario, ScenarioResult};
+
+const SEEDS: [u64; 3] = [1, 2, 3];
+
+fn results() -> &'static Vec<(Group, Scenario, ScenarioResult)> {
+    static R: OnceLock<Vec<(Group, Scenario, ScenarioResult)>> = OnceLock::new();
+    R.get_or_init(|| SEEDS.iter().flat_map(|&s| run_seed(s)).collect())
+}
+
+fn group(g: Group) -> impl Iterator<Item = &'static (Group, Scenario, ScenarioResult)> {
+    results().iter().filter(move |r| r.0 == g)
+}
+
+/// Common THEN: no healthy sensor flagged outside the grace windows, never unreliable.
+fn no_false_flags(sc: &Scenario, r: &ScenarioResult) {
+    assert_eq!(r.false_flags, 0, "{}: healthy sensor flagged", sc.name);
+    assert_eq!(r.unreliable, 0, "{}: unreliable samples", sc.name);
+}
+
+fn latencies(r: &ScenarioResult) -> Vec<usize> {
+    r.latency
+        .iter()
+        .map(|(s, l)| l.unwrap_or_else(|| panic!("fault on l{} never flagged", s + 1)))
+        .collect()
+}
+
+#[test]
+fn slack_tendon_or_nan_on_any_sensor_is_isolated_at_the_same_sample() {
+    for kind in ["zero", "nan"] {
+        for (_, sc, r) in group(Group::Single(kind)) {
+            assert_eq!(latencies(r), vec![0], "{}", sc.name);
+            assert!(
+                r.agreement() >= 0.995,
+                "{}: mask agreement {:.4}",
+                sc.name,
+                r.agreement()
+            );
+            assert_eq!(r.final_mask, 1 << sc.faults[0].sensor, "{}", sc.name);
+            no_false_flags(sc, r);
+        }
+    }
+}
+
+#[test]
+fn frozen_sensor_is_isolated_within_a_fifth_of_a_second() {
+    // WHEN a sensor repeats its last value from t = 3 s while the neck moves
+    for (_, sc, r) in group(Group::Single("freeze")) {
+        // THEN it is flagged stale within 60 samples (0.2 s) at most
+        assert!(
+            latencies(r)[0] <= 60,
+            "{}: latency {:?}",
+            sc.name,
+            r.latency
+        );
+        assert!(
+            r.agreement() >= 0.995,
+            "{}: mask agreement {:.4}",
+            sc.name,
+            r.agreement()
+        );
+        no_false_flags(sc, r);
+    }
+}
+
+#[test]
+fn bias_jump_of_5mm_is_isolated_at_once() {
+    for (_, sc, r) in group(Group::Single("bias")) {
+        assert!(latencies(r)[0] <= 3, "{}: latency {:?}", sc.name, r.latency);
+        assert!(
+            r.agreement() >= 0.995,
+            "{}: mask agreement {:.4}",
+            sc.name,
+            r.agreement()
+        );
+        no_false_flags(sc, r);
+    }
+}
+
+#[test]
+fn drift_of_2mm_per_s_is_isolated_before_it_reaches_3mm() {
+    for (_, sc, r) in group(Group::Single("drift")) {
+        let l = latencies(r)[0];
+        assert!(l <= 450, "{}: latency {l} samples", sc.name);
+        // Once isolated it stays isolated: every sample after detection has the right mask.
+        assert_eq!(r.final_mask, 1 << sc.faults[0].sensor, "{}", sc.name);
+        no_false_flags(sc, r);
+    }
+}
+
+#[test]
+fn single_fault_pose_error_stays_below_half_a_millimetre() {
+    for kind in ["zero", "freeze", "nan", "bias", "drift"] {
+        for (_, sc, r) in group(Group::Single(kind)) {
+            assert!(
+                r.pos_isolated.mean < 0.5,
+                "{}: {:.3} mm",
+                sc.name,
+                r.pos_isolated.mean
+            );
+            assert!(
+                r.ang_isolated.mean < 1.0,
+                "{}: {:.3} deg",
+                sc.name,
+                r.ang_isolated.mean
+            );
+        }
+    }
+}
+
+#[test]
+fn two_three_and_four_faults_in_sequence_and_at_once_are_isolated() {
+    for n in 2..=4 {
+        for g in [Group::Sequence(n), Group::AtOnce(n)] {
+            for (_, sc, r) in group(g) {
+                let l = latencies(r);
+                assert_eq!(l.len(), n, "{}", sc.name);
+                assert!(
+                    r.agreement() >= 0.99,
+                    "{}: mask agreement {:.4}",
+                    sc.name,
+                    r.agreement()
+                );
+                let injected = sc.faults.iter().fold(0u8, |m, f| m | (1 << f.sensor));
+                assert_eq!(r.final_mask, injected, "{}", sc.name);
+                no_false_flags(sc, r);
+                if n == 4 {
+                    // THEN with four faults isolated, the four sensors left still carry the pose
+                    assert!(
+                        r.pos_isolated.mean <= 1.0,
+                        "{}: {:.3} mm",
+                        sc.name,
+                        r.pos_isolated.mean
+                    );
+                    assert!(
+                        r.ang_isolated.mean <= 2.0,
+                        "{}: {:.3} deg",
+                        sc.name,
+                        r.ang_isolated.mean
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn intermittent_dropout_is_readmitted_within_one_second_of_its_return() {
+    for (_, sc, r) in group(Group::Intermittent) {
+        assert_eq!(latencies(r), vec![0], "{}", sc.name);
+        assert!(!r.readmission.is_empty(), "{}", sc.name);
+        for (s, d) in &r.readmission {
+            let d = d.unwrap_or_else(|| panic!("{}: l{} never re-admitted", sc.name, s + 1));
+            assert!(d <= 300, "{}: re-admitted after {d} samples", sc.name);
+        }
+        assert!(
+            r.agreement() >= 0.99,
+            "{}: mask agreement {:.4}",
+            sc.name,
+            r.agreement()
+        );
+        no_false_flags(sc, r);
+    }
+}
+
+#[test]
+fn noise_burst_is_isolated_then_readmitted() {
+    for (_, sc, r) in group(Group::NoiseBurst) {
+        assert!(latencies(r)[0] <= 30, "{}: {:?}", sc.name, r.latency);
+        assert!(
+            r.readmission
+                .iter()
+                .all(|(_, d)| d.is_some_and(|d| d <= 300)),
+            "{}: {:?}",
+            sc.name,
+            r.readmission
+        );
+        no_false_flags(sc, r);
+    }
+}
+
+#[test]
+fn a_million_clean_samples_raise_no_flag() {
+    // GIVEN four necks, WHEN each moves for 834 s (250,200 samples) without a fault,
+    // THEN no sensor is ever flagged.
+    let mut total = 0;
+    for seed in [11, 12, 13, 14] {
+        let (n, flagged) = clean_run(seed, 834.0);
+        assert_eq!(flagged, 0, "seed {seed}: {flagged} of {n} samples flagged");
+        total += n;
+    }
+    assert!(total >= 1_000_000, "{total}");
+}
