@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use estimator_core::Config;
 use firmware_sim::pipeline::{demo, simulate, write_simulation, DemoReport, STREAM_SECONDS};
+use firmware_sim::plot::{fault_figure, stream_truth, EstimatePoint};
 use firmware_sim::replay::replay_file;
 use host_trainer::train::mask_names;
 use host_trainer::BlobBuf;
@@ -49,6 +50,11 @@ enum Command {
         /// Multiplier of the blob's detection thresholds.
         #[arg(long, default_value_t = 1.0)]
         threshold_scale: f32,
+        /// Also draw estimate vs truth, test ratio and fault flags (as the paper's Figures 8
+        /// and 9) into this PNG; truth and injected faults are taken from the input when it
+        /// has the simulator's columns.
+        #[arg(long)]
+        plot: Option<PathBuf>,
     },
     /// The fault scenario matrix (every sensor × fault kind, multiple and intermittent faults)
     /// and long clean streams, summarised as a markdown table.
@@ -103,7 +109,8 @@ fn main() -> ExitCode {
             input,
             output,
             threshold_scale,
-        } => replay_cmd(&models, &input, &output, threshold_scale),
+            plot,
+        } => replay_cmd(&models, &input, &output, threshold_scale, plot.as_deref()),
         Command::Matrix {
             seeds,
             clean_seconds,
@@ -129,11 +136,24 @@ fn replay_cmd(
     input: &Path,
     output: &Path,
     threshold_scale: f32,
+    plot: Option<&Path>,
 ) -> Result<(), String> {
     let buf = BlobBuf::read(models).map_err(|e| e.to_string())?;
     let set = buf.models(models).map_err(|e| e.to_string())?;
     let config = Config::default().threshold_scale(threshold_scale);
-    let s = replay_file(&set, config, input, output).map_err(|e| e.to_string())?;
+    let mut points = Vec::new();
+    let s = replay_file(&set, config, input, output, |t, e| {
+        if plot.is_some() {
+            points.push(EstimatePoint::new(t, e));
+        }
+    })
+    .map_err(|e| e.to_string())?;
+    if let Some(png) = plot {
+        let (truth, injected) = stream_truth(input);
+        let title = format!("{}", input.display());
+        fault_figure(png, &title, &points, truth.as_deref(), injected.as_deref())?;
+        println!("plotted {}", png.display());
+    }
     println!(
         "replayed {} rows of {} -> {}: {} nominal, {} degraded, {} unreliable; faulty at the end: {}",
         s.rows,

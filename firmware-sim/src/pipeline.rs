@@ -12,6 +12,7 @@ use rand::seq::SliceRandom;
 use rand::SeedableRng;
 
 use crate::neck::Neck;
+use crate::plot::{fault_figure, EstimatePoint};
 use crate::replay::{replay, write_row, ESTIMATE_HEADER};
 use crate::scenario::{demo_scenarios, evaluate, Grace, Scenario, ScenarioResult};
 use crate::stream::Stream;
@@ -139,6 +140,18 @@ pub fn demo(dir: &Path, seed: u64, train_rows: usize) -> Result<DemoReport, Stri
         let est = replay(&set, Config::default(), st);
         write_estimates(&dir.join(format!("{}.estimates.csv", sc.name)), &st.t, &est)
             .map_err(|e| e.to_string())?;
+        let points: Vec<EstimatePoint> =
+            st.t.iter()
+                .zip(&est)
+                .map(|(t, e)| EstimatePoint::new(*t, e))
+                .collect();
+        fault_figure(
+            &dir.join(format!("{}.png", sc.name)),
+            &sc.name,
+            &points,
+            Some(&st.truth),
+            Some(&st.fault_mask),
+        )?;
         scenarios.push((sc.clone(), evaluate(st, &est, Grace::default())));
     }
     Ok(DemoReport {

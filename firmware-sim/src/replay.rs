@@ -51,12 +51,14 @@ pub struct ReplaySummary {
 }
 
 /// Replays `input` (CSV with `l1..l8`, optional `t`, other columns ignored) into `output`.
-/// The loop reuses one line buffer and fixed-size arrays, as firmware would.
+/// The loop reuses one line buffer and fixed-size arrays, as firmware would; `observe` sees
+/// every estimate (e.g. to plot it).
 pub fn replay_file(
     models: &ModelSet<'_>,
     config: Config,
     input: &Path,
     output: &Path,
+    mut observe: impl FnMut(f64, &Estimate),
 ) -> Result<ReplaySummary, DataError> {
     if input.is_dir() {
         return Err(DataError::file(
@@ -205,6 +207,7 @@ pub fn replay_file(
         }
         let e = estimator.step(&readings);
         write_row(&mut w, t, &e).map_err(werr)?;
+        observe(t, &e);
         summary.rows += 1;
         summary.status[status_index(e.status)] += 1;
         summary.last_faulty = e.faulty;
