@@ -37,8 +37,8 @@ fn slack_tendon_on_l3_at_4s_is_isolated_at_the_first_faulty_sample() {
     // AND the pose error stays within the calibrated uncertainty (4 σ per component)
     let mut outside = 0;
     for (e, truth) in est[onset..].iter().zip(&stream.truth[onset..]) {
-        for d in 0..6 {
-            if (f64::from(e.pose[d]) - truth[d]).abs() > 4.0 * f64::from(e.std[d]) {
+        for ((p, s), q) in e.pose.iter().zip(&e.std).zip(truth) {
+            if (f64::from(*p) - q).abs() > 4.0 * f64::from(*s) {
                 outside += 1;
             }
         }
