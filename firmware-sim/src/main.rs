@@ -177,7 +177,7 @@ fn matrix_cmd(seeds: &[u64], clean_seconds: f64, out: Option<&Path>) -> Result<(
     for (_, sc, r) in &results {
         if r.agreement() < 0.99 || r.latency.iter().any(|(_, l)| l.is_none()) {
             text.push_str(&format!(
-                "weak case: {} agreement {:.2}% latency {:?}\n",
+                "below 99% mask agreement or missed: {} agreement {:.2}% latency {:?}\n",
                 sc.name,
                 100.0 * r.agreement(),
                 r.latency
