@@ -65,6 +65,9 @@ enum Command {
         /// Seconds of clean motion per seed.
         #[arg(long, default_value_t = 600.0)]
         clean_seconds: f64,
+        /// Calibration poses (of 200) each blob is fitted on.
+        #[arg(long, default_value_t = 20)]
+        train_rows: usize,
         /// Also write the table to this file.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -114,8 +117,9 @@ fn main() -> ExitCode {
         Command::Matrix {
             seeds,
             clean_seconds,
+            train_rows,
             out,
-        } => matrix_cmd(&seeds, clean_seconds, out.as_deref()),
+        } => matrix_cmd(&seeds, clean_seconds, train_rows, out.as_deref()),
         Command::Demo {
             out,
             seed,
@@ -167,12 +171,15 @@ fn replay_cmd(
     Ok(())
 }
 
-fn matrix_cmd(seeds: &[u64], clean_seconds: f64, out: Option<&Path>) -> Result<(), String> {
+fn matrix_cmd(seeds: &[u64], clean_seconds: f64, train_rows: usize, out: Option<&Path>) -> Result<(), String> {
+    if !(3..=200).contains(&train_rows) {
+        return Err(format!("--train-rows must be in 3..=200, got {train_rows}"));
+    }
     use firmware_sim::matrix::{clean_run, markdown, run_seed, summarize};
     let mut results = Vec::new();
     let mut text = String::new();
     for &seed in seeds {
-        results.extend(run_seed(seed));
+        results.extend(run_seed(seed, train_rows));
     }
     for (_, sc, r) in &results {
         if r.agreement() < 0.99 || r.latency.iter().any(|(_, l)| l.is_none()) {
@@ -184,10 +191,11 @@ fn matrix_cmd(seeds: &[u64], clean_seconds: f64, out: Option<&Path>) -> Result<(
             ));
         }
     }
+    text.push_str(&format!("Blobs fitted on {train_rows} of 200 calibration poses.\n"));
     text.push_str(&markdown(&summarize(&results), seeds));
     let (mut samples, mut flagged) = (0, 0);
     for &seed in seeds {
-        let (n, f) = clean_run(seed, clean_seconds);
+        let (n, f) = clean_run(seed, train_rows, clean_seconds);
         samples += n;
         flagged += f;
     }

@@ -133,7 +133,8 @@ pub fn cases(seed: u64) -> Vec<(Group, Scenario)> {
     out
 }
 
-/// A fitted neck for one seed: blob from 20 of 200 calibration poses, and a trajectory.
+/// A fitted neck for one seed: blob from `train_rows` of 200 calibration poses, and a
+/// trajectory.
 pub struct Bench {
     /// The blob.
     pub blob: BlobBuf,
@@ -144,11 +145,11 @@ pub struct Bench {
 }
 
 /// Builds the bench of one seed.
-pub fn bench(seed: u64) -> Bench {
+pub fn bench(seed: u64, train_rows: usize) -> Bench {
     let mut neck = Neck::new(seed);
     let calib = calibration_poses(&mut neck, 200, seed);
     let c = to_calibration(&calib, std::path::Path::new("calib.csv"));
-    let (train, _) = split(&c, 20, seed);
+    let (train, _) = split(&c, train_rows, seed);
     let blob = BlobBuf::new(
         &fit_blob(&train, ModelKind::Quadratic, seed).expect("simulated calibration fits"),
     );
@@ -162,8 +163,8 @@ pub fn bench(seed: u64) -> Bench {
 }
 
 /// Runs every case of one seed.
-pub fn run_seed(seed: u64) -> Vec<(Group, Scenario, ScenarioResult)> {
-    let b = bench(seed);
+pub fn run_seed(seed: u64, train_rows: usize) -> Vec<(Group, Scenario, ScenarioResult)> {
+    let b = bench(seed, train_rows);
     let set = b
         .blob
         .models(std::path::Path::new("models.bin"))
@@ -180,8 +181,8 @@ pub fn run_seed(seed: u64) -> Vec<(Group, Scenario, ScenarioResult)> {
 }
 
 /// Samples and flags of a long clean stream (several minutes of motion) for one seed.
-pub fn clean_run(seed: u64, seconds: f64) -> (usize, usize) {
-    let mut b = bench(seed);
+pub fn clean_run(seed: u64, train_rows: usize, seconds: f64) -> (usize, usize) {
+    let mut b = bench(seed, train_rows);
     b.neck.reset_warm_start();
     let traj = trajectory(&mut b.neck, seconds, RATE_HZ, seed.wrapping_add(2000));
     let set = b

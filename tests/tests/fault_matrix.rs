@@ -14,7 +14,7 @@ const SEEDS: [u64; 3] = [1, 2, 3];
 
 fn results() -> &'static Vec<(Group, Scenario, ScenarioResult)> {
     static R: OnceLock<Vec<(Group, Scenario, ScenarioResult)>> = OnceLock::new();
-    R.get_or_init(|| SEEDS.iter().flat_map(|&s| run_seed(s)).collect())
+    R.get_or_init(|| SEEDS.iter().flat_map(|&s| run_seed(s, 20)).collect())
 }
 
 fn group(g: Group) -> impl Iterator<Item = &'static (Group, Scenario, ScenarioResult)> {
@@ -194,7 +194,7 @@ fn a_million_clean_samples_raise_no_flag() {
     // THEN no sensor is ever flagged.
     let mut total = 0;
     for seed in [11, 12, 13, 14] {
-        let (n, flagged) = clean_run(seed, 834.0);
+        let (n, flagged) = clean_run(seed, 20, 834.0);
         assert_eq!(flagged, 0, "seed {seed}: {flagged} of {n} samples flagged");
         total += n;
     }
