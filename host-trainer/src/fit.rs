@@ -20,7 +20,8 @@
 //!   `‖y − Xβ‖² + λ_lin‖β_lin‖² + λ_quad‖β_quad‖²` with an unpenalised
 //!   intercept (handled by centring). The penalty pair is picked from a 2-D grid
 //!   by minimising the closed-form LOO error
-//!   `Σ_j mean_i (e_ij / (1 − H_ii))² / var(y_j)`, with
+//!   `Σ_j mean_i (e_ij / (1 − H_ii))² / var(y_j)` (one pair shared by the six
+//!   outputs), with
 //!   `H = 11ᵀ/n + X_c (X_cᵀX_c + Λ)⁻¹ X_cᵀ` (exact for the unpenalised intercept).
 //!   For a fixed ratio `λ_quad/λ_lin` the problem is an ordinary ridge in
 //!   rescaled features, so a single symmetric eigendecomposition per ratio (of
@@ -64,6 +65,14 @@ pub enum FitMethod {
         /// Candidate penalties for the quadratic coefficients.
         grid_quad: Vec<f64>,
     },
+    /// As [`FitMethod::Ridge`], but the pair is chosen for each of the six
+    /// outputs separately, by that output's own LOO error.
+    RidgePerOutput {
+        /// Candidate penalties for the linear coefficients.
+        grid_lin: Vec<f64>,
+        /// Candidate penalties for the quadratic coefficients.
+        grid_quad: Vec<f64>,
+    },
 }
 
 impl FitMethod {
@@ -79,12 +88,21 @@ impl FitMethod {
             grid_quad: vec![lambda_quad],
         }
     }
+
+    /// Ridge with one pair shared by the six outputs, over the default grid.
+    pub fn ridge_shared() -> Self {
+        FitMethod::Ridge {
+            grid_lin: Self::default_grid(),
+            grid_quad: Self::default_grid(),
+        }
+    }
 }
 
 impl Default for FitMethod {
-    /// Ridge over [`FitMethod::default_grid`] for both penalties.
+    /// Ridge with one pair per output ([`FitMethod::RidgePerOutput`]) over
+    /// [`FitMethod::default_grid`] for both penalties.
     fn default() -> Self {
-        FitMethod::Ridge {
+        FitMethod::RidgePerOutput {
             grid_lin: Self::default_grid(),
             grid_quad: Self::default_grid(),
         }
@@ -131,9 +149,15 @@ pub struct Fit {
     /// `n × 6` in-sample predictions `X · coef`.
     pub train_pred: DMatrix<f64>,
     /// Chosen penalty on linear coefficients (0 for Plain or when `n_lin = 0`).
+    /// With [`FitMethod::RidgePerOutput`], the geometric mean over the outputs
+    /// (see [`Fit::lambda_per_output`]).
     pub lambda_lin: f64,
     /// Chosen penalty on quadratic coefficients (0 for Plain or when `n_quad = 0`).
+    /// With [`FitMethod::RidgePerOutput`], the geometric mean over the outputs.
     pub lambda_quad: f64,
+    /// Chosen `(λ_lin, λ_quad)` per output (all equal unless
+    /// [`FitMethod::RidgePerOutput`]; zeros for Plain).
+    pub lambda_per_output: [(f64, f64); N_OUT],
     /// Per-output LOO root-mean-square error (output units).
     pub loo_rmse: [f64; N_OUT],
 }
@@ -223,7 +247,11 @@ pub fn fit(
         FitMethod::Ridge {
             grid_lin,
             grid_quad,
-        } => fit_ridge(x, y, layout, grid_lin, grid_quad),
+        } => fit_ridge(x, y, layout, grid_lin, grid_quad, false),
+        FitMethod::RidgePerOutput {
+            grid_lin,
+            grid_quad,
+        } => fit_ridge(x, y, layout, grid_lin, grid_quad, true),
     }
 }
 
@@ -331,6 +359,7 @@ fn fit_plain(x: &DMatrix<f64>, y: &DMatrix<f64>) -> Result<Fit, FitError> {
         train_pred,
         lambda_lin: 0.0,
         lambda_quad: 0.0,
+        lambda_per_output: [(0.0, 0.0); N_OUT],
     })
 }
 
@@ -392,6 +421,7 @@ fn fit_ridge(
     layout: FeatureLayout,
     grid_lin: &[f64],
     grid_quad: &[f64],
+    per_output: bool,
 ) -> Result<Fit, FitError> {
     let mut cands = candidates(layout, grid_lin, grid_quad)?;
     let prep = prepare(x, y, layout);
@@ -401,10 +431,22 @@ fn fit_ridge(
     // group is cheaper to score with one Cholesky factorisation per point.
     cands.sort_by(|a, b| a.s2.total_cmp(&b.s2).then(a.lam.total_cmp(&b.lam)));
     let dual = matches!(prep.side, Side::Dual { .. });
-    let mut best: Option<(f64, Candidate)> = None;
-    let mut consider = |score: f64, cand: &Candidate| {
-        if score.is_finite() && best.as_ref().is_none_or(|(s, _)| score < *s) {
-            best = Some((score, *cand));
+    // Best (score, candidate) per output; with a shared pair, slot 0 only.
+    let mut best: [Option<(f64, Candidate)>; N_OUT] = [None; N_OUT];
+    let mut consider = |parts: Option<[f64; N_OUT]>, cand: &Candidate| {
+        let Some(parts) = parts else { return };
+        let offer = |slot: &mut Option<(f64, Candidate)>, score: f64| {
+            if score.is_finite() && slot.as_ref().is_none_or(|(s, _)| score < *s) {
+                *slot = Some((score, *cand));
+            }
+        };
+        if per_output {
+            for (slot, &score) in best.iter_mut().zip(&parts) {
+                offer(slot, score);
+            }
+        } else {
+            let score = parts.iter().zip(&prep.weights).map(|(p, w)| p * w).sum();
+            offer(&mut best[0], score);
         }
     };
     let mut start = 0;
@@ -423,44 +465,64 @@ fn fit_ridge(
             let spec = spectral(&prep, s2, false)?;
             for cand in group {
                 let (e, omh) = spec.loo_parts(&prep, cand.lam);
-                consider(loo_score(&e, &omh, &prep.weights), cand);
+                consider(loo_parts_score(&e, &omh), cand);
             }
         }
         start = end;
     }
-    let cand = best.ok_or(FitError::Singular)?.1;
-    // Final quantities from the (more accurate) spectral form.
-    let spec = spectral(&prep, cand.s2, true)?;
+    let chosen: [Candidate; N_OUT] = if per_output {
+        let mut out = [cands[0]; N_OUT];
+        for (o, b) in out.iter_mut().zip(&best) {
+            *o = b.ok_or(FitError::Singular)?.1;
+        }
+        out
+    } else {
+        [best[0].ok_or(FitError::Singular)?.1; N_OUT]
+    };
 
-    // Coefficients at the chosen pair.
-    let lam = cand.lam;
-    let mut w = spec.c.clone();
-    for k in 0..w.nrows() {
-        w.row_mut(k).scale_mut(1.0 / (spec.d[k] + lam));
-    }
-    let beta = &spec.coef_map * w; // q × 6
-    let q = beta.nrows();
+    // Final quantities from the (more accurate) spectral form, one
+    // decomposition per distinct chosen ratio.
+    let q = layout.n_lin + layout.n_quad;
     let mut coef = DMatrix::zeros(q + 1, N_OUT);
-    for j in 0..N_OUT {
-        coef[(0, j)] = prep.ymean[j] - prep.xmean.dot(&beta.column(j));
-    }
-    coef.view_mut((1, 0), (q, N_OUT)).copy_from(&beta);
-    let train_pred = x * &coef;
-
-    let (e, omh) = spec.loo_parts(&prep, lam);
     let mut loo_pred = y.clone();
-    for i in 0..prep.n {
-        for j in 0..N_OUT {
-            loo_pred[(i, j)] -= e[(i, j)] / omh[i];
+    let mut done = [false; N_OUT];
+    for j0 in 0..N_OUT {
+        if done[j0] {
+            continue;
+        }
+        let s2 = chosen[j0].s2;
+        let spec = spectral(&prep, s2, true)?;
+        for j in j0..N_OUT {
+            if done[j] || chosen[j].s2 != s2 {
+                continue;
+            }
+            done[j] = true;
+            let lam = chosen[j].lam;
+            let col = spec.column(&prep, lam, j);
+            coef[(0, j)] = prep.ymean[j] - prep.xmean.dot(&col.beta);
+            coef.view_mut((1, j), (q, 1)).copy_from(&col.beta);
+            for i in 0..prep.n {
+                loo_pred[(i, j)] -= col.e[i] / col.omh[i];
+            }
         }
     }
+    let train_pred = x * &coef;
+    let lambda_per_output = chosen.map(|c| (c.lambda_lin, c.lambda_quad));
+    let geo = |v: [f64; N_OUT]| -> f64 {
+        if v.iter().all(|&l| l > 0.0) {
+            (v.iter().map(|l| l.ln()).sum::<f64>() / N_OUT as f64).exp()
+        } else {
+            0.0
+        }
+    };
     Ok(Fit {
         loo_rmse: loo_rmse(y, &loo_pred),
         coef,
         loo_pred,
         train_pred,
-        lambda_lin: cand.lambda_lin,
-        lambda_quad: cand.lambda_quad,
+        lambda_lin: geo(lambda_per_output.map(|l| l.0)),
+        lambda_quad: geo(lambda_per_output.map(|l| l.1)),
+        lambda_per_output,
     })
 }
 
@@ -654,7 +716,7 @@ impl Prep {
     /// Closed-form LOO score at one grid point on the kernel side, via a
     /// Cholesky factor `L Lᵀ = K + λI` of the centred kernel in the
     /// complement of 1: `e = λ Q (K+λI)⁻¹ y_p`, `1 − H_ii = λ ‖L⁻¹ Qᵀ e_i‖²`.
-    fn dual_score_cholesky(&self, s2: f64, lam: f64) -> f64 {
+    fn dual_score_cholesky(&self, s2: f64, lam: f64) -> Option<[f64; N_OUT]> {
         let Side::Dual {
             q_basis,
             q_t,
@@ -664,7 +726,7 @@ impl Prep {
             ..
         } = &self.side
         else {
-            return f64::INFINITY;
+            return None;
         };
         let mut a = if self.n_quad > 0 {
             k_lin + k_quad * s2
@@ -674,20 +736,36 @@ impl Prep {
         for i in 0..a.nrows() {
             a[(i, i)] += lam;
         }
-        let Some(chol) = a.cholesky() else {
-            return f64::INFINITY;
-        };
+        let chol = a.cholesky()?;
         let e = q_basis * chol.solve(yp) * lam;
-        let Some(b) = chol.l_dirty().solve_lower_triangular(q_t) else {
-            return f64::INFINITY;
-        };
+        let b = chol.l_dirty().solve_lower_triangular(q_t)?;
         let omh =
             DVector::from_iterator(self.n, b.column_iter().map(|col| lam * col.norm_squared()));
-        loo_score(&e, &omh, &self.weights)
+        loo_parts_score(&e, &omh)
     }
 }
 
+/// One output's coefficients and LOO ingredients at one penalty.
+struct Column {
+    beta: DVector<f64>, // q
+    e: DVector<f64>,    // n residuals
+    omh: DVector<f64>,  // n values of 1 − H_ii
+}
+
 impl Spectral {
+    /// Coefficients (needs `coef_map`), residuals and `1 − H_ii` of output `j` at `lam`.
+    fn column(&self, prep: &Prep, lam: f64, j: usize) -> Column {
+        let m = self.d.len();
+        let w = DVector::from_iterator(m, (0..m).map(|k| self.c[(k, j)] / (self.d[k] + lam)));
+        let beta = &self.coef_map * &w;
+        let (e, omh) = self.loo_parts(prep, lam);
+        Column {
+            beta,
+            e: e.column(j).into_owned(),
+            omh,
+        }
+    }
+
     /// Residuals `e = y − ŷ` (n × 6) and `1 − H_ii` (n) at penalty `lam`.
     fn loo_parts(&self, prep: &Prep, lam: f64) -> (DMatrix<f64>, DVector<f64>) {
         let m = self.d.len();
@@ -716,22 +794,22 @@ impl Spectral {
     }
 }
 
-/// Σ_j w_j · mean_i (e_ij / (1 − H_ii))²; infinite if any leverage ≈ 1.
-fn loo_score(e: &DMatrix<f64>, omh: &DVector<f64>, weights: &[f64; N_OUT]) -> f64 {
+/// Per output `mean_i (e_ij / (1 − H_ii))²`; `None` if any leverage ≈ 1.
+fn loo_parts_score(e: &DMatrix<f64>, omh: &DVector<f64>) -> Option<[f64; N_OUT]> {
     if omh.iter().any(|&v| v.is_nan() || v <= RIDGE_LEVERAGE_MIN) {
-        return f64::INFINITY;
+        return None;
     }
     let n = e.nrows();
-    let mut total = 0.0;
-    for (j, w) in weights.iter().enumerate() {
+    let mut out = [0.0; N_OUT];
+    for (j, o) in out.iter_mut().enumerate() {
         let mut ss = 0.0;
         for i in 0..n {
             let r = e[(i, j)] / omh[i];
             ss += r * r;
         }
-        total += w * ss;
+        *o = ss / n as f64;
     }
-    total / n as f64
+    Some(out)
 }
 
 #[cfg(test)]
@@ -1102,6 +1180,59 @@ mod tests {
                 let f = fit(&x, &y, layout, &FitMethod::ridge_fixed(ll, lq)).unwrap();
                 assert!(cb <= crit(&f) * (1.0 + 1e-12));
             }
+        }
+    }
+
+    #[test]
+    fn per_output_pairs_minimise_each_outputs_loo() {
+        let mut rng = Rng(12);
+        let m = 8;
+        let t = Truth::new(&mut rng, m, 0.3);
+        let (x, y) = t.sample(&mut rng, 20, m, true, 0.3);
+        let layout = quad_layout(m);
+        let grid = log_grid(1e-3, 1e2, 6);
+        let method = FitMethod::RidgePerOutput {
+            grid_lin: grid.clone(),
+            grid_quad: grid.clone(),
+        };
+        let best = fit(&x, &y, layout, &method).unwrap();
+        // Exact LOO: refitting each output at its chosen pair without row i.
+        for j in 0..N_OUT {
+            let (ll, lq) = best.lambda_per_output[j];
+            let fixed = FitMethod::ridge_fixed(ll, lq);
+            let f = fit(&x, &y, layout, &fixed).unwrap();
+            assert!(
+                rel_diff(
+                    &f.coef.columns(j, 1).into_owned(),
+                    &best.coef.columns(j, 1).into_owned()
+                ) < 1e-9
+            );
+            let brute = brute_loo(&x, &y, layout, &fixed);
+            let r = rel_diff(
+                &brute.columns(j, 1).into_owned(),
+                &best.loo_pred.columns(j, 1).into_owned(),
+            );
+            assert!(r < 1e-9, "output {j}: rel diff {r:e}");
+            for &a in &grid {
+                for &b in &grid {
+                    let g = fit(&x, &y, layout, &FitMethod::ridge_fixed(a, b)).unwrap();
+                    assert!(best.loo_rmse[j] <= g.loo_rmse[j] * (1.0 + 1e-12));
+                }
+            }
+        }
+        // Never worse than the shared pair, output by output.
+        let shared = fit(
+            &x,
+            &y,
+            layout,
+            &FitMethod::Ridge {
+                grid_lin: grid.clone(),
+                grid_quad: grid,
+            },
+        )
+        .unwrap();
+        for j in 0..N_OUT {
+            assert!(best.loo_rmse[j] <= shared.loo_rmse[j] * (1.0 + 1e-12));
         }
     }
 

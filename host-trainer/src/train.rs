@@ -49,7 +49,7 @@ pub struct StageSummary {
     pub ensemble_loo_rmse: [f64; N_DOF],
     /// Variance thresholds per component.
     pub threshold: [f64; N_DOF],
-    /// Smallest and largest chosen λ (linear, quadratic) over the stage's models.
+    /// Smallest and largest chosen λ (linear, quadratic) over the stage's models and outputs.
     pub lambda_lin: (f64, f64),
     /// Same for the quadratic penalty.
     pub lambda_quad: (f64, f64),
@@ -288,14 +288,10 @@ pub fn train(calib: &Calibration, opts: &TrainOptions) -> Result<Trained, TrainE
                 st.train_rmse[d] += e.sqrt() / models.len() as f64;
                 st.loo_rmse[d] += f.loo_rmse[d] / models.len() as f64;
             }
-            st.lambda_lin = (
-                st.lambda_lin.0.min(f.lambda_lin),
-                st.lambda_lin.1.max(f.lambda_lin),
-            );
-            st.lambda_quad = (
-                st.lambda_quad.0.min(f.lambda_quad),
-                st.lambda_quad.1.max(f.lambda_quad),
-            );
+            for &(ll, lq) in &f.lambda_per_output {
+                st.lambda_lin = (st.lambda_lin.0.min(ll), st.lambda_lin.1.max(ll));
+                st.lambda_quad = (st.lambda_quad.0.min(lq), st.lambda_quad.1.max(lq));
+            }
         }
         // Sub-ensembles: hypotheses of m-1 sensors.
         let mut logs: Vec<Vec<f64>> = vec![Vec::new(); N_DOF];
