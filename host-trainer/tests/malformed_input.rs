@@ -1,0 +1,330 @@
+//! Malformed-input corpus of the `host-trainer` binary: every case gets one clear line on
+//! stderr naming the file (and row and column where they apply), exit code 2, and no panic.
+//! The valid base is `tests/data/calib30.csv`: 30 static poses of the simulated neck.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_host-trainer");
+
+fn base() -> String {
+    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/calib30.csv"))
+        .expect("tests/data/calib30.csv")
+}
+
+/// A scratch directory of its own per test.
+fn scratch(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("ht-corpus-{name}"));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn write(dir: &Path, name: &str, bytes: impl AsRef<[u8]>) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, bytes).unwrap();
+    p
+}
+
+/// Runs the binary; asserts exit code 2 and a single stderr line without a panic, which it
+/// returns.
+fn fails(args: &[&dyn AsRef<std::ffi::OsStr>]) -> String {
+    let out = Command::new(BIN)
+        .args(args.iter().map(|a| a.as_ref()))
+        .env("RUST_BACKTRACE", "1")
+        .output()
+        .expect("run host-trainer");
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(
+        !stderr.contains("panicked") && !stderr.contains("backtrace"),
+        "panic: {stderr}"
+    );
+    assert_eq!(out.status.code(), Some(2), "exit code; stderr: {stderr}");
+    let lines: Vec<&str> = stderr.lines().collect();
+    assert_eq!(lines.len(), 1, "one line on stderr: {stderr:?}");
+    assert!(lines[0].starts_with("host-trainer: error: "), "{stderr}");
+    assert!(
+        lines[0].len() < 400,
+        "a readable line: {} chars",
+        lines[0].len()
+    );
+    lines[0].to_string()
+}
+
+/// `fit` on a calibration file with contents `csv`: the error line.
+fn fit_fails(name: &str, csv: impl AsRef<[u8]>) -> (PathBuf, String) {
+    let d = scratch(name);
+    let data = write(&d, "calib.csv", csv);
+    let msg = fails(&[&"fit", &"--data", &data, &"--out", &d.join("models.bin")]);
+    assert!(
+        msg.contains(&data.display().to_string()),
+        "names the file: {msg}"
+    );
+    assert!(!d.join("models.bin").exists(), "no blob written on error");
+    (data, msg)
+}
+
+fn lines_with(f: impl Fn(usize, &str) -> String) -> String {
+    base()
+        .lines()
+        .enumerate()
+        .map(|(i, l)| f(i + 1, l) + "\n")
+        .collect()
+}
+
+#[test]
+fn empty_file() {
+    let (_, msg) = fit_fails("empty", "");
+    assert!(msg.contains("empty file"), "{msg}");
+}
+
+#[test]
+fn header_only() {
+    let header = base().lines().next().unwrap().to_string() + "\n";
+    let (_, msg) = fit_fails("header", header);
+    assert!(msg.contains("no data rows"), "{msg}");
+}
+
+#[test]
+fn missing_l3() {
+    let (_, msg) = fit_fails(
+        "missing",
+        lines_with(|n, l| {
+            if n == 1 {
+                l.replace("l3,", "l33,")
+            } else {
+                l.into()
+            }
+        }),
+    );
+    assert!(
+        msg.contains("row 1, column l3: missing required column"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn duplicated_column() {
+    let (_, msg) = fit_fails(
+        "dup",
+        lines_with(|n, l| {
+            if n == 1 {
+                l.replace("l5,", "l3,")
+            } else {
+                l.into()
+            }
+        }),
+    );
+    assert!(
+        msg.contains("row 1, column l3: column appears more than once"),
+        "{msg}"
+    );
+}
+
+/// Replaces cell `col` (0-based) of file line `row`.
+fn with_cell(row: usize, col: usize, v: &str) -> String {
+    lines_with(|n, l| {
+        if n != row {
+            return l.into();
+        }
+        let mut c: Vec<&str> = l.split(',').collect();
+        c[col] = v;
+        c.join(",")
+    })
+}
+
+#[test]
+fn non_numeric_cell() {
+    let (_, msg) = fit_fails("nonnum", with_cell(5, 1, "abc"));
+    assert!(
+        msg.contains("row 5, column l2: not a number: \"abc\""),
+        "{msg}"
+    );
+}
+
+#[test]
+fn nan_in_a_calibration_row() {
+    let (_, msg) = fit_fails("nan", with_cell(7, 2, "NaN"));
+    assert!(
+        msg.contains("row 7, column l3: NaN is not allowed"),
+        "{msg}"
+    );
+    let (_, msg) = fit_fails("nan_pose", with_cell(12, 10, "nan"));
+    assert!(
+        msg.contains("row 12, column z_mm: NaN is not allowed"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn infinite_value_in_a_calibration_row() {
+    let (_, msg) = fit_fails("inf", with_cell(9, 13, "-inf"));
+    assert!(msg.contains("row 9, column rz_deg: infinite"), "{msg}");
+}
+
+#[test]
+fn too_few_rows() {
+    let few: String = base()
+        .lines()
+        .take(3)
+        .map(|l| l.to_string() + "\n")
+        .collect();
+    let (_, msg) = fit_fails("few", few);
+    assert!(msg.contains("2 calibration rows"), "{msg}");
+    // --rows beyond the file.
+    let d = scratch("rows");
+    let data = write(&d, "calib.csv", base());
+    let msg = fails(&[
+        &"fit",
+        &"--data",
+        &data,
+        &"--out",
+        &d.join("m.bin"),
+        &"--rows",
+        &"31",
+    ]);
+    assert!(
+        msg.contains("--rows 31") && msg.contains("30 rows"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn ragged_rows() {
+    let (_, msg) = fit_fails(
+        "ragged",
+        lines_with(|n, l| {
+            if n == 9 {
+                l.rsplit_once(',').unwrap().0.into()
+            } else {
+                l.into()
+            }
+        }),
+    );
+    assert!(
+        msg.contains("row 9: has 13 cells, the header has 14"),
+        "{msg}"
+    );
+    let (_, msg) = fit_fails(
+        "ragged_long",
+        lines_with(|n, l| if n == 4 { format!("{l},1") } else { l.into() }),
+    );
+    assert!(msg.contains("row 4: has 15 cells"), "{msg}");
+}
+
+#[test]
+fn a_single_line_of_tens_of_megabytes() {
+    // One 32 MB cell in an otherwise valid row: reported with a short excerpt.
+    let huge = "7".repeat(32 << 20) + "x";
+    let (_, msg) = fit_fails("huge_cell", with_cell(3, 0, &huge));
+    assert!(
+        msg.contains("row 3, column l1: not a number: \"7777"),
+        "{msg}"
+    );
+    // A 32 MB line without separators.
+    let header = base().lines().next().unwrap().to_string();
+    let (_, msg) = fit_fails("huge_line", format!("{header}\n{}\n", "1".repeat(32 << 20)));
+    assert!(msg.contains("row 2: has 1 cells"), "{msg}");
+}
+
+#[test]
+fn non_utf8_bytes() {
+    let mut b = base().into_bytes();
+    let at = b
+        .iter()
+        .enumerate()
+        .filter(|(_, &c)| c == b'\n')
+        .nth(3)
+        .unwrap()
+        .0
+        + 2;
+    b[at] = 0xff;
+    let (_, msg) = fit_fails("utf8", b);
+    assert!(msg.contains("row 5: not UTF-8"), "{msg}");
+}
+
+#[test]
+fn a_directory_instead_of_a_file() {
+    let d = scratch("dir");
+    let msg = fails(&[&"fit", &"--data", &d, &"--out", &d.join("m.bin")]);
+    assert!(
+        msg.contains(&format!("{}: is a directory", d.display())),
+        "{msg}"
+    );
+    let msg = fails(&[&"inspect", &"--models", &d]);
+    assert!(msg.contains("is a directory"), "{msg}");
+}
+
+#[test]
+fn a_missing_file() {
+    let d = scratch("missing_file");
+    let msg = fails(&[
+        &"fit",
+        &"--data",
+        &d.join("nope.csv"),
+        &"--out",
+        &d.join("m.bin"),
+    ]);
+    assert!(msg.contains("nope.csv: cannot read"), "{msg}");
+}
+
+#[test]
+fn an_unwritable_output_path() {
+    let d = scratch("unwritable");
+    let data = write(&d, "calib.csv", base());
+    let msg = fails(&[
+        &"fit",
+        &"--data",
+        &data,
+        &"--out",
+        &"/nonexistent-dir/out.bin",
+    ]);
+    assert!(
+        msg.contains("/nonexistent-dir/out.bin: cannot write"),
+        "{msg}"
+    );
+    // A path under a regular file.
+    let under = data.join("out.bin");
+    let msg = fails(&[&"fit", &"--data", &data, &"--out", &under]);
+    assert!(
+        msg.contains(&format!("{}: cannot write", under.display())),
+        "{msg}"
+    );
+}
+
+#[test]
+fn a_corrupt_or_foreign_blob() {
+    let d = scratch("blob");
+    let not_blob = write(&d, "calib.csv", base());
+    let msg = fails(&[&"inspect", &"--models", &not_blob]);
+    assert!(
+        msg.contains("calib.csv: invalid model blob: not a neck-pose model blob"),
+        "{msg}"
+    );
+    let empty = write(&d, "empty.bin", "");
+    let msg = fails(&[&"eval", &"--models", &empty, &"--data", &not_blob]);
+    assert!(
+        msg.contains("empty.bin: invalid model blob: blob truncated"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn bad_options_are_usage_errors() {
+    let d = scratch("usage");
+    let data = write(&d, "calib.csv", base());
+    let out = d.join("m.bin");
+    let msg = fails(&[
+        &"fit",
+        &"--data",
+        &data,
+        &"--out",
+        &out,
+        &"--threshold-scale=-1",
+    ]);
+    assert!(msg.contains("--threshold-scale"), "{msg}");
+    // clap's own usage errors exit with 2 too (several lines: not checked for one line).
+    let o = Command::new(BIN).args(["fit", "--data"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("panicked"));
+}
