@@ -1,0 +1,264 @@
+//! estimator-core on a Cortex-M4F (QEMU `mps2-an386`): validates the embedded blob at boot, runs
+//! the fixed scenarios of `scenarios.rs` through `Estimator::step`, and prints per scenario
+//!
+//! ```text
+//! scenario <name> insns <count>
+//! estimate <name> status <s> stage <m> faulty 0x.. invalid 0x.. stale 0x.. evaluations <n> pose <6 × hex f32 bits> std <6 × hex> ratio <6 × hex> readable <6 × decimal>
+//! stack <name> <bytes>
+//! ```
+//! then `sizes …` and `done`, and exits through semihosting.
+//!
+//! How a count is taken: every measured step runs between calls of [`bench_start`] and
+//! [`bench_end`]. With `-icount shift=0` one instruction is one virtual nanosecond and SysTick
+//! (25 MHz) ticks every 40 instructions; the image reads SysTick around `REPS` windows of the
+//! step and around `REPS` windows with an empty body (same code path otherwise) and prints
+//! `round(40 · (ticks_step − ticks_empty) / REPS)`: the instructions executed between
+//! `bench_start` and `bench_end` because of the step, exact to well under one instruction
+//! (quantisation ±80 instructions over `REPS` = 200 windows). Before every window the
+//! estimator is restored from a snapshot taken after the scenario's prefix, so each window
+//! runs the very same step. `host-check trace` recounts the same windows independently from
+//! QEMU's single-step execution trace (`-singlestep -d nochain,exec`, no icount, no SysTick).
+//!
+//! Started with the semihosting argument `trace`, the image runs each window once and skips
+//! the stack measurement (to keep that trace short).
+#![no_std]
+#![no_main]
+
+mod board;
+mod counter;
+mod log;
+mod out;
+mod scenarios;
+
+use core::hint::black_box;
+use core::mem::ManuallyDrop;
+
+use cortex_m_rt::entry;
+use cortex_m_semihosting::debug;
+use estimator_core::{AlignedBlob, Estimate, Estimator, ModelSet, Status};
+
+use out::Line;
+use scenarios::SCENARIOS;
+
+/// Windows per measurement.
+const REPS: u32 = 200;
+
+/// The model blob, in flash, 4-byte aligned: the core reads its coefficients in place.
+static BLOB: AlignedBlob<{ include_bytes!("../models.bin").len() }> =
+    AlignedBlob(*include_bytes!("../models.bin"));
+
+/// Written by [`bench_start`] / [`bench_end`] (so their bodies differ and nothing merges them).
+static mut MARK: u32 = 0;
+
+/// Opens a measured window. `#[inline(never)]` and `#[no_mangle]`: an external counter can put
+/// a breakpoint (or a trace filter) on it.
+#[no_mangle]
+#[inline(never)]
+pub extern "C" fn bench_start() {
+    // SAFETY: single-threaded, no interrupts; a volatile store to our own static.
+    unsafe { core::ptr::write_volatile(core::ptr::addr_of_mut!(MARK), 0x5747_5254) }
+}
+
+/// Closes a measured window.
+#[no_mangle]
+#[inline(never)]
+pub extern "C" fn bench_end() {
+    // SAFETY: as in `bench_start`.
+    unsafe { core::ptr::write_volatile(core::ptr::addr_of_mut!(MARK), 0x454e_4421) }
+}
+
+/// What a window works on.
+pub struct Ctx<'s, 'a> {
+    est: ManuallyDrop<Estimator<'s, 'a>>,
+    input: [f32; 8],
+    out: Estimate,
+}
+
+type Body = for<'c, 's, 'a> fn(&'c mut Ctx<'s, 'a>);
+
+/// The step under test. Called through an opaque pointer so that `Estimator::step` stays one
+/// function (its size is then the core's, in `nm`).
+fn step_body<'s, 'a>(ctx: &mut Ctx<'s, 'a>) {
+    type Step<'s, 'a> = fn(&mut Estimator<'s, 'a>, &[f32; 8]) -> Estimate;
+    let step = black_box(Estimator::step as Step<'s, 'a>);
+    ctx.out = step(&mut ctx.est, &ctx.input);
+}
+
+/// The same window without the step: its count is subtracted.
+fn empty_body(ctx: &mut Ctx<'_, '_>) {
+    black_box(ctx);
+}
+
+/// One window: `bench_start`, the body, `bench_end`.
+#[inline(never)]
+fn window(body: Body, ctx: &mut Ctx<'_, '_>) {
+    bench_start();
+    black_box(body)(ctx);
+    bench_end();
+}
+
+/// Restores the estimator from the snapshot: a bitwise copy. `Estimator` holds only plain data
+/// (readings, masks, a fixed-capacity ring of `Copy` events) and a shared reference to the
+/// model set, and neither copy is ever dropped (`ManuallyDrop`), so the copy is a valid,
+/// independent value. (With `#[derive(Clone)]` on `Estimator` this would be `clone()`.)
+#[inline(never)]
+fn restore<'s, 'a>(ctx: &mut Ctx<'s, 'a>, snap: &ManuallyDrop<Estimator<'s, 'a>>) {
+    // SAFETY: see above; `snap` and `ctx.est` do not overlap.
+    unsafe { core::ptr::copy_nonoverlapping(snap, &mut ctx.est, 1) }
+}
+
+/// SysTick ticks over `reps` (restore + window) rounds.
+fn measure<'s, 'a>(
+    ctx: &mut Ctx<'s, 'a>,
+    snap: &ManuallyDrop<Estimator<'s, 'a>>,
+    body: Body,
+    reps: u32,
+) -> u32 {
+    let t0 = counter::now();
+    for _ in 0..reps {
+        restore(ctx, snap);
+        window(body, ctx);
+    }
+    counter::ticks_since(t0)
+}
+
+fn status_name(s: Status) -> &'static str {
+    match s {
+        Status::Nominal => "nominal",
+        Status::Degraded => "degraded",
+        Status::Unreliable => "unreliable",
+    }
+}
+
+fn print_estimate(name: &str, e: &Estimate) {
+    let mut l = Line::new();
+    l.w("estimate").w(name);
+    l.w("status").w(status_name(e.status));
+    l.w("stage").u(u32::from(e.stage));
+    l.w("faulty").hex(u32::from(e.faulty));
+    l.w("invalid").hex(u32::from(e.invalid));
+    l.w("stale").hex(u32::from(e.stale));
+    l.w("evaluations").u(u32::from(e.evaluations));
+    l.w("pose");
+    for &p in &e.pose {
+        l.hex(p.to_bits());
+    }
+    l.w("std");
+    for &s in &e.std {
+        l.hex(s.to_bits());
+    }
+    l.w("ratio");
+    for &r in &e.test_ratio {
+        l.hex(r.to_bits());
+    }
+    l.w("readable");
+    for &p in &e.pose {
+        l.fix(p);
+    }
+    l.end();
+}
+
+fn fail(what: &str) -> ! {
+    Line::new().w("error").s(what).end();
+    debug::exit(debug::EXIT_FAILURE);
+    #[allow(clippy::empty_loop)]
+    loop {}
+}
+
+#[entry]
+fn main() -> ! {
+    let trace = board::semihosting_arg_is(b"trace");
+    counter::init();
+    let Ok(set) = ModelSet::from_bytes(BLOB.bytes()) else {
+        fail("embedded blob rejected by ModelSet::from_bytes (regenerate it: firmware-sim/qemu/regen.sh)");
+    };
+    Line::new()
+        .w("blob")
+        .u(BLOB.bytes().len() as u32)
+        .w("bytes at")
+        .hex(BLOB.bytes().as_ptr() as u32)
+        .s("ok")
+        .end();
+    let mut peak_stack = 0u32;
+    for sc in SCENARIOS.iter() {
+        let mut est = Estimator::new(&set);
+        for r in sc.prefix {
+            let _ = est.step(r);
+            while let Some(ev) = est.pop_event() {
+                log::event(&ev);
+            }
+        }
+        let snap = ManuallyDrop::new(est);
+        let mut ctx = Ctx {
+            // SAFETY: bitwise copy of a plain-data value, never dropped (see `restore`).
+            est: unsafe { core::ptr::read(&snap) },
+            input: sc.step,
+            out: Estimate {
+                pose: [0.0; 6],
+                std: [0.0; 6],
+                faulty: 0,
+                invalid: 0,
+                stale: 0,
+                stage: 0,
+                status: Status::Nominal,
+                test_ratio: [0.0; 6],
+                hypothesis_score: [0.0; 8],
+                reset_count: 0,
+                sample: 0,
+                evaluations: 0,
+            },
+        };
+        if !trace {
+            let used = board::stack_peak(|| {
+                restore(&mut ctx, &snap);
+                window(step_body, &mut ctx);
+            });
+            peak_stack = peak_stack.max(used);
+            Line::new().w("stack").w(sc.name).u(used).end();
+        }
+        let reps = if trace { 1 } else { REPS };
+        let a = measure(&mut ctx, &snap, step_body, reps);
+        let b = measure(&mut ctx, &snap, empty_body, reps);
+        let insns = counter::instructions(a, b, reps);
+        Line::new()
+            .w("scenario")
+            .w(sc.name)
+            .w("insns")
+            .u(insns)
+            .w("ticks")
+            .u(a)
+            .u(b)
+            .end();
+        print_estimate(sc.name, &ctx.out);
+        while let Some(ev) = ctx.est.pop_event() {
+            log::event(&ev);
+        }
+    }
+    Line::new()
+        .w("sizes")
+        .w("estimator")
+        .u(core::mem::size_of::<Estimator>() as u32)
+        .w("modelset")
+        .u(core::mem::size_of::<ModelSet>() as u32)
+        .w("estimate")
+        .u(core::mem::size_of::<Estimate>() as u32)
+        .w("peak_stack")
+        .u(peak_stack)
+        .end();
+    if !trace {
+        board::example_loop_smoke(&set);
+    }
+    Line::new().s("done").end();
+    debug::exit(debug::EXIT_SUCCESS);
+    #[allow(clippy::empty_loop)]
+    loop {}
+}
+
+#[cfg(not(feature = "panic-never"))]
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    fail("panic");
+}
+
+#[cfg(feature = "panic-never")]
+use panic_never as _;
