@@ -195,6 +195,14 @@ pub fn replay_file(
                         ),
                     )
                 })?;
+                if !t.is_finite() {
+                    return Err(DataError::at(
+                        input,
+                        line_no,
+                        Some("t"),
+                        "time must be a finite number",
+                    ));
+                }
             }
         }
         if cells != names.len() {

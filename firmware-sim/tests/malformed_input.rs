@@ -1,0 +1,449 @@
+//! Malformed-input corpus of the `firmware-sim` binary (replay, simulate): every case gets one
+//! clear line on stderr naming the file (and row and column where they apply), exit code 2,
+//! and no panic. The valid base is a blob fitted on a small simulation and one of its streams.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+use estimator_core::ModelKind;
+use firmware_sim::pipeline::{fit_blob, simulate, split, to_calibration};
+
+const BIN: &str = env!("CARGO_BIN_EXE_firmware-sim");
+
+struct Base {
+    blob: PathBuf,
+    stream: String,
+}
+
+/// A blob fitted on 20 of 40 simulated poses, and a 1 s stream with a slack l3 (300 rows).
+fn base() -> &'static Base {
+    static B: OnceLock<Base> = OnceLock::new();
+    B.get_or_init(|| {
+        let sim = simulate(3, 40, 1.0);
+        let calib = to_calibration(&sim.calib, Path::new("calib.csv"));
+        let (train, _) = split(&calib, 20, 3);
+        let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("fs-corpus-base");
+        std::fs::create_dir_all(&d).unwrap();
+        let blob = d.join("models.bin");
+        std::fs::write(&blob, fit_blob(&train, ModelKind::Quadratic, 3).unwrap()).unwrap();
+        let stream = sim.streams[1].1.to_csv();
+        Base { blob, stream }
+    })
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("fs-corpus-{name}"));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn write(dir: &Path, name: &str, bytes: impl AsRef<[u8]>) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, bytes).unwrap();
+    p
+}
+
+fn run(args: &[&dyn AsRef<std::ffi::OsStr>]) -> (Option<i32>, String) {
+    let out = Command::new(BIN)
+        .args(args.iter().map(|a| a.as_ref()))
+        .env("RUST_BACKTRACE", "1")
+        .output()
+        .expect("run firmware-sim");
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(
+        !stderr.contains("panicked") && !stderr.contains("backtrace"),
+        "panic: {stderr}"
+    );
+    (out.status.code(), stderr)
+}
+
+/// Runs the binary; asserts exit code 2 and a single stderr line, which it returns.
+fn fails(args: &[&dyn AsRef<std::ffi::OsStr>]) -> String {
+    let (code, stderr) = run(args);
+    assert_eq!(code, Some(2), "exit code; stderr: {stderr}");
+    let lines: Vec<&str> = stderr.lines().collect();
+    assert_eq!(lines.len(), 1, "one line on stderr: {stderr:?}");
+    assert!(lines[0].starts_with("firmware-sim: error: "), "{stderr}");
+    assert!(
+        lines[0].len() < 400,
+        "a readable line: {} chars",
+        lines[0].len()
+    );
+    lines[0].to_string()
+}
+
+/// `replay` of a stream file with contents `csv`: the error line, which names the file.
+fn replay_fails(name: &str, csv: impl AsRef<[u8]>) -> String {
+    let d = scratch(name);
+    let input = write(&d, "stream.csv", csv);
+    let msg = fails(&[
+        &"replay",
+        &"--models",
+        &base().blob,
+        &"--input",
+        &input,
+        &"--output",
+        &d.join("est.csv"),
+    ]);
+    assert!(
+        msg.contains(&input.display().to_string()),
+        "names the file: {msg}"
+    );
+    msg
+}
+
+fn lines_with(f: impl Fn(usize, &str) -> String) -> String {
+    base()
+        .stream
+        .lines()
+        .enumerate()
+        .map(|(i, l)| f(i + 1, l) + "\n")
+        .collect()
+}
+
+/// Replaces cell `col` (0-based; 0 = t, 1 = l1) of file line `row`.
+fn with_cell(row: usize, col: usize, v: &str) -> String {
+    lines_with(|n, l| {
+        if n != row {
+            return l.into();
+        }
+        let mut c: Vec<&str> = l.split(',').collect();
+        c[col] = v;
+        c.join(",")
+    })
+}
+
+fn header() -> String {
+    base().stream.lines().next().unwrap().to_string() + "\n"
+}
+
+#[test]
+fn the_base_stream_replays() {
+    let d = scratch("ok");
+    let input = write(&d, "stream.csv", &base().stream);
+    let out = d.join("est.csv");
+    let (code, stderr) = run(&[
+        &"replay",
+        &"--models",
+        &base().blob,
+        &"--input",
+        &input,
+        &"--output",
+        &out,
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    assert_eq!(std::fs::read_to_string(out).unwrap().lines().count(), 301);
+}
+
+#[test]
+fn empty_file() {
+    assert!(replay_fails("empty", "").contains("empty file"));
+}
+
+#[test]
+fn header_only() {
+    assert!(replay_fails("header", header()).contains("no data rows"));
+}
+
+#[test]
+fn missing_l3() {
+    let msg = replay_fails(
+        "missing",
+        lines_with(|n, l| {
+            if n == 1 {
+                l.replace("l3,", "l33,")
+            } else {
+                l.into()
+            }
+        }),
+    );
+    assert!(
+        msg.contains("row 1, column l3: missing required column"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn duplicated_column() {
+    let msg = replay_fails(
+        "dup",
+        lines_with(|n, l| {
+            if n == 1 {
+                l.replace("l5,", "l3,")
+            } else {
+                l.into()
+            }
+        }),
+    );
+    assert!(
+        msg.contains("row 1, column l3: column appears more than once"),
+        "{msg}"
+    );
+    let msg = replay_fails(
+        "dup_t",
+        lines_with(|n, l| {
+            if n == 1 {
+                l.replace("x_mm", "t")
+            } else {
+                l.into()
+            }
+        }),
+    );
+    assert!(
+        msg.contains("row 1, column t: column appears more than once"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn non_numeric_cell() {
+    let msg = replay_fails("nonnum", with_cell(5, 2, "abc"));
+    assert!(
+        msg.contains("row 5, column l2: not a number: \"abc\""),
+        "{msg}"
+    );
+    let msg = replay_fails("nonnum_t", with_cell(8, 0, "0.1s"));
+    assert!(msg.contains("row 8, column t: not a number"), "{msg}");
+}
+
+#[test]
+fn nan_in_a_stream_row_is_a_sensor_fault_not_an_error() {
+    // DESIGN.md: a reading may be NaN, which the estimator treats as a sensor fault.
+    let d = scratch("nan");
+    let input = write(&d, "stream.csv", with_cell(7, 6, "NaN"));
+    let out = d.join("est.csv");
+    let (code, stderr) = run(&[
+        &"replay",
+        &"--models",
+        &base().blob,
+        &"--input",
+        &input,
+        &"--output",
+        &out,
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let est = std::fs::read_to_string(out).unwrap();
+    let row6: Vec<&str> = est.lines().nth(6).unwrap().split(',').collect();
+    assert_eq!(row6[7], "32", "l6 flagged at that sample: {row6:?}");
+    assert_eq!(row6[17], "32", "and invalid: {row6:?}");
+}
+
+#[test]
+fn nan_time_is_an_error() {
+    let msg = replay_fails("nan_t", with_cell(7, 0, "NaN"));
+    assert!(
+        msg.contains("row 7, column t: time must be a finite number"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn too_few_rows() {
+    // A stream needs one data row; blank lines do not count.
+    assert!(replay_fails("few", header() + "\n\n").contains("no data rows"));
+}
+
+#[test]
+fn ragged_rows() {
+    let msg = replay_fails(
+        "ragged",
+        lines_with(|n, l| {
+            if n == 9 {
+                l.rsplit_once(',').unwrap().0.into()
+            } else {
+                l.into()
+            }
+        }),
+    );
+    assert!(
+        msg.contains("row 9: has 15 cells, the header has 16"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn a_single_line_of_tens_of_megabytes() {
+    let huge = "7".repeat(32 << 20) + "x";
+    let msg = replay_fails("huge_cell", with_cell(3, 1, &huge));
+    assert!(
+        msg.contains("row 3, column l1: not a number: \"7777"),
+        "{msg}"
+    );
+    // A 32 MB line without separators: its first cell is the time column.
+    let msg = replay_fails("huge_line", header() + &"1".repeat(32 << 20) + "\n");
+    assert!(msg.contains("row 2, column t: time must be a finite number"), "{msg}");
+    let msg = replay_fails("huge_text", header() + &"z".repeat(32 << 20) + "\n");
+    assert!(msg.contains("row 2, column t: not a number: \"zzzz"), "{msg}");
+}
+
+#[test]
+fn non_utf8_bytes() {
+    let mut b = base().stream.clone().into_bytes();
+    let at = b
+        .iter()
+        .enumerate()
+        .filter(|(_, &c)| c == b'\n')
+        .nth(3)
+        .unwrap()
+        .0
+        + 2;
+    b[at] = 0xff;
+    let msg = replay_fails("utf8", b);
+    assert!(msg.contains("row 5: not UTF-8"), "{msg}");
+}
+
+#[test]
+fn a_directory_instead_of_a_file() {
+    let d = scratch("dir");
+    let input = write(&d, "stream.csv", &base().stream);
+    let msg = fails(&[
+        &"replay",
+        &"--models",
+        &base().blob,
+        &"--input",
+        &d,
+        &"--output",
+        &d.join("e.csv"),
+    ]);
+    assert!(
+        msg.contains(&format!("{}: is a directory", d.display())),
+        "{msg}"
+    );
+    let msg = fails(&[
+        &"replay",
+        &"--models",
+        &d,
+        &"--input",
+        &input,
+        &"--output",
+        &d.join("e.csv"),
+    ]);
+    assert!(
+        msg.contains(&format!("{}: is a directory", d.display())),
+        "{msg}"
+    );
+    let msg = fails(&[
+        &"replay",
+        &"--models",
+        &base().blob,
+        &"--input",
+        &input,
+        &"--output",
+        &d,
+    ]);
+    assert!(
+        msg.contains(&format!("{}: cannot write", d.display())),
+        "{msg}"
+    );
+}
+
+#[test]
+fn an_unwritable_output_path() {
+    let d = scratch("unwritable");
+    let input = write(&d, "stream.csv", &base().stream);
+    let msg = fails(&[
+        &"replay",
+        &"--models",
+        &base().blob,
+        &"--input",
+        &input,
+        &"--output",
+        &"/nonexistent-dir/est.csv",
+    ]);
+    assert!(
+        msg.contains("/nonexistent-dir/est.csv: cannot write"),
+        "{msg}"
+    );
+    let under = input.join("est.csv");
+    let msg = fails(&[
+        &"replay",
+        &"--models",
+        &base().blob,
+        &"--input",
+        &input,
+        &"--output",
+        &under,
+    ]);
+    assert!(
+        msg.contains(&format!("{}: cannot write", under.display())),
+        "{msg}"
+    );
+    // simulate into a directory under a file.
+    let msg = fails(&[
+        &"simulate",
+        &"--out",
+        &input.join("sim"),
+        &"--duration",
+        &"0.1",
+        &"--poses",
+        &"5",
+    ]);
+    assert!(msg.contains("cannot create directory"), "{msg}");
+}
+
+#[test]
+fn a_corrupt_blob_or_a_csv_as_blob() {
+    let d = scratch("blob");
+    let input = write(&d, "stream.csv", &base().stream);
+    let mut b = std::fs::read(&base().blob).unwrap();
+    let mid = b.len() / 2;
+    b[mid] ^= 4;
+    let bad = write(&d, "bad.bin", b);
+    let msg = fails(&[
+        &"replay",
+        &"--models",
+        &bad,
+        &"--input",
+        &input,
+        &"--output",
+        &d.join("e.csv"),
+    ]);
+    assert!(
+        msg.contains("bad.bin: invalid model blob: blob CRC mismatch"),
+        "{msg}"
+    );
+    let msg = fails(&[
+        &"replay",
+        &"--models",
+        &input,
+        &"--input",
+        &input,
+        &"--output",
+        &d.join("e.csv"),
+    ]);
+    assert!(
+        msg.contains("stream.csv: invalid model blob: not a neck-pose model blob"),
+        "{msg}"
+    );
+    let short = write(
+        &d,
+        "short.bin",
+        &std::fs::read(&base().blob).unwrap()[..1000],
+    );
+    let msg = fails(&[
+        &"replay",
+        &"--models",
+        &short,
+        &"--input",
+        &input,
+        &"--output",
+        &d.join("e.csv"),
+    ]);
+    assert!(
+        msg.contains("short.bin: invalid model blob: blob truncated"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn bad_options_are_usage_errors() {
+    let d = scratch("usage");
+    let msg = fails(&[&"simulate", &"--out", &d, &"--poses", &"1"]);
+    assert!(msg.contains("--poses"), "{msg}");
+    let msg = fails(&[&"simulate", &"--out", &d, &"--duration=-1"]);
+    assert!(msg.contains("--duration"), "{msg}");
+    let (code, _) = run(&[&"replay", &"--models"]);
+    assert_eq!(code, Some(2));
+}
