@@ -185,7 +185,11 @@ pub struct NeckParams {
     pub tendon_quad: f64,
     /// Gain of the extra length sensors (reading per mm).
     pub sensor_gain: f64,
-    /// Quadratic coefficient of the extra sensors' reading, 1/mm.
+    /// Quadratic coefficient of the extra sensors' reading, 1/mm. Default 5e-3: about 0.5 mm
+    /// off a straight line at ±10 mm from the rest length (≈ 2.5 % of that stroke), a modest
+    /// nonlinearity for capacitive stretch sensors; with it the model-based baseline, which
+    /// assumes linear sensors (eq. 4), has about the error the paper measured on the real neck
+    /// (≈ 0.9 mm / 0.9° here vs 1.1 mm / 0.9°). See docs/report.md.
     pub sensor_quad: f64,
     /// Offset of the extra sensors' reading (mm-equivalent).
     pub sensor_offset: f64,
@@ -224,7 +228,7 @@ impl Default for NeckParams {
             encoder_scale_std: 0.003,
             tendon_quad: 5e-4,
             sensor_gain: 1.0,
-            sensor_quad: 2.5e-3,
+            sensor_quad: 5e-3,
             sensor_offset: 2.0,
             sensor_gain_std: 0.003,
             sensor_offset_std: 0.3,
