@@ -134,6 +134,12 @@ fn positive(x: f32) -> bool {
     x.is_finite() && x > 0.0
 }
 
+/// Positive, finite, and with a finite reciprocal: a number the estimator may divide by
+/// (a scale or threshold of 1e-45 passes `positive` but turns `1/x` into infinity).
+fn divisor(x: f32) -> bool {
+    positive(x) && (1.0 / x).is_finite()
+}
+
 impl<'a> ModelSet<'a> {
     /// Validates a blob and returns the model set that reads its coefficients in place.
     ///
@@ -253,13 +259,13 @@ impl<'a> ModelSet<'a> {
             ) else {
                 return Err(Error::BadSensorCalibration { sensor: s as u8 });
             };
-            if !o.is_finite() || !positive(sc) || !lo.is_finite() || !hi.is_finite() || lo > hi {
+            if !o.is_finite() || !divisor(sc) || !lo.is_finite() || !hi.is_finite() || lo > hi {
                 return Err(Error::BadSensorCalibration { sensor: s as u8 });
             }
         }
         for (s, (thr, acc)) in h.threshold.iter().zip(&h.accuracy).enumerate() {
             for (d, (&t, &a)) in thr.iter().zip(acc).enumerate() {
-                if !positive(t) || !a.is_finite() || a < 0.0 {
+                if !divisor(t) || !a.is_finite() || a < 0.0 {
                     return Err(Error::BadThreshold {
                         stage: FIRST_STAGE + s as u8,
                         dof: d as u8,

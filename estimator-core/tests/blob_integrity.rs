@@ -360,6 +360,15 @@ fn wrong_headers_behind_a_valid_crc_get_their_own_error() {
             forged(|h, _| h.accuracy[3][0] = f32::INFINITY),
         ),
         (Error::HeaderInvalid, forged(|h, _| h.threshold_scale = 0.0)),
+        // Positive and finite, but 1/x overflows: the estimator divides by these.
+        (
+            Error::BadSensorCalibration { sensor: 0 },
+            forged(|h, _| h.scale[0] = 1e-45),
+        ),
+        (
+            Error::BadThreshold { stage: 2, dof: 0 },
+            forged(|h, _| h.threshold[0][0] = 1e-45),
+        ),
         (
             Error::NonFiniteCoefficient { index: 1234 },
             forged(|_, c| c[1234] = f32::NAN),
@@ -437,4 +446,29 @@ fn every_error_has_a_message() {
     assert!(Error::BadSensorCalibration { sensor: 0 }
         .to_string()
         .contains("l1"));
+}
+
+/// Open (reported; the fix belongs in the estimator, not the blob reader): a blob that passes
+/// every check — CRC valid, every coefficient finite — whose coefficients are so large that the
+/// predictions overflow. The sub-ensemble variance becomes `inf − inf = NaN`, `f32::max`
+/// drops the NaN, the test passes, and `step` reports a NaN pose as `Nominal`.
+/// Run with `cargo test --release -p estimator-core --test blob_integrity -- --ignored`.
+#[test]
+#[ignore = "open bug: overflowing predictions give a NaN pose with status Nominal (docs/reliability.md)"]
+fn overflowing_predictions_are_never_reported_as_trusted() {
+    use estimator_core::{Estimator, Status};
+    let b = forged(|_, c| c.iter_mut().for_each(|x| *x = 3e38));
+    let buf = BlobBuf::new(&b);
+    let set = ModelSet::from_bytes(buf.bytes()).expect("accepted: every number is finite");
+    let mut est = Estimator::new(&set);
+    for r in fixture().trajectory.iter().take(3) {
+        let e = est.step(r);
+        let finite = e.pose.iter().chain(&e.std).all(|v| v.is_finite());
+        assert!(
+            finite || e.status == Status::Unreliable,
+            "pose {:?} with status {:?}",
+            e.pose,
+            e.status
+        );
+    }
 }

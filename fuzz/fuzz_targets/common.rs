@@ -1,11 +1,14 @@
-//! Shared by the fuzz targets: the committed real blobs and the invariants every estimate keeps.
+//! The fuzz targets' logic, shared with the regression test that replays saved inputs
+//! (`estimator-core/tests/fuzz_regressions.rs` includes this file): the committed real blobs,
+//! the invariants every estimate keeps, and one function per target.
 //!
 //! The blobs in `fuzz/blobs/` were written by host-trainer (20 calibration poses of the
 //! simulated neck); `fuzz/regen-blobs.sh` writes them again after a format change.
+#![allow(dead_code)]
 
 use std::sync::OnceLock;
 
-use estimator_core::{AlignedBlob, Estimate, ModelSet, Status, N_SENSORS};
+use estimator_core::{AlignedBlob, Config, Estimate, Estimator, ModelSet, Status, N_SENSORS};
 
 const QUADRATIC_LEN: usize = include_bytes!("../blobs/quadratic.bin").len();
 const LINEAR_LEN: usize = include_bytes!("../blobs/linear.bin").len();
@@ -15,7 +18,6 @@ static QUADRATIC: AlignedBlob<QUADRATIC_LEN> =
 static LINEAR: AlignedBlob<LINEAR_LEN> = AlignedBlob(*include_bytes!("../blobs/linear.bin"));
 
 /// The quadratic (index 0) and linear (index 1) model sets.
-#[allow(dead_code)]
 pub fn sets() -> &'static [ModelSet<'static>; 2] {
     static SETS: OnceLock<[ModelSet<'static>; 2]> = OnceLock::new();
     SETS.get_or_init(|| {
@@ -30,13 +32,11 @@ pub fn sets() -> &'static [ModelSet<'static>; 2] {
 }
 
 /// Middle of each sensor's calibrated range.
-#[allow(dead_code)]
 pub fn centre(set: &ModelSet<'_>) -> [f32; N_SENSORS] {
     let h = set.header();
     std::array::from_fn(|i| 0.5 * (h.range_lo[i] + h.range_hi[i]))
 }
 
-#[allow(dead_code)]
 /// What every estimate must satisfy, whatever the readings: the contract of `Estimator::step`.
 pub fn check(readings: &[f32; N_SENSORS], e: &Estimate) {
     assert!(
@@ -85,4 +85,77 @@ pub fn check(readings: &[f32; N_SENSORS], e: &Estimate) {
         "negative test ratio {:?}",
         e.test_ratio
     );
+}
+
+/// The `step` target: one control byte, then 32 bytes (8 little-endian f32) per step.
+/// - bit 0: linear blob instead of quadratic;
+/// - bit 1: short timers (stale after 3 repeats, re-admission after 4 clean samples), so the
+///   stale and re-admission paths are reached within a short input;
+/// - bit 2: each f32 is an offset from the middle of the sensor's calibrated range (arbitrary
+///   bits still: NaN, ±inf, subnormals, huge), so small values give plausible readings.
+pub fn step_input(data: &[u8]) {
+    let Some((&ctl, rest)) = data.split_first() else {
+        return;
+    };
+    let set = &sets()[usize::from(ctl & 1)];
+    let mut config = Config::default();
+    if ctl & 2 != 0 {
+        config = config.stale_samples(3).readmit_samples(4);
+    }
+    let base = if ctl & 4 != 0 {
+        centre(set)
+    } else {
+        [0.0; N_SENSORS]
+    };
+    let mut est = Estimator::with_config(set, config);
+    for chunk in rest.chunks_exact(4 * N_SENSORS) {
+        let mut r = base;
+        for (v, b) in r.iter_mut().zip(chunk.chunks_exact(4)) {
+            *v += f32::from_bits(u32::from_le_bytes([b[0], b[1], b[2], b[3]]));
+        }
+        let e = est.step(&r);
+        check(&r, &e);
+        while est.pop_event().is_some() {}
+    }
+}
+
+const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
+
+fn try_blob(bytes: &[u8]) {
+    // Copied into 4-byte-aligned memory, as a blob sits in flash.
+    let mut words = vec![0u32; bytes.len().div_ceil(4)];
+    bytemuck::cast_slice_mut::<u32, u8>(&mut words)[..bytes.len()].copy_from_slice(bytes);
+    let blob = &bytemuck::cast_slice::<u32, u8>(&words)[..bytes.len()];
+    match ModelSet::from_bytes(blob) {
+        Ok(set) => {
+            let _ = format!("{:?}", set.header());
+            let mut est = Estimator::new(&set);
+            let c = centre(&set);
+            let mut nan = c;
+            nan[2] = f32::NAN;
+            for r in [c, c, nan, [0.0; N_SENSORS], [f32::INFINITY; N_SENSORS], c] {
+                let _ = est.step(&r);
+            }
+        }
+        Err(e) => {
+            let _ = e.to_string();
+        }
+    }
+}
+
+/// The `from_bytes` target. Each input is tried twice: as it is (what a corrupted flash or
+/// transfer delivers: the prefix checks and the CRC must reject it), and with its length field
+/// and CRC repaired, so that mutations reach the header decoding and the validation behind the
+/// CRC. A blob that is accepted must then be usable: an estimator runs a few steps on it
+/// without panicking.
+pub fn from_bytes_input(data: &[u8]) {
+    try_blob(data);
+    if data.len() >= 16 {
+        let mut fixed = data.to_vec();
+        let n = fixed.len();
+        fixed[8..12].copy_from_slice(&(n as u32).to_le_bytes());
+        let crc = CRC.checksum(&fixed[..n - 4]);
+        fixed[n - 4..].copy_from_slice(&crc.to_le_bytes());
+        try_blob(&fixed);
+    }
 }
