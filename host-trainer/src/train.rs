@@ -155,12 +155,19 @@ pub fn feature_matrix(kind: ModelKind, model: usize, z: &[[f32; 8]]) -> DMatrix<
     let k = N_SENSORS - MASKS[model].count_ones() as usize;
     let nf = kind.n_features(k);
     let used = &USED[model][..k];
-    DMatrix::from_fn(z.len(), nf, |r, c| {
-        let zu: Vec<f32> = used.iter().map(|&u| z[r][u as usize]).collect();
-        let mut phi = [0.0f32; 45];
-        features(kind, &zu, &mut phi);
-        phi[c] as f64
-    })
+    let mut x = DMatrix::zeros(z.len(), nf);
+    let mut zu = [0.0f32; N_SENSORS];
+    let mut phi = [0.0f32; 45];
+    for (r, zr) in z.iter().enumerate() {
+        for (slot, &u) in zu.iter_mut().zip(used) {
+            *slot = zr[u as usize];
+        }
+        features(kind, &zu[..k], &mut phi);
+        for (c, v) in phi[..nf].iter().enumerate() {
+            x[(r, c)] = f64::from(*v);
+        }
+    }
+    x
 }
 
 /// Standardised readings, in f32 as the core computes them.
