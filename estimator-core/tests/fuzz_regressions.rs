@@ -9,8 +9,17 @@ use std::path::Path;
 
 fn files(dir: &str) -> Vec<(String, Vec<u8>)> {
     let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(dir);
-    let mut out: Vec<(String, Vec<u8>)> = std::fs::read_dir(&d)
-        .unwrap_or_else(|e| panic!("{}: {e}", d.display()))
+    // A regression directory holds no file until a target has failed once (git keeps no
+    // empty directory): missing is empty.
+    let Ok(entries) = std::fs::read_dir(&d) else {
+        assert!(
+            dir.starts_with("fuzz/regressions"),
+            "{} missing",
+            d.display()
+        );
+        return Vec::new();
+    };
+    let mut out: Vec<(String, Vec<u8>)> = entries
         .filter_map(|e| e.ok())
         .filter(|e| e.path().is_file() && e.path().extension().is_none_or(|x| x != "md"))
         .map(|e| {
