@@ -2,12 +2,13 @@
 //! to be faulty.
 //!
 //! Given the set `F` of sensors excluded before the search (latched, invalid or stale):
-//! - `F = ∅`: at stage 2, test the 8 sub-ensembles `H = {i}`. No sensor blamed by every
-//!   consistent one (in particular: all consistent): nominal.
+//! - `F = ∅`: at stage 2, test the 8 sub-ensembles `H = {i}`. All consistent, or none
+//!   standing out: nominal.
 //! - `F ≠ ∅`: at stage `|F| + 1`, test the one sub-ensemble `H = F`. Consistent: degraded, no
 //!   new fault.
-//! - Otherwise, stage by stage up to 5, test every `H ⊇ F` of `m − 1` sensors; the passing one
-//!   with the lowest score isolates the new faults `H \ F`. None passes at stage 5: unreliable,
+//! - Otherwise, stage by stage up to 5, test every `H ⊇ F` of `m − 1` sensors; the one with
+//!   the lowest score, if consistent and clearly better than the next, isolates the new
+//!   faults `H \ F`. None passes at stage 5: unreliable,
 //!   and the pose comes from the least inconsistent sub-ensemble seen.
 //! - `|F| ≥ 5`: fewer than 4 sensors left, nothing can be checked: unreliable, pose from the
 //!   least inconsistent stage-5 sub-ensemble inside `F`.
@@ -18,6 +19,12 @@
 use crate::ensemble::{stats, Ensemble, SubEnsemble};
 use crate::features::N_DOF;
 use crate::masks::{FIRST_STAGE, LAST_STAGE, N_SENSORS};
+
+/// A hypothesis isolates its sensors only if the next best one at its stage scores at least
+/// this many times higher: a fault makes every sub-ensemble that reads the faulty sensor
+/// inconsistent by orders of magnitude, whereas extrapolation beyond the calibrated
+/// workspace raises all of them alike.
+pub const SEPARATION: f32 = 10.0;
 
 /// Hypotheses (sets of 1..=4 sensors), by size, increasing within a size.
 const HYPOTHESES: [u8; 162] = build_hypotheses();
@@ -91,12 +98,12 @@ fn add6(acc: &mut [f32; N_DOF], v: &[f32; N_DOF]) {
 
 /// Runs the staged search with `forced` sensors excluded from the start.
 ///
-/// Each consistent hypothesis `H ⊇ F` claims `H \ F` faulty. With nothing excluded, a
-/// stage-2 sensor is isolated only when every consistent hypothesis claims it: a lone
-/// sub-ensemble that exceeds its threshold while others reading the same sensors pass blames
-/// nobody, which keeps clean streams free of false alarms at the edge of the calibrated
-/// workspace. Once sensors are excluded, or when stage 2 has no consistent sub-ensemble,
-/// the most consistent sub-ensemble decides.
+/// At each stage the hypothesis with the lowest score isolates its sensors when it is
+/// consistent and stands out from the next best by [`SEPARATION`]; at stage 2 with nothing
+/// excluded it must moreover be the only consistent one. Consistent hypotheses that do not
+/// stand out blame nobody: with nothing excluded the estimate stays nominal (the whole
+/// stage-2 ensemble), which is what keeps clean streams free of false alarms where the models
+/// extrapolate beyond the calibrated workspace.
 pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8) -> Decision {
     let f = forced.count_ones() as u8;
     let mut hyp_score = [0.0; N_SENSORS];
@@ -121,13 +128,14 @@ pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8) -> Decision {
         }
         least = Some(e);
     }
+    // Stage 2 with nothing excluded: the 8 sub-ensembles together hold each of the 28 models
+    // twice, so their summed sums are the whole ensemble's.
+    let (mut all_s, mut all_ss, mut all_ratio) =
+        ([0.0f32; N_DOF], [0.0f32; N_DOF], [0.0f32; N_DOF]);
     for m in (f + 2).max(FIRST_STAGE)..=LAST_STAGE {
-        let mut pass: Option<SubEnsemble> = None;
-        let mut common = !0u8;
-        // Stage 2 with nothing excluded: the 8 sub-ensembles together hold each of the 28
-        // models twice, so their summed sums are the whole ensemble's.
-        let (mut all_s, mut all_ss, mut all_ratio) =
-            ([0.0f32; N_DOF], [0.0f32; N_DOF], [0.0f32; N_DOF]);
+        let mut best: Option<SubEnsemble> = None;
+        let mut second = f32::INFINITY;
+        let mut passing = 0u8;
         let inv = ens
             .inv_threshold
             .get(usize::from(m - FIRST_STAGE))
@@ -151,16 +159,37 @@ pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8) -> Decision {
                     *r = r.max(*x);
                 }
             }
-            if e.score <= 1.0 {
-                pass = better(pass, e);
-                common &= h & !forced;
+            passing += u8::from(e.score <= 1.0);
+            match best {
+                Some(b) if b.score <= e.score => second = second.min(e.score),
+                _ => {
+                    second = best.map_or(f32::INFINITY, |b| b.score);
+                    best = Some(e);
+                }
             }
             least = better(least, e);
         }
-        let Some(best) = pass else { continue };
-        if f == 0 && m == FIRST_STAGE && common == 0 {
-            // Consistent sub-ensembles that blame no common sensor: nothing is isolated,
-            // the pose comes from the whole stage-2 ensemble.
+        let Some(best) = best else { continue };
+        if best.score > 1.0 {
+            continue; // nothing consistent at this stage: more faults than m - 1
+        }
+        // With nothing excluded, the stage-2 decision is the one taken on every clean sample:
+        // a sensor is blamed only if its sub-ensemble is the single consistent one. Later
+        // stages are only reached once an inconsistency was established.
+        let inconsistent = f > 0 || m > FIRST_STAGE || passing == 1;
+        if inconsistent && second >= SEPARATION * best.score {
+            // One hypothesis explains the inconsistency far better than any other.
+            return Decision {
+                verdict: Verdict::Isolated,
+                chosen: best,
+                faulty: best.h,
+                hyp_score,
+            };
+        }
+        // Consistent sub-ensembles, none standing out: no sensor to blame (e.g. the whole
+        // ensemble extrapolating beyond the calibrated workspace). With nothing excluded the
+        // pose comes from all 28 stage-2 models; their test ratio tells how much they disagree.
+        if f == 0 {
             let mut chosen = stats(0, m, &all_s, &all_ss, 56.0, &[0.0; N_DOF]);
             chosen.ratio = all_ratio;
             chosen.score = all_ratio.iter().fold(0.0f32, |a, &b| a.max(b));
@@ -171,12 +200,10 @@ pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8) -> Decision {
                 hyp_score,
             };
         }
-        // Once the sensors in use are known to be inconsistent, the most consistent
-        // sub-ensemble isolates its sensors.
         return Decision {
             verdict: Verdict::Isolated,
             chosen: best,
-            faulty: best.h,
+            faulty: forced,
             hyp_score,
         };
     }

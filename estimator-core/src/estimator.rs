@@ -368,7 +368,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
             }
         }
         self.latched |= newly;
-        if status != Status::Unreliable && newly == 0 && chosen.h == self.latched {
+        if status != Status::Unreliable && newly == 0 {
             self.readmission(&mut ens, sample, invalid | stale);
         }
         let evaluations = ens.evaluations;
@@ -438,14 +438,18 @@ impl<'s, 'a> Estimator<'s, 'a> {
         if bad_now & bit != 0 {
             return;
         }
-        // The sensors in use plus the candidate must be consistent: the sub-ensemble of the
-        // other latched sensors (every model reads the candidate and keeps the redundancy of
-        // the sensors in use), or with nothing else latched the 8 stage-2 sub-ensembles.
+        // A redundant sub-ensemble that reads the candidate must pass the strict test: the one
+        // of the other latched sensors (all its models but one read the candidate), or with
+        // nothing else latched any stage-2 sub-ensemble `{i}`, `i` ≠ candidate (6 of its 7
+        // models read it; a faulty candidate makes all of them fail).
         let rest = latched & !bit;
+        let ratio = self.config.readmit_ratio;
         let consistent = if rest == 0 {
-            (0..N_SENSORS).all(|i| ens.evaluate(1 << i).score <= self.config.readmit_ratio)
+            (0..N_SENSORS as u8)
+                .filter(|&i| i != candidate)
+                .any(|i| ens.evaluate(1 << i).score <= ratio)
         } else {
-            ens.evaluate(rest).score <= self.config.readmit_ratio
+            ens.evaluate(rest).score <= ratio
         };
         let Some(state) = self.sensors.get_mut(usize::from(candidate)) else {
             return;

@@ -6,7 +6,7 @@ use estimator_core::{Config, ModelKind};
 use host_trainer::BlobBuf;
 
 use crate::faults::{Fault, FaultKind};
-use crate::neck::Neck;
+use crate::neck::{Neck, NeckParams};
 use crate::pipeline::{fit_blob, split, to_calibration, RATE_HZ};
 use crate::replay::replay;
 use crate::scenario::{evaluate, Grace, Scenario, ScenarioResult};
@@ -144,9 +144,32 @@ pub struct Bench {
     pub trajectory: Vec<Sample>,
 }
 
-/// Builds the bench of one seed.
+/// A second neck design, never used for tuning, to check that nothing depends on the default
+/// one: taller, wider platforms, less tendon skew, a heavier head, sensors on their own radius,
+/// twice the reading noise.
+pub fn variant_params() -> NeckParams {
+    let d = NeckParams::default();
+    NeckParams {
+        rest_height: 120.0,
+        tendon_base_radius: 60.0,
+        tendon_top_radius: 55.0,
+        tendon_skew_deg: 15.0,
+        sensor_base_radius: d.sensor_base_radius + 8.0,
+        sensor_top_radius: d.sensor_top_radius + 5.0,
+        head_mass_kg: d.head_mass_kg * 1.5,
+        reading_noise_mm: d.reading_noise_mm * 2.0,
+        ..d
+    }
+}
+
+/// Builds the bench of one seed on the default neck design.
 pub fn bench(seed: u64, train_rows: usize) -> Bench {
-    let mut neck = Neck::new(seed);
+    bench_with(NeckParams::default(), seed, train_rows)
+}
+
+/// Builds the bench of one seed on a given neck design.
+pub fn bench_with(params: NeckParams, seed: u64, train_rows: usize) -> Bench {
+    let mut neck = Neck::with_params(params, seed);
     let calib = calibration_poses(&mut neck, 200, seed);
     let c = to_calibration(&calib, std::path::Path::new("calib.csv"));
     let (train, _) = split(&c, train_rows, seed);
@@ -164,7 +187,11 @@ pub fn bench(seed: u64, train_rows: usize) -> Bench {
 
 /// Runs every case of one seed.
 pub fn run_seed(seed: u64, train_rows: usize) -> Vec<(Group, Scenario, ScenarioResult)> {
-    let b = bench(seed, train_rows);
+    run_bench(&bench(seed, train_rows), seed)
+}
+
+/// Runs every case on a bench.
+pub fn run_bench(b: &Bench, seed: u64) -> Vec<(Group, Scenario, ScenarioResult)> {
     let set = b
         .blob
         .models(std::path::Path::new("models.bin"))
@@ -182,7 +209,11 @@ pub fn run_seed(seed: u64, train_rows: usize) -> Vec<(Group, Scenario, ScenarioR
 
 /// Samples and flags of a long clean stream (several minutes of motion) for one seed.
 pub fn clean_run(seed: u64, train_rows: usize, seconds: f64) -> (usize, usize) {
-    let mut b = bench(seed, train_rows);
+    clean_run_on(bench(seed, train_rows), seed, seconds)
+}
+
+/// Samples and flags of a long clean stream on a bench.
+pub fn clean_run_on(mut b: Bench, seed: u64, seconds: f64) -> (usize, usize) {
     b.neck.reset_warm_start();
     let traj = trajectory(&mut b.neck, seconds, RATE_HZ, seed.wrapping_add(2000));
     let set = b
