@@ -18,7 +18,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::features::{predict, ModelKind, N_DOF};
+use crate::features::{predict_linear, predict_quadratic, ModelKind, N_DOF};
 use crate::masks::{
     stage_index, stage_of_model, FIRST_STAGE, LAST_STAGE, MASKS, N_MODELS, N_SENSORS, N_STAGES,
     STAGE_LEN, STAGE_START, USED,
@@ -322,16 +322,32 @@ impl<'a> ModelSet<'a> {
     }
 
     /// Prediction of model `model` (0..210) from all 8 standardised readings; the model reads
-    /// only its unmasked ones.
+    /// only its unmasked ones. (An index ≥ 210 predicts zeros.)
     pub fn predict(&self, model: usize, z: &[f32; N_SENSORS]) -> [f32; N_DOF] {
-        let c = self.model_coefficients(model);
         let used = USED.get(model).copied().unwrap_or([0; 6]);
-        let kind = self.header.kind;
-        match stage_of_model(model) {
-            2 => predict::<6>(kind, &gather(z, &used), c),
-            3 => predict::<5>(kind, &gather(z, &used), c),
-            4 => predict::<4>(kind, &gather(z, &used), c),
-            _ => predict::<3>(kind, &gather(z, &used), c),
+        // One fully unrolled kernel per (kind, sensors read): the row count is part of the
+        // type, checked once here by `first_chunk`, never in the loop.
+        macro_rules! kernel {
+            ($f:ident, $stage:literal, $k:literal, $nf:literal) => {{
+                let s = stage_index($stage);
+                let row0 = self.stage_row.get(s).copied().unwrap_or(0);
+                let first = STAGE_START.get(s).copied().unwrap_or(0);
+                let start = row0 + model.wrapping_sub(first) * $nf;
+                match self.coef.get(start..).and_then(|c| c.first_chunk::<$nf>()) {
+                    Some(c) => $f::<$k, $nf>(&gather(z, &used), c),
+                    None => [0.0; N_DOF],
+                }
+            }};
+        }
+        match (self.header.kind, stage_of_model(model)) {
+            (ModelKind::Quadratic, 2) => kernel!(predict_quadratic, 2, 6, 28),
+            (ModelKind::Quadratic, 3) => kernel!(predict_quadratic, 3, 5, 21),
+            (ModelKind::Quadratic, 4) => kernel!(predict_quadratic, 4, 4, 15),
+            (ModelKind::Quadratic, _) => kernel!(predict_quadratic, 5, 3, 10),
+            (ModelKind::Linear, 2) => kernel!(predict_linear, 2, 6, 7),
+            (ModelKind::Linear, 3) => kernel!(predict_linear, 3, 5, 6),
+            (ModelKind::Linear, 4) => kernel!(predict_linear, 4, 4, 5),
+            (ModelKind::Linear, _) => kernel!(predict_linear, 5, 3, 4),
         }
     }
 

@@ -7,6 +7,8 @@
 
 use crate::blob::ModelSet;
 use crate::features::N_DOF;
+use heapless::Vec;
+
 use crate::masks::{model_of_mask, stage_index, MAX_STAGE_LEN, N_SENSORS, STAGE_START};
 
 /// Statistics of one sub-ensemble: the models that mask hypothesis `h`.
@@ -27,18 +29,35 @@ pub struct SubEnsemble {
 }
 
 /// Predictions of one stage's models for the current step.
+///
+/// `d` is filled in evaluation order (a `heapless::Vec`: creating it writes nothing, so a step
+/// does not pay for clearing 1.7 KB it may never use) and `at` maps a model's slot within its
+/// stage to its place in `d` (`NOT_YET` until evaluated).
 pub(crate) struct StageCache {
     stage: u8,
-    have: u128,
-    d: [[f32; N_DOF]; MAX_STAGE_LEN],
+    at: [u8; MAX_STAGE_LEN],
+    d: Vec<[f32; N_DOF], MAX_STAGE_LEN>,
 }
 
+const NOT_YET: u8 = u8::MAX;
+
 impl StageCache {
-    pub(crate) const fn new() -> Self {
+    #[inline(always)]
+    pub(crate) fn new() -> Self {
         StageCache {
             stage: 0,
-            have: 0,
-            d: [[0.0; N_DOF]; MAX_STAGE_LEN],
+            at: [NOT_YET; MAX_STAGE_LEN],
+            d: Vec::new(),
+        }
+    }
+
+    /// Makes `stage` the cached one (forgetting another stage's predictions).
+    #[inline(always)]
+    fn select(&mut self, stage: u8) {
+        if self.stage != stage {
+            self.stage = stage;
+            self.at = [NOT_YET; MAX_STAGE_LEN];
+            self.d.clear();
         }
     }
 }
@@ -55,53 +74,48 @@ pub(crate) struct Ensemble<'s, 'a> {
 }
 
 impl Ensemble<'_, '_> {
-    /// Prediction minus reference of the model masking `mask` (a stage-`stage` mask).
-    fn prediction(&mut self, mask: u8, stage: u8) -> [f32; N_DOF] {
-        if self.cache.stage != stage {
-            self.cache.stage = stage;
-            self.cache.have = 0;
-        }
-        let Some(model) = model_of_mask(mask) else {
-            return [0.0; N_DOF];
-        };
-        let first = STAGE_START.get(stage_index(stage)).copied().unwrap_or(0);
-        let slot = model.saturating_sub(first);
-        let bit = 1u128 << (slot & 127);
-        if self.cache.have & bit != 0 {
-            if let Some(d) = self.cache.d.get(slot) {
-                return *d;
-            }
+    /// Prediction minus reference of the model masking `mask`, a mask of the cached stage
+    /// whose first model index is `first` (`None` for a set that is no model's mask).
+    #[inline(always)]
+    fn prediction(&mut self, mask: u8, first: usize) -> Option<[f32; N_DOF]> {
+        let model = model_of_mask(mask)?;
+        let at = self.cache.at.get_mut(model.wrapping_sub(first))?;
+        if let Some(d) = self.cache.d.get(usize::from(*at)) {
+            return Some(*d);
         }
         let p = self.set.predict(model, &self.z);
         let mut d = [0.0; N_DOF];
         for ((d, p), r) in d.iter_mut().zip(&p).zip(&self.reference) {
             *d = p - r;
         }
-        if let Some(c) = self.cache.d.get_mut(slot) {
-            *c = d;
-            self.cache.have |= bit;
-        }
+        // Each slot is filled once per stage, so `d` never holds more than a stage's models.
+        *at = self.cache.d.len() as u8;
+        let _ = self.cache.d.push(d);
         self.evaluations = self.evaluations.saturating_add(1);
-        d
+        Some(d)
     }
 
-    /// Sums `(Σd, Σd², n)` over the sub-ensemble of hypothesis `h` at stage `|h| + 1`.
+    /// Sums `(Σd, Σd², n)` over the sub-ensemble of hypothesis `h` at stage `|h| + 1`: the
+    /// models masking `h` and one more sensor `j`.
     pub(crate) fn sums(&mut self, h: u8) -> ([f32; N_DOF], [f32; N_DOF], u8) {
         let stage = h.count_ones() as u8 + 1;
+        self.cache.select(stage);
+        let first = STAGE_START.get(stage_index(stage)).copied().unwrap_or(0);
         let mut s = [0.0; N_DOF];
         let mut ss = [0.0; N_DOF];
         let mut n = 0u8;
-        for j in 0..N_SENSORS as u8 {
-            let bit = 1u8 << j;
-            if h & bit != 0 {
-                continue;
+        // The sensors outside `h`, lowest first: at most 8 rounds (h is a hypothesis, not data).
+        let mut rest = !h;
+        while rest != 0 {
+            let bit = rest & rest.wrapping_neg();
+            rest &= !bit;
+            if let Some(d) = self.prediction(h | bit, first) {
+                for ((s, ss), d) in s.iter_mut().zip(ss.iter_mut()).zip(&d) {
+                    *s += d;
+                    *ss += d * d;
+                }
+                n += 1;
             }
-            let d = self.prediction(h | bit, stage);
-            for ((s, ss), d) in s.iter_mut().zip(ss.iter_mut()).zip(&d) {
-                *s += d;
-                *ss += d * d;
-            }
-            n += 1;
         }
         (s, ss, n)
     }
@@ -120,6 +134,9 @@ impl Ensemble<'_, '_> {
 }
 
 /// Mean, variance and test ratios from sums over `n` predictions.
+///
+/// (Comparisons instead of `f32::max`, which is a call of `fmaxf` on thumbv7em; same results,
+/// NaN included: a NaN variance becomes 0, a NaN ratio does not raise the score.)
 pub(crate) fn stats(
     h: u8,
     stage: u8,
@@ -137,21 +154,22 @@ pub(crate) fn stats(
         ratio: [0.0; N_DOF],
         score: 0.0,
     };
-    for d in 0..N_DOF {
-        let (Some(&s), Some(&ss), Some(&inv)) = (s.get(d), ss.get(d), inv_threshold.get(d)) else {
-            continue;
-        };
+    let out = e
+        .mean
+        .iter_mut()
+        .zip(e.var.iter_mut())
+        .zip(e.ratio.iter_mut());
+    for ((((m, v), r), (&s, &ss)), &inv) in out.zip(s.iter().zip(ss)).zip(inv_threshold) {
         let mean = s * inv_n;
-        let var = (ss * inv_n - mean * mean).max(0.0);
+        let spread = ss * inv_n - mean * mean;
+        let var = if spread > 0.0 { spread } else { 0.0 };
         let ratio = var * inv;
-        if let (Some(m), Some(v), Some(r)) =
-            (e.mean.get_mut(d), e.var.get_mut(d), e.ratio.get_mut(d))
-        {
-            *m = mean;
-            *v = var;
-            *r = ratio;
+        *m = mean;
+        *v = var;
+        *r = ratio;
+        if ratio > e.score {
+            e.score = ratio;
         }
-        e.score = e.score.max(ratio);
     }
     e
 }

@@ -87,6 +87,72 @@ fn fma6(acc: &mut [f32; N_DOF], x: f32, row: &[f32; N_DOF]) {
     }
 }
 
+/// Quadratic model reading `K` sensors with its `NF = 1 + K + K(K+1)/2` coefficient rows, the
+/// firmware's hot loop. Same value as [`predict`] up to rounding, in the factored order
+///
+/// `c₀ + Σ_a z_a · (c_a + Σ_{b ≥ a} z_b · c_ab)`,
+///
+/// which needs no products `z_a·z_b`: 27 row updates of 6 multiply-adds for `K = 6`, each
+/// coefficient loaded once. Every index is a constant after unrolling (the blocks are
+/// instantiated per `A`), so no bounds check is left in the loop; `NF` is checked by the
+/// caller's conversion to an array.
+#[inline(always)]
+pub(crate) fn predict_quadratic<const K: usize, const NF: usize>(
+    zu: &[f32; K],
+    c: &[[f32; N_DOF]; NF],
+) -> [f32; N_DOF] {
+    let mut acc = c.first().copied().unwrap_or([0.0; N_DOF]);
+    quad_block::<K, NF, 0>(zu, c, &mut acc);
+    quad_block::<K, NF, 1>(zu, c, &mut acc);
+    quad_block::<K, NF, 2>(zu, c, &mut acc);
+    quad_block::<K, NF, 3>(zu, c, &mut acc);
+    quad_block::<K, NF, 4>(zu, c, &mut acc);
+    quad_block::<K, NF, 5>(zu, c, &mut acc);
+    quad_block::<K, NF, 6>(zu, c, &mut acc);
+    quad_block::<K, NF, 7>(zu, c, &mut acc);
+    acc
+}
+
+/// `acc += z_A · (c_A + Σ_{b ≥ A} z_b · c_Ab)` (nothing for `A ≥ K`).
+#[inline(always)]
+fn quad_block<const K: usize, const NF: usize, const A: usize>(
+    zu: &[f32; K],
+    c: &[[f32; N_DOF]; NF],
+    acc: &mut [f32; N_DOF],
+) {
+    if A >= K {
+        return;
+    }
+    // Row of the product (A, A): after the intercept, the K linear rows and the
+    // Σ_{i<A} (K - i) products of the earlier rows.
+    let first = 1 + K + A * K - A * A.saturating_sub(1) / 2;
+    let (Some(&za), Some(&lin)) = (zu.get(A), c.get(1 + A)) else {
+        return;
+    };
+    let mut t = lin;
+    for b in A..K {
+        if let (Some(&zb), Some(row)) = (zu.get(b), c.get(first + b - A)) {
+            fma6(&mut t, zb, row);
+        }
+    }
+    fma6(acc, za, &t);
+}
+
+/// Linear model reading `K` sensors with its `NF = 1 + K` coefficient rows.
+#[inline(always)]
+pub(crate) fn predict_linear<const K: usize, const NF: usize>(
+    zu: &[f32; K],
+    c: &[[f32; N_DOF]; NF],
+) -> [f32; N_DOF] {
+    let mut acc = c.first().copied().unwrap_or([0.0; N_DOF]);
+    for (a, &z) in zu.iter().enumerate() {
+        if let Some(row) = c.get(1 + a) {
+            fma6(&mut acc, z, row);
+        }
+    }
+    acc
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -114,9 +180,43 @@ mod tests {
             let want: f32 = (0..nf).map(|f| phi[f] * c[f][d]).sum();
             assert!((p[d] - want).abs() < 1e-4, "{d}: {} vs {want}", p[d]);
         }
+        // The firmware's factored kernel agrees.
+        let f = predict_quadratic::<3, 10>(&zu, &c);
+        for d in 0..6 {
+            assert!((f[d] - p[d]).abs() < 1e-4, "{d}: {} vs {}", f[d], p[d]);
+        }
         // The linear part of the same model ignores the quadratic rows.
         let lin = predict(ModelKind::Linear, &zu, &c[..4]);
         let want: f32 = (0..4).map(|f| phi[f] * c[f][2]).sum();
         assert!((lin[2] - want).abs() < 1e-4);
+        let c4: [[f32; 6]; 4] = core::array::from_fn(|f| c[f]);
+        assert_eq!(predict_linear::<3, 4>(&zu, &c4)[2], lin[2]);
+    }
+
+    #[test]
+    fn factored_kernels_match_the_feature_order_for_every_k() {
+        fn check<const K: usize, const NF: usize>() {
+            let kind = ModelKind::Quadratic;
+            assert_eq!(kind.n_features(K), NF);
+            let zu: [f32; K] = core::array::from_fn(|i| 0.3 * i as f32 - 0.7);
+            let c: [[f32; 6]; NF] = core::array::from_fn(|f| {
+                core::array::from_fn(|d| ((f * 7 + d * 3) % 11) as f32 * 0.25 - 1.0)
+            });
+            let mut phi = [0.0; NF];
+            features(kind, &zu, &mut phi);
+            let q = predict_quadratic::<K, NF>(&zu, &c);
+            for d in 0..6 {
+                let want: f32 = (0..NF).map(|f| phi[f] * c[f][d]).sum();
+                assert!(
+                    (q[d] - want).abs() < 1e-4 * want.abs().max(1.0),
+                    "K={K} d={d}: {} vs {want}",
+                    q[d]
+                );
+            }
+        }
+        check::<6, 28>();
+        check::<5, 21>();
+        check::<4, 15>();
+        check::<3, 10>();
     }
 }

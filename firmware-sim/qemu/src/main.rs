@@ -165,6 +165,15 @@ fn fail(what: &str) -> ! {
     loop {}
 }
 
+/// Flash taken by the scenarios (inputs of this test image, not of a firmware).
+fn test_data_bytes() -> u32 {
+    let mut n = core::mem::size_of_val(&SCENARIOS);
+    for sc in SCENARIOS.iter() {
+        n += core::mem::size_of_val(sc.prefix) + sc.name.len() + sc.what.len();
+    }
+    n as u32
+}
+
 #[entry]
 fn main() -> ! {
     let trace = board::semihosting_arg_is(b"trace");
@@ -244,6 +253,8 @@ fn main() -> ! {
         .u(core::mem::size_of::<Estimate>() as u32)
         .w("peak_stack")
         .u(peak_stack)
+        .w("test_data")
+        .u(test_data_bytes())
         .end();
     if !trace {
         board::example_loop_smoke(&set);
