@@ -9,6 +9,7 @@ pub mod neck;
 pub mod pipeline;
 pub mod plot;
 pub mod replay;
+pub mod report;
 pub mod scenario;
 pub mod stream;
 pub mod trajectory;

@@ -72,6 +72,21 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// The paper's Tables 1 and 2, Figure 6 and eqs. 9–10 on the simulator (see docs/report.md).
+    Report {
+        /// Output directory: report.md, CSV tables, the Figure 6 PNG.
+        #[arg(long, default_value = "report-out")]
+        out: PathBuf,
+        /// Number of seeds (simulated necks, each with its own manufacturing offsets).
+        #[arg(long, default_value_t = 10)]
+        seeds: u64,
+        /// Length of the dynamic test trajectory at 300 Hz (s).
+        #[arg(long, default_value_t = 20.0)]
+        dynamic_seconds: f64,
+        /// Use the variant neck design (taller, wider, less skew, heavier head, noisier).
+        #[arg(long)]
+        variant: bool,
+    },
     /// The whole pipeline: simulate, fit on 20 poses, blob, core, replay fault scenarios.
     Demo {
         #[arg(long, default_value = "demo-out")]
@@ -120,6 +135,12 @@ fn main() -> ExitCode {
             train_rows,
             out,
         } => matrix_cmd(&seeds, clean_seconds, train_rows, out.as_deref()),
+        Command::Report {
+            out,
+            seeds,
+            dynamic_seconds,
+            variant,
+        } => report_cmd(out, seeds, dynamic_seconds, variant),
         Command::Demo {
             out,
             seed,
@@ -277,4 +298,27 @@ fn print_demo(r: &DemoReport, out: &Path) {
         "files in {}: calib.csv, models.bin, <scenario>.csv (streams), <scenario>.estimates.csv",
         out.display()
     );
+}
+
+fn report_cmd(out: PathBuf, seeds: u64, dynamic_seconds: f64, variant: bool) -> Result<(), String> {
+    use firmware_sim::report::{run, variant_params, ReportOptions};
+    if !(1..=100).contains(&seeds) || !(dynamic_seconds > 0.0 && dynamic_seconds <= 600.0) {
+        return Err(format!(
+            "--seeds must be in 1..=100 and --dynamic-seconds in (0, 600], got {seeds} and {dynamic_seconds}"
+        ));
+    }
+    let opts = ReportOptions {
+        seeds,
+        out,
+        dynamic_seconds,
+        params: if variant { variant_params() } else { Default::default() },
+        ..ReportOptions::default()
+    };
+    let r = run(&opts)?;
+    println!("{}", r.markdown);
+    println!("wrote:");
+    for f in &r.files {
+        println!("  {}", f.display());
+    }
+    Ok(())
 }
