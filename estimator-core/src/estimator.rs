@@ -368,7 +368,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
             }
         }
         self.latched |= newly;
-        if status != Status::Unreliable && newly == 0 {
+        if newly == 0 {
             self.readmission(&mut ens, sample, invalid | stale);
         }
         let evaluations = ens.evaluations;
@@ -427,7 +427,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
         }
         let latched = self.latched;
         let n = latched.count_ones();
-        if n == 0 || n > 4 {
+        if n == 0 {
             return;
         }
         self.turn = self.turn.wrapping_add(1);
@@ -448,8 +448,13 @@ impl<'s, 'a> Estimator<'s, 'a> {
             (0..N_SENSORS as u8)
                 .filter(|&i| i != candidate)
                 .any(|i| ens.evaluate(1 << i).score <= ratio)
-        } else {
+        } else if rest.count_ones() < 5 {
             ens.evaluate(rest).score <= ratio
+        } else {
+            // Five or more latched: no model is left to check it against. A reading that is
+            // valid and moves is taken back; once enough sensors are back, the detector
+            // checks them all again.
+            true
         };
         let Some(state) = self.sensors.get_mut(usize::from(candidate)) else {
             return;

@@ -1,0 +1,172 @@
+//! The estimator's run-time behaviour, sample by sample: latching, events, the reset counter,
+//! stale and invalid inputs, more faults than can be handled, cost as faults accumulate.
+
+use estimator_core::{Estimator, Event, FaultKind, ModelSet, Status};
+use firmware_sim::faults::{Fault, FaultKind as Inject};
+use firmware_sim::stream::Stream;
+use neck_pose_tests::fixture;
+
+fn models() -> ModelSet<'static> {
+    ModelSet::from_bytes(fixture().blob.bytes()).expect("valid blob")
+}
+
+fn stream(faults: &[Fault]) -> Vec<[f32; 8]> {
+    let s = Stream::from_samples(&fixture().sim.trajectory, faults, 3);
+    s.readings.iter().map(|r| r.map(|v| v as f32)).collect()
+}
+
+fn drain(e: &mut Estimator) -> Vec<Event> {
+    std::iter::from_fn(|| e.pop_event()).collect()
+}
+
+#[test]
+fn a_slack_tendon_raises_one_event_and_one_reset_then_stays_latched() {
+    let set = models();
+    let mut est = Estimator::new(&set);
+    let readings = stream(&[Fault::new(0, Inject::Zero, 2.0)]);
+    let onset = 600;
+    let mut resets_before = 0;
+    for (i, r) in readings.iter().enumerate() {
+        let e = est.step(r);
+        if i == onset - 1 {
+            resets_before = e.reset_count;
+            assert!(drain(&mut est).is_empty(), "no event on a clean stream");
+        }
+        if i == onset {
+            assert_eq!(
+                e.reset_count,
+                resets_before + 1,
+                "the set of sensors in use changed once"
+            );
+            assert_eq!(
+                drain(&mut est),
+                vec![Event::Fault {
+                    sample: onset as u32,
+                    sensor: 0,
+                    kind: FaultKind::Invalid,
+                    stage: 2
+                }]
+            );
+        }
+        if i > onset {
+            assert_eq!(e.faulty, 1, "sample {i}");
+            assert_eq!(
+                e.reset_count,
+                resets_before + 1,
+                "sample {i}: no further reset"
+            );
+        }
+    }
+    assert!(
+        drain(&mut est).is_empty(),
+        "latched: no re-admission while it reads 0"
+    );
+    assert_eq!(est.latched(), 1);
+}
+
+#[test]
+fn steps_get_cheaper_as_faults_accumulate() {
+    let set = models();
+    let mut est = Estimator::new(&set);
+    let r = stream(&[])[100];
+    let nominal = est.step(&r).evaluations;
+    assert_eq!(nominal, 28, "nominal: the 28 stage-2 models");
+    let mut cost = vec![nominal];
+    let mut x = r;
+    for s in [2, 5, 0, 7] {
+        x[s] = f32::NAN;
+        let e = est.step(&x);
+        assert_eq!(e.status, Status::Degraded);
+        cost.push(e.evaluations);
+    }
+    // 1 latched: H = F at stage 2 (7 models, plus the re-admission check's stage-2 models);
+    // then the verification sub-ensemble of F at stage |F|+1 only.
+    assert!(cost.windows(2).all(|w| w[1] <= w[0]), "{cost:?}");
+    assert_eq!(
+        *cost.last().unwrap(),
+        4,
+        "four latched: the 4 stage-5 models masking them"
+    );
+}
+
+#[test]
+fn five_failed_sensors_are_unreliable_but_finite_and_flagged() {
+    let set = models();
+    let mut est = Estimator::new(&set);
+    let mut r = stream(&[])[200];
+    for s in [0, 1, 2, 3, 4] {
+        r[s] = f32::NAN;
+    }
+    let e = est.step(&r);
+    assert_eq!(e.status, Status::Unreliable);
+    assert_eq!(e.faulty & 0b11111, 0b11111);
+    assert!(e.pose.iter().chain(&e.std).all(|v| v.is_finite()));
+    assert!(drain(&mut est)
+        .iter()
+        .any(|ev| matches!(ev, Event::Unreliable { entered: true, .. })));
+    // WHEN the sensors come back THEN each is re-admitted after 1 s of valid, moving
+    // readings, and the estimate is valid again once enough of them are back
+    let clean = stream(&[]);
+    let back = (202..clean.len()).find(|&i| est.step(&clean[i]).status != Status::Unreliable);
+    let back = back.expect("recovers") - 202;
+    assert!(
+        (290..=310).contains(&back),
+        "valid again after {back} samples"
+    );
+    assert!(drain(&mut est)
+        .iter()
+        .any(|ev| matches!(ev, Event::Unreliable { entered: false, .. })));
+}
+
+#[test]
+fn a_reading_far_outside_the_calibrated_range_is_invalid_at_once() {
+    let set = models();
+    let mut est = Estimator::new(&set);
+    let mut r = stream(&[])[50];
+    est.step(&r);
+    let h = set.header();
+    r[6] = h.range_hi[6] + 3.0 * (h.range_hi[6] - h.range_lo[6]);
+    let e = est.step(&r);
+    assert_eq!((e.faulty, e.invalid), (1 << 6, 1 << 6));
+    r[6] = f32::INFINITY;
+    assert_eq!(est.step(&r).invalid, 1 << 6);
+}
+
+#[test]
+fn a_stuck_reading_is_stale_only_while_the_others_move() {
+    let set = models();
+    // WHEN every reading repeats exactly (the neck holds still and the bus repeats a frame)
+    let mut est = Estimator::new(&set);
+    let r = stream(&[])[10];
+    for _ in 0..200 {
+        assert_eq!(est.step(&r).faulty, 0, "nothing moves: nothing is stale");
+    }
+    // WHEN only l4 repeats while the others keep changing
+    let mut est = Estimator::new(&set);
+    let frozen = stream(&[Fault::new(3, Inject::Freeze, 1.0)]);
+    let mut stale_at = None;
+    for (i, r) in frozen.iter().enumerate() {
+        let e = est.step(r);
+        if e.stale != 0 && stale_at.is_none() {
+            stale_at = Some(i);
+            assert_eq!(e.stale, 1 << 3);
+        }
+    }
+    // THEN it is flagged stale 60 samples after it froze (the default), unless the variance
+    // test caught it first
+    assert!(stale_at.is_some_and(|i| i <= 300 + 60), "{stale_at:?}");
+}
+
+#[test]
+fn reset_forgets_faults_and_history() {
+    let set = models();
+    let mut est = Estimator::new(&set);
+    let mut r = stream(&[])[5];
+    r[1] = f32::NAN;
+    est.step(&r);
+    assert_eq!(est.latched(), 0b10);
+    est.reset();
+    assert_eq!(est.latched(), 0);
+    assert_eq!(est.pop_event(), None);
+    assert_eq!(est.step(&stream(&[])[6]).sample, 0);
+}
