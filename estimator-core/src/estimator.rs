@@ -186,7 +186,7 @@ pub struct Estimator<'s, 'a> {
     hi: [f32; N_SENSORS],
     sensors: [SensorState; N_SENSORS],
     latched: u8,
-    in_use: u8,
+    last_faulty: u8,
     unreliable: bool,
     turn: u8,
     sample: u32,
@@ -231,7 +231,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
             hi,
             sensors: [SensorState::default(); N_SENSORS],
             latched: 0,
-            in_use: 0xff,
+            last_faulty: 0,
             unreliable: false,
             turn: 0,
             sample: 0,
@@ -374,8 +374,8 @@ impl<'s, 'a> Estimator<'s, 'a> {
         let evaluations = ens.evaluations;
 
         let faulty = decision.faulty;
-        if faulty != !self.in_use {
-            self.in_use = !faulty;
+        if faulty != self.last_faulty {
+            self.last_faulty = faulty;
             self.resets = self.resets.wrapping_add(1);
         }
         if (status == Status::Unreliable) != self.unreliable {
