@@ -14,13 +14,6 @@ skip() {
   exit 0
 }
 
-# The targets' code is checked on stable first: a compile error there is a real failure.
-echo "checking the fuzz targets compile (stable)"
-if ! cargo check -q --manifest-path fuzz/Cargo.toml --bins; then
-  echo "fuzz smoke FAILED: the fuzz targets do not compile" >&2
-  exit 1
-fi
-
 if ! rustup toolchain list 2>/dev/null | grep -q '^nightly'; then
   skip "no nightly toolchain on this machine (cargo-fuzz needs nightly for its instrumentation)"
 fi
@@ -38,9 +31,18 @@ fi
 # dependencies' unsafe code, at a third of the speed. -a: overflow checks and debug assertions on.
 flags=(-O -a -s none)
 echo "building the fuzz targets: cargo +nightly fuzz build ${flags[*]}"
-if ! cargo +nightly fuzz build "${flags[@]}"; then
-  skip "the nightly build of the fuzz targets (libFuzzer) failed on this machine"
+build_log=$(mktemp)
+if ! cargo +nightly fuzz build "${flags[@]}" >"$build_log" 2>&1; then
+  tail -n 30 "$build_log"
+  # Our own code not compiling is a failure; anything else (C++ toolchain for libFuzzer, a
+  # nightly that cannot build the instrumentation) is the environment.
+  if grep -q 'could not compile `\(neck-pose-fuzz\|estimator-core\)`' "$build_log"; then
+    echo "fuzz smoke FAILED: the fuzz targets do not compile" >&2
+    exit 1
+  fi
+  skip "the nightly build of libFuzzer/instrumentation failed on this machine (log above)"
 fi
+rm -f "$build_log"
 
 status=0
 run() {

@@ -114,7 +114,7 @@ proptest! {
             let finite = e.pose.iter().chain(&e.std).all(|v| v.is_finite());
             prop_assert!(finite || e.status == Status::Unreliable,
                 "readings {r:?}: pose {:?} std {:?} status {:?}", e.pose, e.std, e.status);
-            prop_assert!(e.std.iter().all(|s| !(*s < 0.0)), "negative std {:?}", e.std);
+            prop_assert!(e.std.iter().all(|s| s.is_nan() || *s >= 0.0), "negative std {:?}", e.std);
             prop_assert!((2..=5).contains(&e.stage));
             prop_assert_eq!(e.invalid & !e.faulty, 0);
         }
@@ -129,7 +129,7 @@ proptest! {
         for r in &steps {
             let r = r.map(f32::from_bits);
             let e = est.step(&r);
-            prop_assert!(e.std.iter().all(|s| !(*s < 0.0)), "negative std {:?}", e.std);
+            prop_assert!(e.std.iter().all(|s| s.is_nan() || *s >= 0.0), "negative std {:?}", e.std);
             prop_assert!(
                 e.pose.iter().chain(&e.std).all(|v| v.is_finite()) || e.status == Status::Unreliable,
                 "readings {r:?}: {e:?}"

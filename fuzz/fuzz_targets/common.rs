@@ -54,7 +54,7 @@ pub fn check(readings: &[f32; N_SENSORS], e: &Estimate) {
         e.status
     );
     assert!(
-        e.std.iter().all(|s| !(*s < 0.0)),
+        e.std.iter().all(|s| s.is_nan() || *s >= 0.0),
         "negative std {:?}",
         e.std
     );
@@ -81,7 +81,7 @@ pub fn check(readings: &[f32; N_SENSORS], e: &Estimate) {
         assert_eq!(e.faulty, 0, "nominal with a faulty mask: {e:?}");
     }
     assert!(
-        e.test_ratio.iter().all(|r| !(*r < 0.0)),
+        e.test_ratio.iter().all(|r| r.is_nan() || *r >= 0.0),
         "negative test ratio {:?}",
         e.test_ratio
     );
