@@ -68,6 +68,10 @@ enum Command {
         /// Calibration poses (of 200) each blob is fitted on.
         #[arg(long, default_value_t = 20)]
         train_rows: usize,
+        /// Use the second neck design (taller, wider, less skew, heavier head, noisier) that
+        /// nothing was tuned on.
+        #[arg(long)]
+        variant: bool,
         /// Also write the table to this file.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -133,8 +137,9 @@ fn main() -> ExitCode {
             seeds,
             clean_seconds,
             train_rows,
+            variant,
             out,
-        } => matrix_cmd(&seeds, clean_seconds, train_rows, out.as_deref()),
+        } => matrix_cmd(&seeds, clean_seconds, train_rows, variant, out.as_deref()),
         Command::Report {
             out,
             seeds,
@@ -192,15 +197,30 @@ fn replay_cmd(
     Ok(())
 }
 
-fn matrix_cmd(seeds: &[u64], clean_seconds: f64, train_rows: usize, out: Option<&Path>) -> Result<(), String> {
+fn matrix_cmd(
+    seeds: &[u64],
+    clean_seconds: f64,
+    train_rows: usize,
+    variant: bool,
+    out: Option<&Path>,
+) -> Result<(), String> {
     if !(3..=200).contains(&train_rows) {
         return Err(format!("--train-rows must be in 3..=200, got {train_rows}"));
     }
-    use firmware_sim::matrix::{clean_run, markdown, run_seed, summarize};
+    use firmware_sim::matrix::{bench_with, clean_run_on, markdown, run_bench, summarize};
+    use firmware_sim::neck::NeckParams;
+    let params = if variant {
+        NeckParams::variant()
+    } else {
+        NeckParams::default()
+    };
     let mut results = Vec::new();
     let mut text = String::new();
     for &seed in seeds {
-        results.extend(run_seed(seed, train_rows));
+        results.extend(run_bench(
+            &bench_with(params.clone(), seed, train_rows),
+            seed,
+        ));
     }
     for (_, sc, r) in &results {
         if r.agreement() < 0.99 || r.latency.iter().any(|(_, l)| l.is_none()) {
@@ -212,11 +232,18 @@ fn matrix_cmd(seeds: &[u64], clean_seconds: f64, train_rows: usize, out: Option<
             ));
         }
     }
-    text.push_str(&format!("Blobs fitted on {train_rows} of 200 calibration poses.\n"));
+    text.push_str(&format!(
+        "{} neck design; blobs fitted on {train_rows} of 200 calibration poses.\n",
+        if variant { "Variant" } else { "Default" }
+    ));
     text.push_str(&markdown(&summarize(&results), seeds));
     let (mut samples, mut flagged) = (0, 0);
     for &seed in seeds {
-        let (n, f) = clean_run(seed, train_rows, clean_seconds);
+        let (n, f) = clean_run_on(
+            bench_with(params.clone(), seed, train_rows),
+            seed,
+            clean_seconds,
+        );
         samples += n;
         flagged += f;
     }
@@ -301,8 +328,9 @@ fn print_demo(r: &DemoReport, out: &Path) {
 }
 
 fn report_cmd(out: PathBuf, seeds: u64, dynamic_seconds: f64, variant: bool) -> Result<(), String> {
-    use firmware_sim::report::{run, variant_params, ReportOptions};
-    if !(1..=100).contains(&seeds) || !(dynamic_seconds > 0.0 && dynamic_seconds <= 600.0) {
+    use firmware_sim::neck::NeckParams;
+    use firmware_sim::report::{run, ReportOptions};
+    if !((1..=100).contains(&seeds) && dynamic_seconds > 0.0 && dynamic_seconds <= 600.0) {
         return Err(format!(
             "--seeds must be in 1..=100 and --dynamic-seconds in (0, 600], got {seeds} and {dynamic_seconds}"
         ));
@@ -311,7 +339,11 @@ fn report_cmd(out: PathBuf, seeds: u64, dynamic_seconds: f64, variant: bool) -> 
         seeds,
         out,
         dynamic_seconds,
-        params: if variant { variant_params() } else { Default::default() },
+        params: if variant {
+            NeckParams::variant()
+        } else {
+            Default::default()
+        },
         ..ReportOptions::default()
     };
     let r = run(&opts)?;

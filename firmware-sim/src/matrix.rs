@@ -144,24 +144,6 @@ pub struct Bench {
     pub trajectory: Vec<Sample>,
 }
 
-/// A second neck design, never used for tuning, to check that nothing depends on the default
-/// one: taller, wider platforms, less tendon skew, a heavier head, sensors on their own radius,
-/// twice the reading noise.
-pub fn variant_params() -> NeckParams {
-    let d = NeckParams::default();
-    NeckParams {
-        rest_height: 120.0,
-        tendon_base_radius: 60.0,
-        tendon_top_radius: 55.0,
-        tendon_skew_deg: 15.0,
-        sensor_base_radius: d.sensor_base_radius + 8.0,
-        sensor_top_radius: d.sensor_top_radius + 5.0,
-        head_mass_kg: d.head_mass_kg * 1.5,
-        reading_noise_mm: d.reading_noise_mm * 2.0,
-        ..d
-    }
-}
-
 /// Builds the bench of one seed on the default neck design.
 pub fn bench(seed: u64, train_rows: usize) -> Bench {
     bench_with(NeckParams::default(), seed, train_rows)

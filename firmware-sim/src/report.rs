@@ -51,24 +51,6 @@ pub const TRAIN_SIZES: [usize; 4] = [5, 10, 20, 40];
 /// Training-set size of Table 1 and of the baselines (as in the paper).
 pub const BASE_TRAIN: usize = 20;
 
-/// A second neck design for checking that the figures do not depend on the default one:
-/// taller and wider, less tendon skew, larger sensor radii, a heavier head, twice the reading
-/// noise. Nothing in the fit was tuned on it.
-pub fn variant_params() -> NeckParams {
-    let d = NeckParams::default();
-    NeckParams {
-        rest_height: 120.0,
-        tendon_base_radius: 60.0,
-        tendon_top_radius: 55.0,
-        tendon_skew_deg: 15.0,
-        sensor_base_radius: d.sensor_base_radius + 8.0,
-        sensor_top_radius: d.sensor_top_radius + 5.0,
-        head_mass_kg: d.head_mass_kg * 1.5,
-        reading_noise_mm: d.reading_noise_mm * 2.0,
-        ..d
-    }
-}
-
 /// Options of the report.
 #[derive(Clone, Debug)]
 pub struct ReportOptions {
