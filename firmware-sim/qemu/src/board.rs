@@ -13,7 +13,7 @@ pub fn semihosting_arg_is(word: &[u8]) -> bool {
     let mut block = [buf.as_mut_ptr() as usize, buf.len()];
     // SAFETY: SYS_GET_CMDLINE writes at most `block[1]` bytes into `buf` and the length back
     // into `block[1]`.
-    let r = unsafe { cortex_m_semihosting::syscall(SYS_GET_CMDLINE, &mut block) };
+    let r = unsafe { cortex_m_semihosting::syscall1(SYS_GET_CMDLINE, block.as_mut_ptr() as usize) };
     if r != 0 {
         return false;
     }
@@ -71,7 +71,11 @@ pub enum Action {
 
 /// One tick of the 300 Hz loop of an actuator board: step the estimator with the eight
 /// lengths, act on `status`, drain the events.
-pub fn control_tick(est: &mut Estimator<'_, '_>, readings: &[f32; 8], last: &mut [f32; 6]) -> Action {
+pub fn control_tick(
+    est: &mut Estimator<'_, '_>,
+    readings: &[f32; 8],
+    last: &mut [f32; 6],
+) -> Action {
     let e = est.step(readings); // NaN readings are fine: treated as a sensor fault
     let action = match e.status {
         Status::Nominal => {
@@ -107,5 +111,8 @@ pub fn example_loop_smoke(set: &ModelSet<'_>) {
         counter::wait_period();
         ok &= matches!(control_tick(&mut est, r, &mut last), Action::Use(_));
     }
-    Line::new().w("loop").s(if ok { "ok" } else { "error" }).end();
+    Line::new()
+        .w("loop")
+        .s(if ok { "ok" } else { "error" })
+        .end();
 }

@@ -100,7 +100,11 @@ fn load_set<'a>(words: &'a [u32], len: usize, p: &Path) -> Res<ModelSet<'a>> {
 
 /// Host run of one scenario, exactly as the image runs it: a fresh estimator, the prefix, then
 /// the measured step.
-fn run_scenario(set: &ModelSet<'_>, prefix: &[[f32; 8]], step: &[f32; 8]) -> (Option<Estimate>, Estimate) {
+fn run_scenario(
+    set: &ModelSet<'_>,
+    prefix: &[[f32; 8]],
+    step: &[f32; 8],
+) -> (Option<Estimate>, Estimate) {
     let mut est = Estimator::new(set);
     let mut last = None;
     for r in prefix {
@@ -123,12 +127,17 @@ fn property(name: &str, before: Option<&Estimate>, e: &Estimate) -> Res<()> {
     let ok = match name {
         "nominal" => e.status == Status::Nominal && e.faulty == 0,
         "one_zero_fault" => n == 1 && e.status == Status::Degraded,
-        "new_fault" => before.is_some_and(|b| b.faulty == 0 && b.status == Status::Nominal) && e.status != Status::Nominal,
+        "new_fault" => {
+            before.is_some_and(|b| b.faulty == 0 && b.status == Status::Nominal)
+                && e.status != Status::Nominal
+        }
         "two_faults" => n == 2 && e.status == Status::Degraded,
         "three_faults" => n == 3 && e.status == Status::Degraded,
         "four_faults" => n == 4 && e.status == Status::Degraded,
         "nan_reading" => e.invalid != 0,
-        "worst" => e.status == Status::Unreliable && usize::from(e.evaluations) == estimator_core::N_MODELS,
+        "worst" => {
+            e.status == Status::Unreliable && usize::from(e.evaluations) == estimator_core::N_MODELS
+        }
         _ => true,
     };
     if ok {
@@ -149,7 +158,11 @@ fn property(name: &str, before: Option<&Estimate>, e: &Estimate) -> Res<()> {
 fn read_stream(p: &Path) -> Res<Vec<[f32; 8]>> {
     let text = read(p)?;
     let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().ok_or_else(|| format!("{}: empty", p.display()))?.split(',').collect();
+    let header: Vec<&str> = lines
+        .next()
+        .ok_or_else(|| format!("{}: empty", p.display()))?
+        .split(',')
+        .collect();
     let cols: Vec<usize> = (1..=8)
         .map(|i| {
             header
@@ -201,24 +214,62 @@ fn gen(o: &Opts) -> Res<()> {
     const P: usize = 5; // prefix rows: the measured step runs in steady state
     let mut g = Vec::new();
     let (p, s) = window(&nominal, 1001, P)?;
-    g.push(Gen { name: "nominal", what: "nominal.csv row 1001 (t = 3.34 s): all sensors healthy".into(), prefix: p, step: s });
+    g.push(Gen {
+        name: "nominal",
+        what: "nominal.csv row 1001 (t = 3.34 s): all sensors healthy".into(),
+        prefix: p,
+        step: s,
+    });
     let (p, s) = window(&slack, 1500, P)?;
-    g.push(Gen { name: "one_zero_fault", what: "slack_l3.csv row 1500: l3 reads 0 (slack tendon) since row 1200".into(), prefix: p, step: s });
+    g.push(Gen {
+        name: "one_zero_fault",
+        what: "slack_l3.csv row 1500: l3 reads 0 (slack tendon) since row 1200".into(),
+        prefix: p,
+        step: s,
+    });
     // A bias appears on l6 (as firmware-sim's `FaultKind::Bias`): valid but inconsistent, so the
     // search runs from stage 2 upward on this very step.
     let (p, mut s) = window(&nominal, 1001, P)?;
     let bias = 0.5 * (h.range_hi[5] - h.range_lo[5]);
     s[5] += bias;
-    g.push(Gen { name: "new_fault", what: format!("nominal.csv row 1001 with a bias of {bias:.3} mm on l6 appearing on this step"), prefix: p, step: s });
+    g.push(Gen {
+        name: "new_fault",
+        what: format!(
+            "nominal.csv row 1001 with a bias of {bias:.3} mm on l6 appearing on this step"
+        ),
+        prefix: p,
+        step: s,
+    });
     let (p, s) = window(&two, 2400, P)?;
-    g.push(Gen { name: "two_faults", what: "two_faults.csv row 2400: l2 reads 0 since 3 s, l7 frozen since 6 s".into(), prefix: p, step: s });
+    g.push(Gen {
+        name: "two_faults",
+        what: "two_faults.csv row 2400: l2 reads 0 since 3 s, l7 frozen since 6 s".into(),
+        prefix: p,
+        step: s,
+    });
     let (p, s) = window(&four, 2400, P)?;
-    g.push(Gen { name: "three_faults", what: "four_faults.csv row 2400: l1 = 0 since 3 s, l5 = NaN since 5 s, l4 frozen since 7 s".into(), prefix: p, step: s });
+    g.push(Gen {
+        name: "three_faults",
+        what: "four_faults.csv row 2400: l1 = 0 since 3 s, l5 = NaN since 5 s, l4 frozen since 7 s"
+            .into(),
+        prefix: p,
+        step: s,
+    });
     let (p, s) = window(&four, 3000, P)?;
-    g.push(Gen { name: "four_faults", what: "four_faults.csv row 3000: as three_faults, and l8 = 0 since 9 s".into(), prefix: p, step: s });
+    g.push(Gen {
+        name: "four_faults",
+        what: "four_faults.csv row 3000: as three_faults, and l8 = 0 since 9 s".into(),
+        prefix: p,
+        step: s,
+    });
     let (p, mut s) = window(&nominal, 1001, P)?;
     s[4] = f32::NAN;
-    g.push(Gen { name: "nan_reading", what: "nominal.csv row 1001 with l5 = NaN on this step (as FaultKind::Nan)".into(), prefix: p, step: s });
+    g.push(Gen {
+        name: "nan_reading",
+        what: "nominal.csv row 1001 with l5 = NaN on this step (as FaultKind::Nan)".into(),
+        prefix: p,
+        step: s,
+    });
     // Worst case: the first step after power-up (the reference pose costs one more model)
     // with five sensors biased inside their valid range: no sub-ensemble of any stage is
     // consistent, so all 4 stages and all 210 models are searched.
@@ -226,20 +277,31 @@ fn gen(o: &Opts) -> Res<()> {
     let mut worst = None;
     'search: for k in 1..=20 {
         let frac = 0.05 * k as f32;
-        for pattern in [[1.0f32, -1.0, 1.0, -1.0, 1.0, 0.0, 0.0, 0.0], [1.0, 1.0, -1.0, -1.0, 1.0, -1.0, 0.0, 0.0], [1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0]] {
+        for pattern in [
+            [1.0f32, -1.0, 1.0, -1.0, 1.0, 0.0, 0.0, 0.0],
+            [1.0, 1.0, -1.0, -1.0, 1.0, -1.0, 0.0, 0.0],
+            [1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0],
+        ] {
             let mut s = base;
             for i in 0..8 {
                 s[i] += pattern[i] * frac * (h.range_hi[i] - h.range_lo[i]);
             }
             let (_, e) = run_scenario(&set, &[], &s);
-            if e.status == Status::Unreliable && usize::from(e.evaluations) == estimator_core::N_MODELS {
+            if e.status == Status::Unreliable
+                && usize::from(e.evaluations) == estimator_core::N_MODELS
+            {
                 worst = Some((s, format!("nominal.csv row 1001, first step after power-up, sensors offset by ±{frac:.2} of their calibrated range ({pattern:?}): no consistent sub-ensemble at any stage")));
                 break 'search;
             }
         }
     }
     let (s, what) = worst.ok_or("no reading found that makes every stage inconsistent")?;
-    g.push(Gen { name: "worst", what, prefix: vec![], step: s });
+    g.push(Gen {
+        name: "worst",
+        what,
+        prefix: vec![],
+        step: s,
+    });
 
     for sc in &g {
         let (before, e) = run_scenario(&set, &sc.prefix, &sc.step);
@@ -261,7 +323,12 @@ fn gen(o: &Opts) -> Res<()> {
             format!("{x:?}")
         }
     };
-    let row = |r: &[f32; 8]| format!("[{}]", r.iter().map(|&x| f(x)).collect::<Vec<_>>().join(", "));
+    let row = |r: &[f32; 8]| {
+        format!(
+            "[{}]",
+            r.iter().map(|&x| f(x)).collect::<Vec<_>>().join(", ")
+        )
+    };
     let mut s = String::new();
     s.push_str("//! The image's scenarios: simulated readings (`firmware-sim simulate`), chosen and checked\n");
     s.push_str("//! with a host run of the estimator. Generated by `firmware-sim/qemu/regen.sh`; do not edit.\n\n");
@@ -269,11 +336,17 @@ fn gen(o: &Opts) -> Res<()> {
     s.push_str("pub struct Scenario {\n    /// Name printed by the image.\n    pub name: &'static str,\n    /// Where the readings come from.\n    pub what: &'static str,\n    /// Steps before the measured one.\n    pub prefix: &'static [[f32; 8]],\n    /// The measured step's readings (mm; NaN allowed).\n    pub step: [f32; 8],\n}\n\n");
     s.push_str(&format!("/// The scenarios, in the order the image runs them.\npub const SCENARIOS: [Scenario; {}] = [\n", g.len()));
     for sc in &g {
-        s.push_str(&format!("    Scenario {{\n        name: {:?},\n        what: {:?},\n        prefix: &[\n", sc.name, sc.what));
+        s.push_str(&format!(
+            "    Scenario {{\n        name: {:?},\n        what: {:?},\n        prefix: &[\n",
+            sc.name, sc.what
+        ));
         for r in &sc.prefix {
             s.push_str(&format!("            {},\n", row(r)));
         }
-        s.push_str(&format!("        ],\n        step: {},\n    }},\n", row(&sc.step)));
+        s.push_str(&format!(
+            "        ],\n        step: {},\n    }},\n",
+            row(&sc.step)
+        ));
     }
     s.push_str("];\n");
     std::fs::write(&out, s).map_err(|e| format!("{}: {e}", out.display()))?;
@@ -303,18 +376,30 @@ fn parse_run(p: &Path) -> Res<Run> {
         match f.as_slice() {
             ["scenario", name, "insns", n, ..] => {
                 r.order.push(name.to_string());
-                r.insns.insert(name.to_string(), n.parse().map_err(|_| format!("bad line: {line}"))?);
+                r.insns.insert(
+                    name.to_string(),
+                    n.parse().map_err(|_| format!("bad line: {line}"))?,
+                );
             }
             ["estimate", name, rest @ ..] => {
-                r.estimates.insert(name.to_string(), rest.iter().map(|s| s.to_string()).collect());
+                r.estimates.insert(
+                    name.to_string(),
+                    rest.iter().map(|s| s.to_string()).collect(),
+                );
             }
             ["stack", name, n] => {
-                r.stack.insert(name.to_string(), n.parse().map_err(|_| format!("bad line: {line}"))?);
+                r.stack.insert(
+                    name.to_string(),
+                    n.parse().map_err(|_| format!("bad line: {line}"))?,
+                );
             }
             ["sizes", rest @ ..] => {
                 for kv in rest.chunks(2) {
                     if let [k, v] = kv {
-                        r.sizes.insert(k.to_string(), v.parse().map_err(|_| format!("bad line: {line}"))?);
+                        r.sizes.insert(
+                            k.to_string(),
+                            v.parse().map_err(|_| format!("bad line: {line}"))?,
+                        );
                     }
                 }
             }
@@ -325,14 +410,21 @@ fn parse_run(p: &Path) -> Res<Run> {
         }
     }
     if !r.done {
-        return Err(format!("{}: the image did not finish (no `done` line)", p.display()));
+        return Err(format!(
+            "{}: the image did not finish (no `done` line)",
+            p.display()
+        ));
     }
     Ok(r)
 }
 
 fn field<'a>(v: &'a [String], key: &str, n: usize) -> Res<&'a [String]> {
-    let i = v.iter().position(|s| s == key).ok_or_else(|| format!("no field {key}"))?;
-    v.get(i + 1..i + 1 + n).ok_or_else(|| format!("field {key} too short"))
+    let i = v
+        .iter()
+        .position(|s| s == key)
+        .ok_or_else(|| format!("no field {key}"))?;
+    v.get(i + 1..i + 1 + n)
+        .ok_or_else(|| format!("field {key} too short"))
 }
 
 fn hex(s: &str) -> Res<u32> {
@@ -351,6 +443,16 @@ fn compare(o: &Opts) -> Res<()> {
     for sc in SCENARIOS.iter() {
         let (before, e) = run_scenario(&set, sc.prefix, &sc.step);
         property(sc.name, before.as_ref(), &e)?;
+        println!(
+            "{:<15} {:>7} insns  {:<10} stage {} faulty {:#04x} evaluations {:>3}  {}",
+            sc.name,
+            run.insns.get(sc.name).copied().unwrap_or(0),
+            status_name(e.status),
+            e.stage,
+            e.faulty,
+            e.evaluations,
+            sc.what
+        );
         let q = run
             .estimates
             .get(sc.name)
@@ -383,8 +485,10 @@ fn compare(o: &Opts) -> Res<()> {
                 worst_rel = worst_rel.max(rel);
                 // Same Rust code, IEEE-754 f32 on both sides, no contraction: differences
                 // can only come from a different association or a libm difference.
-                if !(rel <= 1e-5) {
-                    return Err(ctx(format!("{k}[{d}]: QEMU {g}, host {h} (relative {rel:.2e})")));
+                if rel.is_nan() || rel > 1e-5 {
+                    return Err(ctx(format!(
+                        "{k}[{d}]: QEMU {g}, host {h} (relative {rel:.2e})"
+                    )));
                 }
             }
         }
@@ -412,10 +516,16 @@ fn trace(o: &Opts) -> Res<()> {
         let line = line.map_err(|e| e.to_string())?;
         // "Trace 0: 0x7f.. [cs_base/pc/flags/cflags] symbol": one line per executed
         // translation block, one instruction each with -singlestep.
-        let Some(rest) = line.strip_prefix("Trace ") else { continue };
+        let Some(rest) = line.strip_prefix("Trace ") else {
+            continue;
+        };
         let Some(open) = rest.find('[') else { continue };
-        let Some(close) = rest.find(']') else { continue };
-        let Some(pc) = rest[open + 1..close].split('/').nth(1) else { continue };
+        let Some(close) = rest.find(']') else {
+            continue;
+        };
+        let Some(pc) = rest[open + 1..close].split('/').nth(1) else {
+            continue;
+        };
         let pc = u32::from_str_radix(pc, 16).map_err(|_| format!("bad trace line: {line}"))?;
         let sym = rest[close + 1..].trim();
         if !in_window && sym == "bench_start" {
@@ -444,16 +554,25 @@ fn trace(o: &Opts) -> Res<()> {
         ));
     }
     let mut all_ok = true;
-    println!("{:<15} {:>10} {:>10}  agree", "scenario", "SysTick", "trace");
+    println!(
+        "{:<15} {:>10} {:>10}  agree",
+        "scenario", "SysTick", "trace"
+    );
     for (i, name) in names.iter().enumerate() {
         let traced = windows[2 * i] - windows[2 * i + 1];
         let systick = run.insns[name];
         let ok = traced == systick;
         all_ok &= ok;
-        println!("{name:<15} {systick:>10} {traced:>10}  {}", if ok { "yes" } else { "NO" });
+        println!(
+            "{name:<15} {systick:>10} {traced:>10}  {}",
+            if ok { "yes" } else { "NO" }
+        );
     }
     if let (Some(p), Some(elf)) = (profile, elf) {
-        let i = names.iter().position(|n| *n == p).ok_or_else(|| format!("no scenario {p}"))?;
+        let i = names
+            .iter()
+            .position(|n| *n == p)
+            .ok_or_else(|| format!("no scenario {p}"))?;
         print_profile(&p, &pcs[2 * i], &pcs[2 * i + 1], &elf)?;
     }
     if all_ok {
@@ -465,7 +584,12 @@ fn trace(o: &Opts) -> Res<()> {
 }
 
 /// Instructions per (innermost, inlined) function of one window, from addr2line.
-fn print_profile(name: &str, step: &HashMap<u32, u64>, empty: &HashMap<u32, u64>, elf: &Path) -> Res<()> {
+fn print_profile(
+    name: &str,
+    step: &HashMap<u32, u64>,
+    empty: &HashMap<u32, u64>,
+    elf: &Path,
+) -> Res<()> {
     let mut diff: Vec<(u32, i64)> = step
         .iter()
         .map(|(&pc, &n)| (pc, n as i64 - empty.get(&pc).copied().unwrap_or(0) as i64))
@@ -507,24 +631,39 @@ fn print_profile(name: &str, step: &HashMap<u32, u64>, empty: &HashMap<u32, u64>
     let mut by_fn: BTreeMap<String, i64> = BTreeMap::new();
     let mut total = 0;
     for (pc, n) in &diff {
-        let f = inner.get(pc).map(|(f, _)| f.clone()).unwrap_or_else(|| "?".into());
+        let f = inner
+            .get(pc)
+            .map(|(f, _)| f.clone())
+            .unwrap_or_else(|| "?".into());
         *by_fn.entry(f).or_default() += n;
         total += n;
     }
     let mut v: Vec<_> = by_fn.into_iter().collect();
     v.sort_by_key(|(_, n)| -n);
     println!("\nwhere the instructions of `{name}` go ({total} in all), by innermost (inlined) function:");
-    for (f, n) in v.iter().take(25) {
-        println!("  {n:>7}  {:>5.1}%  {f}", 100.0 * *n as f64 / total.max(1) as f64);
+    for (f, n) in v.iter().take(
+        std::env::var("HOST_CHECK_TOP")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(25),
+    ) {
+        println!(
+            "  {n:>7}  {:>5.1}%  {f}",
+            100.0 * *n as f64 / total.max(1) as f64
+        );
     }
     Ok(())
 }
 
 /// Shortens a demangled path: drops generic arguments (`<f32 as Mul>::mul` stays readable).
 fn simplify(f: &str) -> String {
-    let f = f.strip_suffix(|c: char| c.is_ascii_hexdigit()).map_or(f, |_| f);
+    let f = f
+        .strip_suffix(|c: char| c.is_ascii_hexdigit())
+        .map_or(f, |_| f);
     let f = match f.rfind("::h") {
-        Some(i) if f[i + 3..].chars().all(|c| c.is_ascii_hexdigit()) && f.len() - i == 19 => &f[..i],
+        Some(i) if f[i + 3..].chars().all(|c| c.is_ascii_hexdigit()) && f.len() - i == 19 => {
+            &f[..i]
+        }
         _ => f,
     };
     f.to_string()
@@ -550,14 +689,29 @@ fn budget(o: &Opts) -> Res<()> {
     // The image's own test inputs (the scenarios) are not part of a firmware's flash.
     let test_data = run.sizes.get("test_data").copied().unwrap_or(0);
     figures.push(("flash.rodata_image".into(), sec(".rodata")));
-    figures.push(("flash.rodata".into(), sec(".rodata").saturating_sub(test_data)));
+    figures.push((
+        "flash.rodata".into(),
+        sec(".rodata").saturating_sub(test_data),
+    ));
     figures.push(("ram.data_bss".into(), sec(".data") + sec(".bss")));
-    figures.push(("ram.estimator".into(), run.sizes.get("estimator").copied().unwrap_or(u64::MAX)));
-    figures.push(("ram.modelset".into(), run.sizes.get("modelset").copied().unwrap_or(u64::MAX)));
-    figures.push(("ram.step_stack".into(), run.sizes.get("peak_stack").copied().unwrap_or(u64::MAX)));
+    figures.push((
+        "ram.estimator".into(),
+        run.sizes.get("estimator").copied().unwrap_or(u64::MAX),
+    ));
+    figures.push((
+        "ram.modelset".into(),
+        run.sizes.get("modelset").copied().unwrap_or(u64::MAX),
+    ));
+    figures.push((
+        "ram.step_stack".into(),
+        run.sizes.get("peak_stack").copied().unwrap_or(u64::MAX),
+    ));
     let mut failed = Vec::new();
     let mut missed = Vec::new();
-    println!("{:<24} {:>9} {:>9} {:>9}", "figure", "measured", "budget", "goal");
+    println!(
+        "{:<24} {:>9} {:>9} {:>9}",
+        "figure", "measured", "budget", "goal"
+    );
     for (k, v) in &figures {
         let limit = limits.get(k.as_str()).copied();
         let goal = limits.get(format!("goal.{k}").as_str()).copied();
@@ -585,7 +739,10 @@ fn budget(o: &Opts) -> Res<()> {
         }
     }
     if !missed.is_empty() {
-        println!("goals not met (reported, not enforced; see docs/mcu.md): {}", missed.join(", "));
+        println!(
+            "goals not met (reported, not enforced; see docs/mcu.md): {}",
+            missed.join(", ")
+        );
     }
     if !run.loop_ok {
         failed.push("loop example".into());
@@ -611,7 +768,9 @@ fn parse_budget(text: &str) -> Res<BTreeMap<String, u64>> {
             table = t.trim().to_string();
             continue;
         }
-        let (k, v) = line.split_once('=').ok_or_else(|| format!("budget line {}: expected key = value", i + 1))?;
+        let (k, v) = line
+            .split_once('=')
+            .ok_or_else(|| format!("budget line {}: expected key = value", i + 1))?;
         let v: u64 = v
             .trim()
             .replace('_', "")
@@ -628,7 +787,9 @@ fn parse_size(text: &str) -> HashMap<String, u64> {
         .filter_map(|l| {
             let f: Vec<&str> = l.split_whitespace().collect();
             match f.as_slice() {
-                [name, size, _addr] if name.starts_with('.') => Some((name.to_string(), size.parse().ok()?)),
+                [name, size, _addr] if name.starts_with('.') => {
+                    Some((name.to_string(), size.parse().ok()?))
+                }
                 _ => None,
             }
         })
@@ -639,7 +800,16 @@ fn parse_size(text: &str) -> HashMap<String, u64> {
 /// (`arm-none-eabi-nm -S -C --size-sort` output; code inlined into the image's own functions is
 /// not counted here).
 fn core_text(nm: &str) -> u64 {
-    const CORE: [&str; 8] = ["estimator_core", "postcard", "serde", "crc", "libm", "heapless", "bytemuck", "fmaxf"];
+    const CORE: [&str; 8] = [
+        "estimator_core",
+        "postcard",
+        "serde",
+        "crc",
+        "libm",
+        "heapless",
+        "bytemuck",
+        "fmaxf",
+    ];
     nm.lines()
         .filter_map(|l| {
             let mut f = l.splitn(4, ' ');
