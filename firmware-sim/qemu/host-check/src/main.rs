@@ -127,9 +127,12 @@ fn property(name: &str, before: Option<&Estimate>, e: &Estimate) -> Res<()> {
     let ok = match name {
         "nominal" => e.status == Status::Nominal && e.faulty == 0,
         "one_zero_fault" => n == 1 && e.status == Status::Degraded,
+        // The step on which the fault appears: the nominal test fails, so the search goes on
+        // (isolated at once, or more stages searched; the detector may wait for a second look).
         "new_fault" => {
             before.is_some_and(|b| b.faulty == 0 && b.status == Status::Nominal)
-                && e.status != Status::Nominal
+                && (e.status != Status::Nominal
+                    || usize::from(e.evaluations) > estimator_core::masks::STAGE_LEN[0])
         }
         "two_faults" => n == 2 && e.status == Status::Degraded,
         "three_faults" => n == 3 && e.status == Status::Degraded,
@@ -144,7 +147,7 @@ fn property(name: &str, before: Option<&Estimate>, e: &Estimate) -> Res<()> {
         Ok(())
     } else {
         Err(format!(
-            "scenario {name} no longer is what its name says (status {}, faulty {:#04x}, evaluations {}): the detector changed; regenerate the scenarios with firmware-sim/qemu/regen.sh",
+            "scenario {name} no longer is what its name says (status {}, faulty {:#04x}, evaluations {}): the detector changed; regenerate the scenarios with firmware-sim/qemu/regen.sh (and adapt host-check gen if it fails there)",
             status_name(e.status),
             e.faulty,
             e.evaluations
