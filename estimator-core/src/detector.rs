@@ -156,12 +156,18 @@ pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8) -> Decision {
                 add6(&mut all_s, &s);
                 add6(&mut all_ss, &ss);
                 for (r, x) in all_ratio.iter_mut().zip(&e.ratio) {
-                    *r = r.max(*x);
+                    if *x > *r {
+                        *r = *x;
+                    }
                 }
             }
             passing += u8::from(e.score <= 1.0);
             match best {
-                Some(b) if b.score <= e.score => second = second.min(e.score),
+                Some(b) if b.score <= e.score => {
+                    if e.score < second {
+                        second = e.score;
+                    }
+                }
                 _ => {
                     second = best.map_or(f32::INFINITY, |b| b.score);
                     best = Some(e);
@@ -192,7 +198,9 @@ pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8) -> Decision {
         if f == 0 {
             let mut chosen = stats(0, m, &all_s, &all_ss, 56.0, &[0.0; N_DOF]);
             chosen.ratio = all_ratio;
-            chosen.score = all_ratio.iter().fold(0.0f32, |a, &b| a.max(b));
+            chosen.score = all_ratio
+                .iter()
+                .fold(0.0f32, |a, &b| if b > a { b } else { a });
             return Decision {
                 verdict: Verdict::Nominal,
                 chosen,
