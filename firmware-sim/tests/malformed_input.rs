@@ -273,9 +273,15 @@ fn a_single_line_of_tens_of_megabytes() {
     );
     // A 32 MB line without separators: its first cell is the time column.
     let msg = replay_fails("huge_line", header() + &"1".repeat(32 << 20) + "\n");
-    assert!(msg.contains("row 2, column t: time must be a finite number"), "{msg}");
+    assert!(
+        msg.contains("row 2, column t: time must be a finite number"),
+        "{msg}"
+    );
     let msg = replay_fails("huge_text", header() + &"z".repeat(32 << 20) + "\n");
-    assert!(msg.contains("row 2, column t: not a number: \"zzzz"), "{msg}");
+    assert!(
+        msg.contains("row 2, column t: not a number: \"zzzz"),
+        "{msg}"
+    );
 }
 
 #[test]
