@@ -136,7 +136,6 @@ pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8) -> Decision {
         let mut best: Option<SubEnsemble> = None;
         let mut second = f32::INFINITY;
         let mut passing = 0u8;
-        let mut common = !0u8;
         let inv = ens
             .inv_threshold
             .get(usize::from(m - FIRST_STAGE))
@@ -162,10 +161,7 @@ pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8) -> Decision {
                     }
                 }
             }
-            if e.score <= 1.0 {
-                passing += 1;
-                common &= h & !forced;
-            }
+            passing += u8::from(e.score <= 1.0);
             match best {
                 Some(b) if b.score <= e.score => {
                     if e.score < second {
@@ -193,16 +189,6 @@ pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8) -> Decision {
                 verdict: Verdict::Isolated,
                 chosen: best,
                 faulty: best.h,
-                hyp_score,
-            };
-        }
-        if inconsistent && m > FIRST_STAGE && common != 0 {
-            // Every consistent hypothesis blames the same sensors (one fault whose stage-2
-            // sub-ensemble just missed its test: all `{g, j}` pass): isolate those.
-            return Decision {
-                verdict: Verdict::Isolated,
-                chosen: best,
-                faulty: forced | common,
                 hyp_score,
             };
         }
