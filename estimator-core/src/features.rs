@@ -54,32 +54,6 @@ pub fn features(kind: ModelKind, zu: &[f32], out: &mut [f32]) -> usize {
     n
 }
 
-/// Prediction of one model reading `K` sensors with standardised values `zu`, from its
-/// coefficient rows `c` (one `[f32; 6]` per feature). Rows missing from `c` count as zero;
-/// the blob reader guarantees the exact count.
-#[inline(always)]
-pub fn predict<const K: usize>(kind: ModelKind, zu: &[f32; K], c: &[[f32; N_DOF]]) -> [f32; N_DOF] {
-    let Some((c0, rest)) = c.split_first() else {
-        return [0.0; N_DOF];
-    };
-    let mut acc = *c0;
-    let (lin, quad) = rest.split_at(K.min(rest.len()));
-    for (z, row) in zu.iter().zip(lin) {
-        fma6(&mut acc, *z, row);
-    }
-    if kind == ModelKind::Quadratic {
-        let mut rows = quad.iter();
-        for (a, za) in zu.iter().enumerate() {
-            for zb in zu.iter().skip(a) {
-                if let Some(row) = rows.next() {
-                    fma6(&mut acc, za * zb, row);
-                }
-            }
-        }
-    }
-    acc
-}
-
 #[inline(always)]
 fn fma6(acc: &mut [f32; N_DOF], x: f32, row: &[f32; N_DOF]) {
     for (a, c) in acc.iter_mut().zip(row) {
@@ -156,6 +130,31 @@ pub(crate) fn predict_linear<const K: usize, const NF: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Reference prediction (the plain dot product with the features) of one model reading `K` sensors with standardised values `zu`, from its
+    /// coefficient rows `c` (one `[f32; 6]` per feature). Rows missing from `c` count as zero;
+    /// the blob reader guarantees the exact count.
+    fn predict<const K: usize>(kind: ModelKind, zu: &[f32; K], c: &[[f32; N_DOF]]) -> [f32; N_DOF] {
+        let Some((c0, rest)) = c.split_first() else {
+            return [0.0; N_DOF];
+        };
+        let mut acc = *c0;
+        let (lin, quad) = rest.split_at(K.min(rest.len()));
+        for (z, row) in zu.iter().zip(lin) {
+            fma6(&mut acc, *z, row);
+        }
+        if kind == ModelKind::Quadratic {
+            let mut rows = quad.iter();
+            for (a, za) in zu.iter().enumerate() {
+                for zb in zu.iter().skip(a) {
+                    if let Some(row) = rows.next() {
+                        fma6(&mut acc, za * zb, row);
+                    }
+                }
+            }
+        }
+        acc
+    }
 
     #[test]
     fn feature_counts() {
