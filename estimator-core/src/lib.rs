@@ -55,7 +55,6 @@ pub mod features;
 pub mod masks;
 
 pub use blob::{encode, n_coefficients, AlignedBlob, Header, Layout, ModelSet, FORMAT_VERSION};
-pub use ensemble::SubEnsemble;
 pub use error::{Error, Result};
 pub use estimator::{Config, Estimate, Estimator, Event, FaultKind, Status, EVENT_CAPACITY};
 pub use features::{ModelKind, N_DOF};
