@@ -20,8 +20,8 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::features::{predict_linear, predict_quadratic, ModelKind, N_DOF};
 use crate::masks::{
-    stage_index, stage_of_model, FIRST_STAGE, LAST_STAGE, MASKS, N_MODELS, N_SENSORS, N_STAGES,
-    STAGE_LEN, STAGE_START, USED,
+    stage_index, stage_of_model, FIRST_STAGE, LAST_STAGE, N_MODELS, N_SENSORS, N_STAGES, STAGE_LEN,
+    STAGE_START, USED,
 };
 
 /// First bytes of every blob.
@@ -349,11 +349,6 @@ impl<'a> ModelSet<'a> {
             (ModelKind::Linear, 4) => kernel!(predict_linear, 4, 4, 5),
             (ModelKind::Linear, _) => kernel!(predict_linear, 5, 3, 4),
         }
-    }
-
-    /// Mask (sensors not read) of model `model`.
-    pub fn mask(&self, model: usize) -> u8 {
-        MASKS.get(model).copied().unwrap_or(0)
     }
 }
 

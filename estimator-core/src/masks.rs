@@ -113,8 +113,10 @@ pub fn model_of_mask(mask: u8) -> Option<usize> {
 }
 
 /// Iterates over the sub-ensemble of hypothesis `h`: the models masking `h` and one more sensor.
-/// Yields `9 - m` model indices, where `m = |h| + 1`.
-pub fn members(h: u8) -> impl Iterator<Item = usize> {
+/// Yields `9 - m` model indices, where `m = |h| + 1`. (The estimator walks the same set
+/// inline; this is the tests' statement of it.)
+#[cfg(test)]
+fn members(h: u8) -> impl Iterator<Item = usize> {
     (0..N_SENSORS as u8)
         .filter(move |j| h & (1 << j) == 0)
         .filter_map(move |j| model_of_mask(h | (1 << j)))
