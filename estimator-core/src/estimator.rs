@@ -177,7 +177,9 @@ struct SensorState {
     clean_since: Option<u32>,
 }
 
-/// The fault-tolerant estimator. Fixed-size state; `step` allocates nothing.
+/// The fault-tolerant estimator. Fixed-size state; `step` allocates nothing. `Clone` takes a
+/// snapshot (the model set is shared, not copied).
+#[derive(Clone)]
 pub struct Estimator<'s, 'a> {
     set: &'s ModelSet<'a>,
     config: Config,

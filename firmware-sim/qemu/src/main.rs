@@ -31,7 +31,6 @@ mod out;
 mod scenarios;
 
 use core::hint::black_box;
-use core::mem::ManuallyDrop;
 
 use cortex_m_rt::entry;
 use cortex_m_semihosting::debug;
@@ -69,7 +68,7 @@ pub extern "C" fn bench_end() {
 
 /// What a window works on.
 pub struct Ctx<'s, 'a> {
-    est: ManuallyDrop<Estimator<'s, 'a>>,
+    est: Estimator<'s, 'a>,
     input: [f32; 8],
     out: Estimate,
 }
@@ -97,23 +96,14 @@ fn window(body: Body, ctx: &mut Ctx<'_, '_>) {
     bench_end();
 }
 
-/// Restores the estimator from the snapshot: a bitwise copy. `Estimator` holds only plain data
-/// (readings, masks, a fixed-capacity ring of `Copy` events) and a shared reference to the
-/// model set, and neither copy is ever dropped (`ManuallyDrop`), so the copy is a valid,
-/// independent value. (With `#[derive(Clone)]` on `Estimator` this would be `clone()`.)
+/// Restores the estimator from the snapshot.
 #[inline(never)]
-fn restore<'s, 'a>(ctx: &mut Ctx<'s, 'a>, snap: &ManuallyDrop<Estimator<'s, 'a>>) {
-    // SAFETY: see above; `snap` and `ctx.est` do not overlap.
-    unsafe { core::ptr::copy_nonoverlapping(snap, &mut ctx.est, 1) }
+fn restore<'s, 'a>(ctx: &mut Ctx<'s, 'a>, snap: &Estimator<'s, 'a>) {
+    ctx.est.clone_from(snap);
 }
 
 /// SysTick ticks over `reps` (restore + window) rounds.
-fn measure<'s, 'a>(
-    ctx: &mut Ctx<'s, 'a>,
-    snap: &ManuallyDrop<Estimator<'s, 'a>>,
-    body: Body,
-    reps: u32,
-) -> u32 {
+fn measure<'s, 'a>(ctx: &mut Ctx<'s, 'a>, snap: &Estimator<'s, 'a>, body: Body, reps: u32) -> u32 {
     let t0 = counter::now();
     for _ in 0..reps {
         restore(ctx, snap);
@@ -197,10 +187,9 @@ fn main() -> ! {
                 log::event(&ev);
             }
         }
-        let snap = ManuallyDrop::new(est);
+        let snap = est;
         let mut ctx = Ctx {
-            // SAFETY: bitwise copy of a plain-data value, never dropped (see `restore`).
-            est: unsafe { core::ptr::read(&snap) },
+            est: snap.clone(),
             input: sc.step,
             out: Estimate {
                 pose: [0.0; 6],
