@@ -85,7 +85,9 @@ impl Config {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Status {
-    /// All sensors consistent.
+    /// No sensor excluded: the pose comes from all 28 stage-2 models. A `test_ratio` above 1
+    /// means they disagree without any one sensor to blame (e.g. beyond the calibrated
+    /// workspace).
     Nominal,
     /// Faulty sensors isolated; the pose comes from models that do not read them.
     Degraded,
