@@ -326,7 +326,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
         let forced = self.latched | invalid | stale;
         let reference = match self.reference {
             Some(r) => r,
-            None => self.set.predict(0, &z),
+            None => finite_or_zero(self.set.predict(0, &z)),
         };
         let mut ens = Ensemble {
             set: self.set,
@@ -338,7 +338,12 @@ impl<'s, 'a> Estimator<'s, 'a> {
         };
         let decision = search(&mut ens, forced);
         let chosen = decision.chosen;
+        // A blob whose finite coefficients still overflow f32 (or a pathological threshold)
+        // makes the statistics non-finite: such an estimate is never reported as trusted.
+        let numeric = chosen.mean.iter().chain(&chosen.var).all(|v| v.is_finite())
+            && !chosen.ratio.iter().any(|r| r.is_nan());
         let status = match decision.verdict {
+            _ if !numeric => Status::Unreliable,
             Verdict::Nominal => Status::Nominal,
             Verdict::Isolated => Status::Degraded,
             Verdict::Unreliable => Status::Unreliable,
@@ -390,10 +395,13 @@ impl<'s, 'a> Estimator<'s, 'a> {
             });
         }
 
-        let mut pose = [0.0; N_DOF];
-        for ((p, r), m) in pose.iter_mut().zip(&reference).zip(&chosen.mean) {
-            *p = r + m;
+        let mut pose = reference;
+        if numeric {
+            for (p, m) in pose.iter_mut().zip(&chosen.mean) {
+                *p += m;
+            }
         }
+        let pose = finite_or_zero(pose);
         self.reference = Some(pose);
         let stage = chosen.stage.max(FIRST_STAGE);
         let acc = h
@@ -403,7 +411,8 @@ impl<'s, 'a> Estimator<'s, 'a> {
             .unwrap_or([0.0; N_DOF]);
         let mut std = [0.0; N_DOF];
         for ((s, v), a) in std.iter_mut().zip(&chosen.var).zip(&acc) {
-            *s = libm::sqrtf(v + a * a);
+            let sd = libm::sqrtf(v + a * a);
+            *s = if sd.is_finite() { sd } else { f32::MAX };
         }
         Estimate {
             pose,
@@ -476,6 +485,15 @@ impl<'s, 'a> Estimator<'s, 'a> {
                 sensor: candidate,
             });
         }
+    }
+}
+
+/// `v` if every component is finite, else zeros (never a NaN pose).
+fn finite_or_zero(v: [f32; N_DOF]) -> [f32; N_DOF] {
+    if v.iter().all(|x| x.is_finite()) {
+        v
+    } else {
+        [0.0; N_DOF]
     }
 }
 

@@ -454,7 +454,6 @@ fn every_error_has_a_message() {
 /// drops the NaN, the test passes, and `step` reports a NaN pose as `Nominal`.
 /// Run with `cargo test --release -p estimator-core --test blob_integrity -- --ignored`.
 #[test]
-#[ignore = "open bug: overflowing predictions give a NaN pose with status Nominal (docs/reliability.md)"]
 fn overflowing_predictions_are_never_reported_as_trusted() {
     use estimator_core::{Estimator, Status};
     let b = forged(|_, c| c.iter_mut().for_each(|x| *x = 3e38));
@@ -463,12 +462,28 @@ fn overflowing_predictions_are_never_reported_as_trusted() {
     let mut est = Estimator::new(&set);
     for r in fixture().trajectory.iter().take(3) {
         let e = est.step(r);
-        let finite = e.pose.iter().chain(&e.std).all(|v| v.is_finite());
         assert!(
-            finite || e.status == Status::Unreliable,
-            "pose {:?} with status {:?}",
+            e.pose.iter().chain(&e.std).all(|v| v.is_finite()),
+            "{:?} {:?}",
             e.pose,
-            e.status
+            e.std
         );
+        assert_eq!(e.status, Status::Unreliable, "pose {:?}", e.pose);
+    }
+}
+
+#[test]
+fn thresholds_nothing_can_pass_make_the_estimate_unreliable() {
+    // GIVEN a valid blob whose x thresholds are so small that no sub-ensemble can pass
+    use estimator_core::{Estimator, Status};
+    let b = forged(|h, _| h.threshold.iter_mut().for_each(|t| t[0] = 1e-30));
+    let buf = BlobBuf::new(&b);
+    let set = ModelSet::from_bytes(buf.bytes()).expect("valid: positive, finite reciprocal");
+    let mut est = Estimator::new(&set);
+    // THEN no clean reading is reported as trusted, and the pose stays finite
+    for r in fixture().trajectory.iter().take(3) {
+        let e = est.step(r);
+        assert_eq!(e.status, Status::Unreliable, "{e:?}");
+        assert!(e.pose.iter().all(|v| v.is_finite()));
     }
 }
