@@ -7,24 +7,8 @@ use std::hint::black_box;
 
 const M: usize = 8;
 
-/// SplitMix64 + Box–Muller.
-struct Rng(u64);
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn uniform(&mut self) -> f64 {
-        ((self.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    }
-    fn normal(&mut self) -> f64 {
-        let (u1, u2) = (self.uniform(), self.uniform());
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-    }
-}
+mod common;
+use common::Rng;
 
 /// `n` rows of `[1 | s | s_i s_j]` with a noisy quadratic 6-output target.
 fn data(n: usize, seed: u64) -> (DMatrix<f64>, DMatrix<f64>) {
