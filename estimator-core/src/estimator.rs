@@ -81,18 +81,18 @@ impl Config {
     }
 }
 
-/// How far the estimate can be trusted.
+/// How far the estimate can be trusted. The discriminants (0, 1, 2) index per-status counters.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Status {
     /// No sensor excluded: the pose comes from all 28 stage-2 models. A `test_ratio` above 1
     /// means they disagree without any one sensor to blame (e.g. beyond the calibrated
     /// workspace).
-    Nominal,
+    Nominal = 0,
     /// Faulty sensors isolated; the pose comes from models that do not read them.
-    Degraded,
+    Degraded = 1,
     /// More faults than can be isolated: the pose is not to be trusted.
-    Unreliable,
+    Unreliable = 2,
 }
 
 /// Why a sensor was excluded.

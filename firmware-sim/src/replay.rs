@@ -4,7 +4,7 @@ use std::io::{BufRead, BufReader, BufWriter, Write};
 use std::path::Path;
 
 use estimator_core::{Config, Estimate, Estimator, ModelSet, Status};
-use host_trainer::csv::DataError;
+use host_trainer::csv::{header_names, DataError, Header, SENSOR_COLUMNS};
 
 use crate::stream::Stream;
 
@@ -101,59 +101,19 @@ pub fn replay_file(
             break s.trim_end_matches(['\r', '\n']).to_string();
         }
     };
-    let names: Vec<&str> = header
-        .split(',')
-        .map(|c| c.trim().trim_matches('"'))
-        .collect();
+    let names = header_names(&header);
+    let head = Header {
+        file: input,
+        line: line_no,
+        names: &names,
+    };
     let mut slot: Vec<Option<usize>> = vec![None; names.len()];
-    let mut t_col = None;
-    const SENSORS: [&str; 8] = ["l1", "l2", "l3", "l4", "l5", "l6", "l7", "l8"];
-    for (k, want) in SENSORS.iter().enumerate() {
-        let hits: Vec<usize> = names
-            .iter()
-            .enumerate()
-            .filter(|(_, n)| *n == want)
-            .map(|(i, _)| i)
-            .collect();
-        match hits.as_slice() {
-            [] => {
-                return Err(DataError::at(
-                    input,
-                    line_no,
-                    Some(want),
-                    format!("missing required column (header has: {})", names.join(",")),
-                ))
-            }
-            [i] => slot[*i] = Some(k),
-            _ => {
-                return Err(DataError::at(
-                    input,
-                    line_no,
-                    Some(want),
-                    "column appears more than once",
-                ))
-            }
+    for (k, want) in SENSOR_COLUMNS.iter().enumerate() {
+        if let Some(s) = slot.get_mut(head.require(want)?) {
+            *s = Some(k);
         }
     }
-    match names
-        .iter()
-        .enumerate()
-        .filter(|(_, n)| **n == "t")
-        .map(|(i, _)| i)
-        .collect::<Vec<_>>()
-        .as_slice()
-    {
-        [] => {}
-        [i] => t_col = Some(*i),
-        _ => {
-            return Err(DataError::at(
-                input,
-                line_no,
-                Some("t"),
-                "column appears more than once",
-            ))
-        }
-    }
+    let t_col = head.find("t")?;
     writeln!(w, "{ESTIMATE_HEADER}").map_err(werr)?;
 
     let mut estimator = Estimator::with_config(models, config);
@@ -176,7 +136,7 @@ pub fn replay_file(
                     DataError::at(
                         input,
                         line_no,
-                        Some(SENSORS[*k]),
+                        Some(SENSOR_COLUMNS[*k]),
                         format!(
                             "not a number: {:?}",
                             cell.chars().take(40).collect::<String>()
@@ -217,7 +177,7 @@ pub fn replay_file(
         write_row(&mut w, t, &e).map_err(werr)?;
         observe(t, &e);
         summary.rows += 1;
-        summary.status[status_index(e.status)] += 1;
+        summary.status[e.status as usize] += 1;
         summary.last_faulty = e.faulty;
     }
     w.flush().map_err(werr)?;
@@ -225,15 +185,6 @@ pub fn replay_file(
         return Err(DataError::file(input, "no data rows after the header"));
     }
     Ok(summary)
-}
-
-/// Index of a status in `[nominal, degraded, unreliable]` counters.
-pub fn status_index(s: Status) -> usize {
-    match s {
-        Status::Nominal => 0,
-        Status::Degraded => 1,
-        Status::Unreliable => 2,
-    }
 }
 
 /// Replays an in-memory stream; the estimates, one per sample.

@@ -25,7 +25,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use estimator_core::masks::{MASKS, STAGE_LEN, STAGE_START};
-use estimator_core::{Estimator, ModelKind, ModelSet, Status};
+use estimator_core::{Estimator, ModelKind, ModelSet};
 use host_trainer::fit::FitMethod;
 use host_trainer::metrics::{pose_error, MeanSd};
 use host_trainer::train::{mask_names, train, TrainOptions};
@@ -218,14 +218,6 @@ fn f32s(r: &[f64; 8]) -> [f32; 8] {
     r.map(|v| v as f32)
 }
 
-fn status_index(s: Status) -> usize {
-    match s {
-        Status::Nominal => 0,
-        Status::Degraded => 1,
-        Status::Unreliable => 2,
-    }
-}
-
 fn fit_blob(
     cfg: &Cfg,
     pool: &[Sample],
@@ -252,7 +244,7 @@ fn run_seed(params: &NeckParams, seed: u64, seconds: f64) -> Result<SeedResult, 
         for s in &d.test {
             let e = Estimator::new(&set).step(&f32s(&s.readings));
             errs.push(&e.pose.map(f64::from), &s.true_pose);
-            status[status_index(e.status)] += 1;
+            status[e.status as usize] += 1;
         }
         res.static8.push((cfg, errs, status));
         if cfg.n != BASE_TRAIN || cfg.fit == Fit::Shared {
@@ -269,7 +261,7 @@ fn run_seed(params: &NeckParams, seed: u64, seconds: f64) -> Result<SeedResult, 
         for s in &d.traj {
             let e = est.step(&f32s(&s.readings));
             errs.push(&e.pose.map(f64::from), &s.true_pose);
-            status[status_index(e.status)] += 1;
+            status[e.status as usize] += 1;
         }
         res.dynamic8.push((cfg, errs, status));
         // Single models of stage 4 (4 sensors) and stage 5 (3 sensors).

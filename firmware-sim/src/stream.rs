@@ -73,30 +73,4 @@ impl Stream {
     pub fn write(&self, path: &Path) -> Result<(), DataError> {
         write_file(path, self.to_csv().as_bytes())
     }
-
-    /// Reads a stream CSV written by [`Stream::write`] (truth and fault mask required).
-    pub fn read(path: &Path) -> Result<Stream, DataError> {
-        let mut req: Vec<&str> = vec!["t", "l1", "l2", "l3", "l4", "l5", "l6", "l7", "l8"];
-        req.extend(POSE_COLUMNS);
-        req.push("fault_mask");
-        let c = host_trainer::csv::read_columns(
-            path,
-            &req,
-            &[],
-            &["l1", "l2", "l3", "l4", "l5", "l6", "l7", "l8"],
-        )?;
-        let col = |k: usize| c.values[k].clone().unwrap_or_default();
-        let n = c.len();
-        let cols: Vec<Vec<f64>> = (0..req.len()).map(col).collect();
-        Ok(Stream {
-            t: cols[0].clone(),
-            readings: (0..n)
-                .map(|r| std::array::from_fn(|k| cols[1 + k][r]))
-                .collect(),
-            truth: (0..n)
-                .map(|r| std::array::from_fn(|k| cols[9 + k][r]))
-                .collect(),
-            fault_mask: cols[15].iter().map(|&v| v as u8).collect(),
-        })
-    }
 }

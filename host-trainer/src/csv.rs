@@ -75,6 +75,61 @@ impl Columns {
     }
 }
 
+/// The column names of a header line (trimmed, quotes removed).
+pub fn header_names(line: &str) -> Vec<String> {
+    line.split(',')
+        .map(|c| c.trim().trim_matches('"').to_string())
+        .collect()
+}
+
+/// A header row, for finding columns by name with errors pointing at it.
+#[derive(Debug, Clone, Copy)]
+pub struct Header<'a> {
+    /// The file.
+    pub file: &'a Path,
+    /// Its line in the file.
+    pub line: usize,
+    /// The column names.
+    pub names: &'a [String],
+}
+
+impl Header<'_> {
+    /// Index of column `want`, if present once; an error if it appears more than once.
+    pub fn find(&self, want: &str) -> Result<Option<usize>, DataError> {
+        let mut hits = self
+            .names
+            .iter()
+            .enumerate()
+            .filter(|(_, n)| n.as_str() == want)
+            .map(|(i, _)| i);
+        match (hits.next(), hits.next()) {
+            (None, _) => Ok(None),
+            (Some(i), None) => Ok(Some(i)),
+            _ => Err(DataError::at(
+                self.file,
+                self.line,
+                Some(want),
+                "column appears more than once",
+            )),
+        }
+    }
+
+    /// Index of column `want`, which must be present once.
+    pub fn require(&self, want: &str) -> Result<usize, DataError> {
+        self.find(want)?.ok_or_else(|| {
+            DataError::at(
+                self.file,
+                self.line,
+                Some(want),
+                format!(
+                    "missing required column (header has: {})",
+                    self.names.join(",")
+                ),
+            )
+        })
+    }
+}
+
 /// Reads `required` and `optional` numeric columns from `path`. Extra columns are ignored.
 /// `NaN` cells are accepted only in the columns listed in `nan_ok`.
 pub fn read_columns(
@@ -114,44 +169,18 @@ pub fn read_columns(
             }
         }
     };
-    let names: Vec<String> = header
-        .split(',')
-        .map(|c| c.trim().trim_matches('"').to_string())
-        .collect();
-    let find = |want: &str| -> Result<Option<usize>, DataError> {
-        let hits: Vec<usize> = names
-            .iter()
-            .enumerate()
-            .filter(|(_, n)| n.as_str() == want)
-            .map(|(i, _)| i)
-            .collect();
-        match hits.len() {
-            0 => Ok(None),
-            1 => Ok(Some(hits[0])),
-            _ => Err(DataError::at(
-                path,
-                header_no,
-                Some(want),
-                "column appears more than once",
-            )),
-        }
+    let names = header_names(&header);
+    let header = Header {
+        file: path,
+        line: header_no,
+        names: &names,
     };
     let mut idx = Vec::new();
     for &c in required {
-        match find(c)? {
-            Some(i) => idx.push(Some(i)),
-            None => {
-                return Err(DataError::at(
-                    path,
-                    header_no,
-                    Some(c),
-                    format!("missing required column (header has: {})", names.join(",")),
-                ))
-            }
-        }
+        idx.push(Some(header.require(c)?));
     }
     for &c in optional {
-        idx.push(find(c)?);
+        idx.push(header.find(c)?);
     }
     let all: Vec<&str> = required.iter().chain(optional).copied().collect();
     let mut values: Vec<Option<Vec<f64>>> = idx.iter().map(|i| i.map(|_| Vec::new())).collect();

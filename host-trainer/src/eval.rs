@@ -1,6 +1,6 @@
 //! Static accuracy of a blob on test poses, through the same core the firmware runs.
 
-use estimator_core::{Estimator, ModelSet, Status};
+use estimator_core::{Estimator, ModelSet};
 
 use crate::csv::Calibration;
 use crate::metrics::{pose_error, MeanSd};
@@ -36,11 +36,7 @@ pub fn static_accuracy(models: &ModelSet<'_>, test: &Calibration, masked: u8) ->
         let (p, a) = pose_error(&est, truth);
         pos.push(p);
         ang.push(a);
-        acc.status[match e.status {
-            Status::Nominal => 0,
-            Status::Degraded => 1,
-            Status::Unreliable => 2,
-        }] += 1;
+        acc.status[e.status as usize] += 1;
         acc.mask_correct += usize::from(e.faulty == masked);
     }
     acc.position = MeanSd::of(&pos);
