@@ -4,6 +4,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
+use crate::neck::Units;
+
 /// What goes wrong with a sensor.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum FaultKind {
@@ -82,10 +84,15 @@ impl Fault {
 
 /// Applies `faults` to a stream of readings sampled at times `t`; returns the faulty readings
 /// and, per sample, the mask of faults acting (bit `i` = sensor `l{i+1}`).
+///
+/// Magnitudes are millimetres of length: on the delivered reading they are scaled by the
+/// sensor's gain at rest (`units[i].per_mm`), and the result is quantised and clipped at the
+/// rails like the real converter would ([`Units::deliver`]). `Zero` reads a raw 0.
 pub fn inject(
     t: &[f64],
     readings: &[[f64; 8]],
     faults: &[Fault],
+    units: &[Units; 8],
     seed: u64,
 ) -> (Vec<[f64; 8]>, Vec<u8>) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xfa17);
@@ -107,13 +114,16 @@ pub fn inject(
             }
             mask |= 1 << s;
             let dt = ti - f.start;
+            let u = &units[s];
             v[s] = match f.kind {
                 FaultKind::Zero | FaultKind::Intermittent { .. } => 0.0,
                 FaultKind::Nan => f64::NAN,
                 FaultKind::Freeze => *frozen[s].get_or_insert(last_good[s]),
-                FaultKind::Bias(b) => v[s] + b,
-                FaultKind::Drift(rate) => v[s] + rate * dt,
-                FaultKind::NoiseBurst(sd) => v[s] + sd * unit.sample(&mut rng),
+                FaultKind::Bias(b) => u.deliver(v[s] + b * u.per_mm),
+                FaultKind::Drift(rate) => u.deliver(v[s] + rate * dt * u.per_mm),
+                FaultKind::NoiseBurst(sd) => {
+                    u.deliver(v[s] + sd * u.per_mm * unit.sample(&mut rng))
+                }
             };
         }
         for s in 0..8 {
@@ -147,7 +157,7 @@ mod tests {
                 end: Some(0.75),
             },
         ];
-        let (v, m) = inject(&t, &r, &faults, 1);
+        let (v, m) = inject(&t, &r, &faults, &[Units::MM; 8], 1);
         assert_eq!(v[4][0], 104.0);
         assert_eq!(v[5][0], 0.0);
         assert_eq!(v[2][1], 102.0);
@@ -161,6 +171,25 @@ mod tests {
         assert_eq!(m[6], 0b11011);
         assert_eq!(m[9], 0b1111);
         assert_eq!(v[9][5], 109.0);
+    }
+
+    #[test]
+    fn count_sensor_faults_scale_by_gain_and_clip_at_the_rail() {
+        let adc = Units {
+            per_mm: 35.0,
+            step: 1.0,
+            rail: (0.0, 4095.0),
+        };
+        let t = [0.0, 1.0];
+        let r = [[4000.0; 8]; 2];
+        let faults = [
+            Fault::new(5, FaultKind::Bias(2.0), 0.5),
+            Fault::new(6, FaultKind::Bias(-2.0), 0.5),
+        ];
+        let (v, _) = inject(&t, &r, &faults, &[adc; 8], 1);
+        assert_eq!(v[1][5], 4095.0, "4070 counts clip at the rail");
+        assert_eq!(v[1][6], 3930.0);
+        assert_eq!(v[0][5], 4000.0);
     }
 
     #[test]

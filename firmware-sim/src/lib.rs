@@ -3,6 +3,7 @@
 #![deny(missing_docs)]
 
 pub mod baseline;
+pub mod design;
 pub mod faults;
 pub mod matrix;
 pub mod neck;
@@ -12,4 +13,5 @@ pub mod replay;
 pub mod report;
 pub mod scenario;
 pub mod stream;
+pub mod sweep;
 pub mod trajectory;

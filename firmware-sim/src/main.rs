@@ -91,6 +91,27 @@ enum Command {
         #[arg(long)]
         variant: bool,
     },
+    /// The fault-size sweep (how detection is judged): per sensor, step biases of 0.25 … 8 mm
+    /// of both signs, drifts, freezes and zeros, onsets during holds and moves; isolation,
+    /// latency and the worst pose error on samples reported nominal or degraded, next to the
+    /// clean stream's worst.
+    Sweep {
+        /// Neck design: default, variant, incremental-adc, weak-torsion.
+        #[arg(long, default_value = "default")]
+        design: String,
+        /// Sample rate of the streams (Hz).
+        #[arg(long, default_value_t = 300.0)]
+        rate: f64,
+        /// Seeds (each: a neck, a calibration set, a blob, a trajectory).
+        #[arg(long, default_value = "1,2,3", value_delimiter = ',')]
+        seeds: Vec<u64>,
+        /// Onsets per seed during holds (and as many during moves).
+        #[arg(long, default_value_t = 2)]
+        onsets: usize,
+        /// Output directory: sweep.md (summary and goals) and sweep.csv (every case).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// The whole pipeline: simulate, fit on 20 poses, blob, core, replay fault scenarios.
     Demo {
         #[arg(long, default_value = "demo-out")]
@@ -146,6 +167,13 @@ fn main() -> ExitCode {
             dynamic_seconds,
             variant,
         } => report_cmd(out, seeds, dynamic_seconds, variant),
+        Command::Sweep {
+            design,
+            rate,
+            seeds,
+            onsets,
+            out,
+        } => sweep_cmd(&design, rate, seeds, onsets, out.as_deref()),
         Command::Demo {
             out,
             seed,
@@ -251,6 +279,47 @@ fn matrix_cmd(
     print!("{text}");
     if let Some(p) = out {
         host_trainer::csv::write_file(p, text.as_bytes()).map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+fn sweep_cmd(
+    design: &str,
+    rate: f64,
+    seeds: Vec<u64>,
+    onsets: usize,
+    out: Option<&Path>,
+) -> Result<(), String> {
+    use firmware_sim::design::Design;
+    use firmware_sim::sweep::{run, SweepOptions};
+    let design = Design::from_name(design).ok_or_else(|| {
+        let names: Vec<&str> = Design::ALL.iter().map(|d| d.name()).collect();
+        format!(
+            "--design must be one of {}, got {design:?}",
+            names.join(", ")
+        )
+    })?;
+    if !(rate.is_finite() && (1.0..=10_000.0).contains(&rate)) {
+        return Err(format!("--rate must be in [1, 10000] Hz, got {rate}"));
+    }
+    if seeds.is_empty() || onsets == 0 {
+        return Err("--seeds and --onsets must not be empty or zero".into());
+    }
+    let opts = SweepOptions {
+        seeds,
+        onsets,
+        ..SweepOptions::full(design, rate)
+    };
+    let sweep = run(&opts, firmware_sim::pipeline::config_for_rate(rate));
+    let md = sweep.markdown();
+    print!("{md}");
+    if let Some(dir) = out {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
+        host_trainer::csv::write_file(&dir.join("sweep.md"), md.as_bytes())
+            .map_err(|e| e.to_string())?;
+        host_trainer::csv::write_file(&dir.join("sweep.csv"), sweep.csv().as_bytes())
+            .map_err(|e| e.to_string())?;
     }
     Ok(())
 }

@@ -149,8 +149,20 @@ pub fn bench(seed: u64, train_rows: usize) -> Bench {
     bench_with(NeckParams::default(), seed, train_rows)
 }
 
-/// Builds the bench of one seed on a given neck design.
+/// Builds the bench of one seed on a given neck design, at 300 Hz.
 pub fn bench_with(params: NeckParams, seed: u64, train_rows: usize) -> Bench {
+    bench_at(params, seed, train_rows, RATE_HZ, SECONDS)
+}
+
+/// Builds the bench of one seed on a given neck design, with a trajectory of `seconds` at
+/// `rate_hz`.
+pub fn bench_at(
+    params: NeckParams,
+    seed: u64,
+    train_rows: usize,
+    rate_hz: f64,
+    seconds: f64,
+) -> Bench {
     let mut neck = Neck::with_params(params, seed);
     let calib = calibration_poses(&mut neck, 200, seed);
     let c = to_calibration(&calib, std::path::Path::new("calib.csv"));
@@ -159,7 +171,7 @@ pub fn bench_with(params: NeckParams, seed: u64, train_rows: usize) -> Bench {
         &fit_blob(&train, ModelKind::Quadratic, seed).expect("simulated calibration fits"),
     );
     neck.reset_warm_start();
-    let traj = trajectory(&mut neck, SECONDS, RATE_HZ, seed.wrapping_add(1000));
+    let traj = trajectory(&mut neck, seconds, rate_hz, seed.wrapping_add(1000));
     Bench {
         blob,
         neck,
@@ -181,7 +193,7 @@ pub fn run_bench(b: &Bench, seed: u64) -> Vec<(Group, Scenario, ScenarioResult)>
     cases(seed)
         .into_iter()
         .map(|(g, sc)| {
-            let st = Stream::from_samples(&b.trajectory, &sc.faults, seed);
+            let st = Stream::from_samples(&b.trajectory, &sc.faults, &b.neck.units(), seed);
             let est = replay(&set, Config::default(), &st);
             let r = evaluate(&st, &est, Grace::default());
             (g, sc, r)
@@ -202,7 +214,7 @@ pub fn clean_run_on(mut b: Bench, seed: u64, seconds: f64) -> (usize, usize) {
         .blob
         .models(std::path::Path::new("models.bin"))
         .expect("valid blob");
-    let st = Stream::from_samples(&traj, &[], seed);
+    let st = Stream::from_samples(&traj, &[], &b.neck.units(), seed);
     let est = replay(&set, Config::default(), &st);
     (est.len(), est.iter().filter(|e| e.faulty != 0).count())
 }

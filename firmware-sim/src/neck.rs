@@ -203,6 +203,78 @@ pub struct NeckParams {
     pub track_pos_noise_mm: f64,
     /// Std of the tracking-system angle noise (deg).
     pub track_ang_noise_deg: f64,
+    /// How the tendon encoders (l1..l4) report.
+    pub tendon_readout: TendonReadout,
+    /// How the extra sensors (l5..l8) report.
+    pub sensor_readout: SensorReadout,
+}
+
+/// What the tendon encoders deliver.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TendonReadout {
+    /// Absolute tendon length in mm (paper eq. 3).
+    Absolute,
+    /// Incremental encoder zeroed in the rest pose at power-up: the change of length from rest
+    /// in mm, in steps of `resolution_mm` (so 0 is a mid-range reading, and a slack tendon
+    /// reading 0 is not out of range).
+    Incremental {
+        /// Length of one encoder count (mm).
+        resolution_mm: f64,
+    },
+}
+
+/// What the extra length sensors deliver.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SensorReadout {
+    /// A length-like value in mm (gain ≈ 1, small offset, mild quadratic term).
+    Length,
+    /// Integer counts of an ADC: `round(rest_counts + gain·(l − l_rest) + quad·(l − l_rest)²)`,
+    /// clipped to `0 ..= 2^bits − 1` (the rails). Noise is added in counts before rounding.
+    Adc {
+        /// ADC resolution (bits): the rails are 0 and `2^bits − 1`.
+        bits: u8,
+        /// Nominal gain (counts per mm of length).
+        counts_per_mm: f64,
+        /// Reading at the rest length (counts); per-unit offsets vary around it.
+        rest_counts: f64,
+        /// Quadratic term (counts per mm²).
+        quad_counts_per_mm2: f64,
+    },
+}
+
+/// How one sensor's readings relate to millimetres of length, for fault injection and sweeps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Units {
+    /// Reading units per mm of length at rest (1 for mm readings).
+    pub per_mm: f64,
+    /// Quantisation step of the delivered reading (0 = continuous).
+    pub step: f64,
+    /// Rails of the delivered reading (`(−∞, ∞)` for none).
+    pub rail: (f64, f64),
+}
+
+impl Units {
+    /// Millimetre readings, continuous, no rails.
+    pub const MM: Units = Units {
+        per_mm: 1.0,
+        step: 0.0,
+        rail: (f64::NEG_INFINITY, f64::INFINITY),
+    };
+
+    /// What the sensor delivers for an analog value: quantised, then clipped at the rails
+    /// (NaN stays NaN).
+    pub fn deliver(&self, v: f64) -> f64 {
+        let q = if self.step > 0.0 {
+            (v / self.step).round() * self.step
+        } else {
+            v
+        };
+        if q.is_nan() {
+            q
+        } else {
+            q.clamp(self.rail.0, self.rail.1)
+        }
+    }
 }
 
 impl NeckParams {
@@ -255,6 +327,8 @@ impl Default for NeckParams {
             reading_noise_mm: 0.02,
             track_pos_noise_mm: 0.03,
             track_ang_noise_deg: 0.03,
+            tendon_readout: TendonReadout::Absolute,
+            sensor_readout: SensorReadout::Length,
         }
     }
 }
@@ -338,21 +412,47 @@ impl Neck {
         }; 8];
         for (i, m) in maps.iter_mut().enumerate() {
             if i < 4 {
-                // eq. 3: reading = l0_nom − s·(l0_true − l) + pulley-wrap term.
                 let s = 1.0 + params.encoder_scale_std * unit.sample(&mut rng);
-                *m = SensorMap {
-                    offset: rest_nom[i] - s * rest_true[i],
-                    gain: s,
-                    quad: params.tendon_quad,
-                    l_ref: rest_nom[i],
+                *m = match params.tendon_readout {
+                    // eq. 3: reading = l0_nom − s·(l0_true − l) + pulley-wrap term.
+                    TendonReadout::Absolute => SensorMap {
+                        offset: rest_nom[i] - s * rest_true[i],
+                        gain: s,
+                        quad: params.tendon_quad,
+                        l_ref: rest_nom[i],
+                    },
+                    // Zeroed in the true rest pose: reading = s·(l − l0_true) + wrap term.
+                    TendonReadout::Incremental { .. } => SensorMap {
+                        offset: -s * rest_true[i],
+                        gain: s,
+                        quad: params.tendon_quad,
+                        l_ref: rest_true[i],
+                    },
                 };
             } else {
-                let g = params.sensor_gain * (1.0 + params.sensor_gain_std * unit.sample(&mut rng));
-                *m = SensorMap {
-                    offset: params.sensor_offset + params.sensor_offset_std * unit.sample(&mut rng),
-                    gain: g,
-                    quad: params.sensor_quad,
-                    l_ref: rest_nom[i],
+                let rel = 1.0 + params.sensor_gain_std * unit.sample(&mut rng);
+                let off = params.sensor_offset_std * unit.sample(&mut rng);
+                *m = match params.sensor_readout {
+                    SensorReadout::Length => SensorMap {
+                        offset: params.sensor_offset + off,
+                        gain: params.sensor_gain * rel,
+                        quad: params.sensor_quad,
+                        l_ref: rest_nom[i],
+                    },
+                    SensorReadout::Adc {
+                        counts_per_mm,
+                        rest_counts,
+                        quad_counts_per_mm2,
+                        ..
+                    } => {
+                        let g = counts_per_mm * rel;
+                        SensorMap {
+                            offset: rest_counts + off * counts_per_mm - g * rest_true[i],
+                            gain: g,
+                            quad: quad_counts_per_mm2,
+                            l_ref: rest_true[i],
+                        }
+                    }
                 };
             }
         }
@@ -424,14 +524,40 @@ impl Neck {
         s
     }
 
-    /// Readings with Gaussian sensor noise.
+    /// Readings as delivered: Gaussian sensor noise (`reading_noise_mm`, in each sensor's
+    /// units), then quantisation and rails ([`Neck::units`]).
     pub fn read(&self, q: &Pose, rng: &mut impl Rng) -> [f64; 8] {
         let mut s = self.sensor_values(q);
         let n = Normal::new(0.0, self.params.reading_noise_mm.max(0.0)).expect("noise std");
-        for v in s.iter_mut() {
-            *v += n.sample(rng);
+        let units = self.units();
+        for (v, u) in s.iter_mut().zip(&units) {
+            *v = u.deliver(*v + u.per_mm * n.sample(rng));
         }
         s
+    }
+
+    /// Units, quantisation and rails of each sensor's reading.
+    pub fn units(&self) -> [Units; 8] {
+        let tendon = match self.params.tendon_readout {
+            TendonReadout::Absolute => Units::MM,
+            TendonReadout::Incremental { resolution_mm } => Units {
+                step: resolution_mm,
+                ..Units::MM
+            },
+        };
+        let sensor = match self.params.sensor_readout {
+            SensorReadout::Length => Units::MM,
+            SensorReadout::Adc {
+                bits,
+                counts_per_mm,
+                ..
+            } => Units {
+                per_mm: counts_per_mm,
+                step: 1.0,
+                rail: (0.0, f64::from((1u32 << bits.min(24)) - 1)),
+            },
+        };
+        std::array::from_fn(|i| if i < 4 { tendon } else { sensor })
     }
 
     /// Pose as measured by the external tracking system (Gaussian noise).

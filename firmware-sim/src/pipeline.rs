@@ -23,6 +23,11 @@ pub const RATE_HZ: f64 = 300.0;
 /// Length of the demo's fault streams (s).
 pub const STREAM_SECONDS: f64 = 12.0;
 
+/// The estimator's run-time configuration for streams at `rate_hz`.
+pub fn config_for_rate(_rate_hz: f64) -> Config {
+    Config::default()
+}
+
 /// Calibration samples as the calibration CSV holds them (readings and tracked poses).
 pub fn to_calibration(samples: &[Sample], file: &Path) -> Calibration {
     Calibration {
@@ -54,7 +59,7 @@ pub fn simulate(seed: u64, poses: usize, seconds: f64) -> Simulation {
     let streams = demo_scenarios()
         .into_iter()
         .map(|sc| {
-            let st = Stream::from_samples(&traj, &sc.faults, seed);
+            let st = Stream::from_samples(&traj, &sc.faults, &neck.units(), seed);
             (sc, st)
         })
         .collect();

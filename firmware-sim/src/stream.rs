@@ -5,7 +5,7 @@ use std::path::Path;
 use host_trainer::csv::{write_file, DataError, POSE_COLUMNS};
 
 use crate::faults::{inject, Fault};
-use crate::neck::Pose;
+use crate::neck::{Pose, Units};
 use crate::trajectory::Sample;
 
 /// A stream of readings at a fixed rate, with the truth behind it.
@@ -22,11 +22,17 @@ pub struct Stream {
 }
 
 impl Stream {
-    /// A stream from simulated samples with `faults` injected.
-    pub fn from_samples(samples: &[Sample], faults: &[Fault], seed: u64) -> Stream {
+    /// A stream from simulated samples with `faults` injected (magnitudes in mm of length,
+    /// converted to each sensor's `units`; see [`inject`]).
+    pub fn from_samples(
+        samples: &[Sample],
+        faults: &[Fault],
+        units: &[Units; 8],
+        seed: u64,
+    ) -> Stream {
         let t: Vec<f64> = samples.iter().map(|s| s.t).collect();
         let clean: Vec<[f64; 8]> = samples.iter().map(|s| s.readings).collect();
-        let (readings, fault_mask) = inject(&t, &clean, faults, seed);
+        let (readings, fault_mask) = inject(&t, &clean, faults, units, seed);
         Stream {
             t,
             readings,

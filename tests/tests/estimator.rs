@@ -11,7 +11,12 @@ fn models() -> ModelSet<'static> {
 }
 
 fn stream(faults: &[Fault]) -> Vec<[f32; 8]> {
-    let s = Stream::from_samples(&fixture().sim.trajectory, faults, 3);
+    let s = Stream::from_samples(
+        &fixture().sim.trajectory,
+        faults,
+        &fixture().sim.neck.units(),
+        3,
+    );
     s.readings.iter().map(|r| r.map(|v| v as f32)).collect()
 }
 

@@ -62,7 +62,7 @@ fn regenerate_inputs() {
     let (train, _) = split(&calib, 20, SEED);
     let blob = fit_blob(&train, ModelKind::Quadratic, SEED).expect("fit");
     std::fs::write(dir().join("models.bin"), blob).expect("write models.bin");
-    Stream::from_samples(&sim.trajectory, &faults(), SEED)
+    Stream::from_samples(&sim.trajectory, &faults(), &sim.neck.units(), SEED)
         .write(&dir().join("stream.csv"))
         .expect("write stream.csv");
 }

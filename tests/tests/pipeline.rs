@@ -18,7 +18,12 @@ fn slack_tendon_on_l3_at_4s_is_isolated_at_the_first_faulty_sample() {
     let f = fixture();
     let set = models();
     // WHEN the tendon of l3 goes slack at t = 4 s
-    let stream = Stream::from_samples(&f.sim.trajectory, &[Fault::new(2, FaultKind::Zero, 4.0)], 1);
+    let stream = Stream::from_samples(
+        &f.sim.trajectory,
+        &[Fault::new(2, FaultKind::Zero, 4.0)],
+        &f.sim.neck.units(),
+        1,
+    );
     let onset = stream
         .fault_mask
         .iter()
