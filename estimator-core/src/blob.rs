@@ -19,6 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::features::{predict_linear, predict_quadratic, ModelKind, N_DOF};
+use crate::influence::Influence;
 use crate::masks::{
     stage_index, stage_of_model, FIRST_STAGE, LAST_STAGE, N_MODELS, N_SENSORS, N_STAGES, STAGE_LEN,
     STAGE_START, USED,
@@ -27,11 +28,11 @@ use crate::masks::{
 /// First bytes of every blob.
 pub const MAGIC: [u8; 4] = *b"NKPS";
 /// Format version this core reads and writes.
-pub const FORMAT_VERSION: u16 = 1;
+pub const FORMAT_VERSION: u16 = 2;
 /// Bytes before the postcard header.
 pub const PREFIX_LEN: usize = 12;
 /// Upper bound of the serialised header, for sizing buffers.
-pub const MAX_HEADER_LEN: usize = 1024;
+pub const MAX_HEADER_LEN: usize = 2048;
 
 const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
 
@@ -80,6 +81,8 @@ pub struct Header {
     pub train_rows: u32,
     /// Seed of the training-row selection.
     pub seed: u64,
+    /// Calibration of the influence test (see [`crate::influence`]).
+    pub influence: Influence,
 }
 
 /// Number of coefficients of the 210 models of a kind.
@@ -275,6 +278,9 @@ impl<'a> ModelSet<'a> {
         }
         if !h.false_alarm_rate.is_finite() || !positive(h.threshold_scale) {
             return Err(Error::HeaderInvalid);
+        }
+        if !h.influence.valid() {
+            return Err(Error::BadInfluence);
         }
         Ok(())
     }

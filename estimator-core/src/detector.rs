@@ -18,6 +18,7 @@
 
 use crate::ensemble::{stats, Ensemble, SubEnsemble};
 use crate::features::N_DOF;
+use crate::influence::{self, Test, Tracker, ISOLATION_GAP};
 use crate::masks::{FIRST_STAGE, LAST_STAGE, N_SENSORS};
 
 /// A hypothesis isolates its sensors only if the next best one at its stage scores at least
@@ -81,6 +82,10 @@ pub(crate) struct Decision {
     pub(crate) faulty: u8,
     /// Score of `F ∪ {i}` per sensor `i` where that stage was searched (0 elsewhere).
     pub(crate) hyp_score: [f32; N_SENSORS],
+    /// Score of the influence test where it ran (nothing excluded; 0 elsewhere).
+    pub(crate) influence: f32,
+    /// Score of its jump test where it ran.
+    pub(crate) jump: f32,
 }
 
 fn better(best: Option<SubEnsemble>, e: SubEnsemble) -> Option<SubEnsemble> {
@@ -104,8 +109,11 @@ fn add6(acc: &mut [f32; N_DOF], v: &[f32; N_DOF]) {
 /// stand out blame nobody: with nothing excluded the estimate stays nominal (the whole
 /// stage-2 ensemble), which is what keeps clean streams free of false alarms where the models
 /// extrapolate beyond the calibrated workspace.
-pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8) -> Decision {
+pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8, tracker: &mut Tracker) -> Decision {
     let f = forced.count_ones() as u8;
+    if f > 0 {
+        tracker.forget();
+    }
     let mut hyp_score = [0.0; N_SENSORS];
     let mut least: Option<SubEnsemble> = None;
     if f > LAST_STAGE - 1 {
@@ -124,6 +132,8 @@ pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8) -> Decision {
                 chosen: e,
                 faulty: forced,
                 hyp_score,
+                influence: 0.0,
+                jump: 0.0,
             };
         }
         least = Some(e);
@@ -132,6 +142,10 @@ pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8) -> Decision {
     // twice, so their summed sums are the whole ensemble's.
     let (mut all_s, mut all_ss, mut all_ratio) =
         ([0.0f32; N_DOF], [0.0f32; N_DOF], [0.0f32; N_DOF]);
+    let mut sub = [([0.0f32; N_DOF], 1.0f32); N_SENSORS];
+    let mut influence_score = 0.0;
+    let mut nominal_mean = None;
+    let mut jump_score = 0.0;
     for m in (f + 2).max(FIRST_STAGE)..=LAST_STAGE {
         let mut best: Option<SubEnsemble> = None;
         let mut second = f32::INFINITY;
@@ -153,6 +167,9 @@ pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8) -> Decision {
                 }
             }
             if m == FIRST_STAGE {
+                if let Some(slot) = sub.get_mut(h.trailing_zeros() as usize) {
+                    *slot = (s, f32::from(n.max(1)));
+                }
                 add6(&mut all_s, &s);
                 add6(&mut all_ss, &ss);
                 for (r, x) in all_ratio.iter_mut().zip(&e.ratio) {
@@ -175,6 +192,48 @@ pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8) -> Decision {
             }
             least = better(least, e);
         }
+        if f == 0 && m == FIRST_STAGE {
+            // The influence test decides first: it sees faults the variances miss.
+            let table = &ens.set.header().influence;
+            let obs = tracker.observe(
+                table,
+                &influence::normalised(table, &influences(&sub, &all_s)),
+            );
+            let t = obs.level;
+            influence_score = t.score;
+            jump_score = obs.step;
+            nominal_mean = Some(weighted_mean(&sub, &influence::weights(&t)));
+            let isolated = if t.score >= 1.0 {
+                (t.gap >= ISOLATION_GAP).then_some(t.best)
+            } else {
+                obs.step_sensor
+            };
+            if let Some(g) = isolated {
+                let e = ens.evaluate(1 << g);
+                if e.score <= 1.0 {
+                    tracker.forget();
+                    return Decision {
+                        verdict: Verdict::Isolated,
+                        chosen: e,
+                        faulty: 1 << g,
+                        hyp_score,
+                        influence: t.score,
+                        jump: jump_score,
+                    };
+                }
+            }
+            if t.score >= 1.0 {
+                // A fault is there but cannot be pinned on one sensor: fail closed.
+                return Decision {
+                    verdict: Verdict::Unreliable,
+                    chosen: whole(m, &all_s, &all_ss, all_ratio),
+                    faulty: 0,
+                    hyp_score,
+                    influence: t.score,
+                    jump: jump_score,
+                };
+            }
+        }
         let Some(best) = best else { continue };
         if best.score > 1.0 {
             continue; // nothing consistent at this stage: more faults than m - 1
@@ -190,22 +249,25 @@ pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8) -> Decision {
                 chosen: best,
                 faulty: best.h,
                 hyp_score,
+                influence: influence_score,
+                jump: jump_score,
             };
         }
         // Consistent sub-ensembles, none standing out: no sensor to blame (e.g. the whole
         // ensemble extrapolating beyond the calibrated workspace). With nothing excluded the
         // pose comes from all 28 stage-2 models; their test ratio tells how much they disagree.
         if f == 0 {
-            let mut chosen = stats(0, m, &all_s, &all_ss, 56.0, &[0.0; N_DOF]);
-            chosen.ratio = all_ratio;
-            chosen.score = all_ratio
-                .iter()
-                .fold(0.0f32, |a, &b| if b > a { b } else { a });
+            let mut chosen = whole(m, &all_s, &all_ss, all_ratio);
+            if let Some(mean) = nominal_mean {
+                chosen.mean = mean;
+            }
             return Decision {
                 verdict: Verdict::Nominal,
                 chosen,
                 faulty: 0,
                 hyp_score,
+                influence: influence_score,
+                jump: jump_score,
             };
         }
         return Decision {
@@ -213,6 +275,8 @@ pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8) -> Decision {
             chosen: best,
             faulty: forced,
             hyp_score,
+            influence: influence_score,
+            jump: jump_score,
         };
     }
     unreliable(least, forced, hyp_score)
@@ -232,5 +296,64 @@ fn unreliable(least: Option<SubEnsemble>, forced: u8, hyp_score: [f32; N_SENSORS
         chosen,
         faulty: forced | chosen.h,
         hyp_score,
+        influence: 0.0,
+        jump: 0.0,
     }
+}
+
+/// The whole stage-2 ensemble (each of the 28 models counted twice in the 8 sub-ensembles'
+/// sums, hence 56), with the largest test ratio of its sub-ensembles.
+fn whole(m: u8, s: &[f32; N_DOF], ss: &[f32; N_DOF], ratio: [f32; N_DOF]) -> SubEnsemble {
+    let mut chosen = stats(0, m, s, ss, 56.0, &[0.0; N_DOF]);
+    chosen.ratio = ratio;
+    chosen.score = ratio.iter().fold(0.0f32, |a, &b| if b > a { b } else { a });
+    chosen
+}
+
+/// `Σ_g π_g·A_g`: the sub-ensembles' means weighted by the hypotheses' weights.
+fn weighted_mean(
+    sub: &[([f32; N_DOF], f32); N_SENSORS],
+    weights: &[f32; N_SENSORS],
+) -> [f32; N_DOF] {
+    let mut mean = [0.0f32; N_DOF];
+    for ((s, n), w) in sub.iter().zip(weights) {
+        let k = w / n;
+        for (m, s) in mean.iter_mut().zip(s) {
+            *m += k * s;
+        }
+    }
+    mean
+}
+
+/// The influences `Δ_g = P − A_g` from the stage-2 sub-ensembles' sums `sub[g] = (Σd, n)`
+/// and the sum over all of them `all` (every model twice).
+fn influences(
+    sub: &[([f32; N_DOF], f32); N_SENSORS],
+    all: &[f32; N_DOF],
+) -> [[f32; N_DOF]; N_SENSORS] {
+    let mut delta = [[0.0f32; N_DOF]; N_SENSORS];
+    for (d, (s, n)) in delta.iter_mut().zip(sub) {
+        let inv_n = 1.0 / n;
+        for ((d, a), s) in d.iter_mut().zip(all).zip(s) {
+            *d = a * (1.0 / 56.0) - s * inv_n;
+        }
+    }
+    delta
+}
+
+/// The influence test with nothing excluded, on its own (the re-admission check): evaluates
+/// the 28 stage-2 models (cached within a step).
+pub(crate) fn influence_alone(ens: &mut Ensemble<'_, '_>) -> Test {
+    let mut sub = [([0.0f32; N_DOF], 1.0f32); N_SENSORS];
+    let mut all = [0.0f32; N_DOF];
+    for (g, slot) in sub.iter_mut().enumerate() {
+        let (s, _, n) = ens.sums(1 << g);
+        add6(&mut all, &s);
+        *slot = (s, f32::from(n.max(1)));
+    }
+    let table = &ens.set.header().influence;
+    influence::test(
+        table,
+        &influence::normalised(table, &influences(&sub, &all)),
+    )
 }

@@ -87,6 +87,9 @@ pub enum Error {
         /// Pose component, 0..6 (x, y, z, θx, θy, θz).
         dof: u8,
     },
+    /// The influence test's table has a non-finite number or a spread or threshold that is
+    /// not positive.
+    BadInfluence,
     /// The output buffer is too small for the blob being written.
     BufferTooSmall {
         /// Bytes needed.
@@ -139,6 +142,7 @@ impl fmt::Display for Error {
             Error::BadThreshold { stage, dof } => {
                 write!(f, "threshold of stage {stage}, pose component {dof} is not finite and positive")
             }
+            Error::BadInfluence => f.write_str("influence test table is not finite and positive"),
             Error::BufferTooSmall { needed } => {
                 write!(f, "output buffer too small: {needed} bytes needed")
             }

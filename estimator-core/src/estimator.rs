@@ -4,9 +4,10 @@
 use heapless::Deque;
 
 use crate::blob::ModelSet;
-use crate::detector::{search, Verdict};
+use crate::detector::{influence_alone, search, Verdict};
 use crate::ensemble::{Ensemble, StageCache};
 use crate::features::N_DOF;
+use crate::influence::Tracker;
 use crate::masks::{stage_index, FIRST_STAGE, N_SENSORS, N_STAGES};
 
 /// Capacity of the event ring.
@@ -162,6 +163,11 @@ pub struct Estimate {
     pub test_ratio: [f32; N_DOF],
     /// Score (largest test ratio) of "sensor `i` is the next fault" where that was searched.
     pub hypothesis_score: [f32; N_SENSORS],
+    /// Score of the influence test ([`crate::influence`]) where it ran (nothing excluded):
+    /// at or above 1 a fault was detected.
+    pub influence: f32,
+    /// Score of the influence test's jump half (≥ 1: a jump from the previous sample).
+    pub jump: f32,
     /// Increments whenever the set of sensors in use changes (the pose may jump).
     pub reset_count: u32,
     /// Sample index of this estimate.
@@ -196,6 +202,7 @@ pub struct Estimator<'s, 'a> {
     sample: u32,
     resets: u32,
     reference: Option<[f32; N_DOF]>,
+    tracker: Tracker,
     events: Deque<Event, EVENT_CAPACITY>,
     dropped: u32,
 }
@@ -241,6 +248,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
             sample: 0,
             resets: 0,
             reference: None,
+            tracker: Tracker::new(1.0 / 300.0),
             events: Deque::new(),
             dropped: 0,
         }
@@ -336,7 +344,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
             cache: StageCache::new(),
             evaluations: 0,
         };
-        let decision = search(&mut ens, forced);
+        let decision = search(&mut ens, forced, &mut self.tracker);
         let chosen = decision.chosen;
         // A blob whose finite coefficients still overflow f32 (or a pathological threshold)
         // makes the statistics non-finite: such an estimate is never reported as trusted.
@@ -424,6 +432,8 @@ impl<'s, 'a> Estimator<'s, 'a> {
             status,
             test_ratio: chosen.ratio,
             hypothesis_score: decision.hyp_score,
+            influence: decision.influence,
+            jump: decision.jump,
             reset_count: self.resets,
             sample,
             evaluations,
@@ -458,9 +468,12 @@ impl<'s, 'a> Estimator<'s, 'a> {
         let rest = latched & !bit;
         let ratio = self.config.readmit_ratio;
         let consistent = if rest == 0 {
-            (0..N_SENSORS as u8)
-                .filter(|&i| i != candidate)
-                .any(|i| ens.evaluate(1 << i).score <= ratio)
+            // ... and the influence test, which reads every sensor, must be quiet with the
+            // same hysteresis: a bias the variances cannot see keeps the sensor out.
+            influence_alone(ens).score <= ratio
+                && (0..N_SENSORS as u8)
+                    .filter(|&i| i != candidate)
+                    .any(|i| ens.evaluate(1 << i).score <= ratio)
         } else if rest.count_ones() < 5 {
             ens.evaluate(rest).score <= ratio
         } else {

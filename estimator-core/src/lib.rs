@@ -52,6 +52,7 @@ mod ensemble;
 pub mod error;
 mod estimator;
 pub mod features;
+pub mod influence;
 pub mod masks;
 
 pub use blob::{encode, n_coefficients, AlignedBlob, Header, Layout, ModelSet, FORMAT_VERSION};

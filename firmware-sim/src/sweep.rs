@@ -220,6 +220,7 @@ fn run_seed(
     let mut snaps = Vec::new();
     let mut clean_max = (0.0f64, 0.0f64);
     let mut flagged = 0usize;
+    let mut imax = 0.0f32;
     for (i, r) in clean.iter().enumerate() {
         if starts.iter().any(|&(o, _)| o == i) {
             snaps.push((i, est.clone()));
@@ -229,7 +230,12 @@ fn run_seed(
             clean_max = max2(clean_max, error(&e, &truth[i]));
         }
         flagged += usize::from(e.faulty != 0 || e.status == Status::Unreliable);
+        imax = imax.max(e.influence);
     }
+    eprintln!(
+        "seed {seed}: clean influence max {imax:.3} -> k needed {:.1}",
+        10.0 * imax.sqrt()
+    );
 
     let mut kinds = Vec::new();
     for &s in &opts.steps_mm {
@@ -279,6 +285,20 @@ fn run_seed(
                 };
                 for k in 0..n {
                     let x = e.step(&faulty[k].map(|v| v as f32));
+                    if k < 4
+                        && std::env::var("NECK_DEBUG")
+                            .is_ok_and(|v| v == format!("{seed},{sensor},{:?},{}", kind, *onset))
+                    {
+                        eprintln!(
+                            "k {k} faulty {} status {:?} infl {:.3} jump {:.3} hyp {:?} ratio {:?}",
+                            x.faulty,
+                            x.status,
+                            x.influence,
+                            x.jump,
+                            x.hypothesis_score,
+                            x.test_ratio
+                        );
+                    }
                     if k == 0 && kind == Kind::Zero {
                         r.out_of_range = x.invalid & bit != 0;
                     }

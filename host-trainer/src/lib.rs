@@ -6,6 +6,7 @@ pub mod blobfile;
 pub mod csv;
 pub mod eval;
 pub mod fit;
+pub mod influence;
 pub mod metrics;
 pub mod train;
 

@@ -8,6 +8,11 @@ use nalgebra::DMatrix;
 
 use crate::csv::{Calibration, DataError};
 use crate::fit::{fit, FeatureLayout, Fit, FitMethod};
+use crate::influence::calibrate;
+use estimator_core::influence::Influence;
+
+/// Default detection level of the influence test (leave-one-out standard deviations).
+pub const INFLUENCE_K: f64 = 10.0;
 
 /// Options of a fit.
 #[derive(Debug, Clone)]
@@ -22,6 +27,8 @@ pub struct TrainOptions {
     pub threshold_scale: f64,
     /// Recorded in the blob: seed of the row selection.
     pub seed: u64,
+    /// Detection level of the influence test, in leave-one-out standard deviations.
+    pub influence_k: f64,
 }
 
 impl Default for TrainOptions {
@@ -32,6 +39,7 @@ impl Default for TrainOptions {
             false_alarm_rate: 1e-6,
             threshold_scale: 1.0,
             seed: 0,
+            influence_k: INFLUENCE_K,
         }
     }
 }
@@ -358,14 +366,21 @@ pub fn train(calib: &Calibration, opts: &TrainOptions) -> Result<Trained, TrainE
         threshold_scale: opts.threshold_scale as f32,
         train_rows: n as u32,
         seed: opts.seed,
+        influence: Influence::inert(),
     };
-    let loo = fits.into_iter().map(|f| f.loo_pred).collect();
-    Ok(Trained {
+    let loo: Vec<DMatrix<f64>> = fits.into_iter().map(|f| f.loo_pred).collect();
+    let mut trained = Trained {
         header,
         coefficients,
         stages,
         loo,
-    })
+    };
+    // The influence test is calibrated on the models as the core evaluates them (f32, from
+    // the blob).
+    let blob = crate::BlobBuf::new(&trained.to_blob()?);
+    let set = estimator_core::ModelSet::from_bytes(blob.bytes()).map_err(TrainError::Blob)?;
+    trained.header.influence = calibrate(&set, &calib.readings, &trained.loo, opts.influence_k);
+    Ok(trained)
 }
 
 impl Trained {

@@ -1,0 +1,357 @@
+//! The influence test: a generalised likelihood-ratio test for one faulty sensor, on the
+//! stage-2 sub-ensembles, with nothing excluded.
+//!
+//! Why: the paper's variance of a sub-ensemble sees a fault on sensor `f` only through the
+//! spread between the one member that masks `f` and the six that read it, and it is dominated
+//! by the members that observe a pose direction poorly. What a fault on `f` does first is move
+//! the pose of every model that reads `f` away from the pose of the models that do not.
+//!
+//! For every sensor `g` the *influence* `Δ_g = P − A_g` is the mean of all 28 stage-2 models
+//! minus the mean of the 7 that do not read `g` (sub-ensemble `{g}`). The trainer measures how
+//! a reading change of each sensor moves every `Δ_g` (averaged over the calibration poses) and
+//! how much `Δ_g` varies on unseen poses (leave-one-out), and stores:
+//! - `w[g]`: the weighted projection of `Δ_g` on the direction a fault on `g` moves it, scaled
+//!   so that `r_g = w[g]·Δ_g` estimates the fault on `g` in the sensor's own units;
+//! - `sigma[g]`: the leave-one-out spread of `r_g`;
+//! - `signature[f][g]`: `∂r_g/∂l_f`, how a fault on `f` shows in every `r_g` (`≈ 1` for `g = f`).
+//!
+//! A single fault of size `δ` on `f` makes `ρ = (r_g/σ_g)` ≈ `δ·a_f`, `a_f[g] =
+//! signature[f][g]/σ_g`. The test explains `ρ` by each hypothesis in turn: `E_f = (a_f·ρ)² /
+//! (a_f·a_f)` is the part of `|ρ|²` a fault on `f` explains. A fault is detected when the best
+//! `E_f` exceeds the blob's threshold `K²`, and isolated when it also explains more than the
+//! runner-up by `K²`: two sensors whose signatures look alike are not told apart on a guess.
+//! Everything is a fixed number of multiply-adds (8 × 6 + 8 × 8 × 2).
+
+use serde::{Deserialize, Serialize};
+
+use crate::features::N_DOF;
+use crate::masks::N_SENSORS;
+
+/// What the trainer calibrated for the influence test.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Influence {
+    /// Projection of the influence `Δ_g` (mm, deg) onto a fault size on `g` (reading units).
+    pub w: [[f32; N_DOF]; N_SENSORS],
+    /// Leave-one-out spread of `r_g` (reading units, > 0).
+    pub sigma: [f32; N_SENSORS],
+    /// `signature[f][g] = ∂r_g/∂l_f`.
+    pub signature: [[f32; N_SENSORS]; N_SENSORS],
+    /// Detection threshold `K²` on the explained part `E_f` (dimensionless, > 0).
+    pub threshold: f32,
+}
+
+impl Influence {
+    /// A table that never detects anything (threshold infinite is not allowed in a blob;
+    /// this is for tests and for encoders that have no calibration).
+    pub fn inert() -> Self {
+        Influence {
+            w: [[0.0; N_DOF]; N_SENSORS],
+            sigma: [1.0; N_SENSORS],
+            signature: [[0.0; N_SENSORS]; N_SENSORS],
+            threshold: f32::MAX,
+        }
+    }
+
+    /// Whether every number is one the test may use.
+    pub(crate) fn valid(&self) -> bool {
+        let finite = |v: &f32| v.is_finite();
+        self.w.iter().flatten().all(finite)
+            && self.signature.iter().flatten().all(finite)
+            && self
+                .sigma
+                .iter()
+                .all(|s| s.is_finite() && *s > 0.0 && (1.0 / s).is_finite())
+            && self.threshold.is_finite()
+            && self.threshold > 0.0
+    }
+}
+
+/// Outcome of the test on one step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Test {
+    /// Sensor (0-based) whose fault explains the influences best.
+    pub(crate) best: u8,
+    /// Its explained part over the threshold (`≥ 1`: a fault is detected). NaN-free: a NaN
+    /// statistic reads as infinitely inconsistent.
+    pub(crate) score: f32,
+    /// Explained part of the best minus the runner-up's, over the threshold (`≥ 1`: isolable).
+    pub(crate) gap: f32,
+    /// Explained part of every hypothesis, over the threshold.
+    pub(crate) explained: [f32; N_SENSORS],
+}
+
+/// The influence test isolates its best hypothesis only if it explains the models'
+/// disagreement better than the runner-up by this share of the detection threshold `K²`.
+pub const ISOLATION_GAP: f32 = 0.25;
+
+/// Weights of the 8 single-fault hypotheses for the nominal pose: `π_g ∝ exp(−4·(E_best −
+/// E_g)/K²)`. With no hypothesis standing out they are nearly equal, and the weighted mean of
+/// the 8 sub-ensembles is the mean of all 28 models; the more one sensor's fault explains the
+/// models' disagreement, the more the pose comes from the 7 models that do not read it (a
+/// hypothesis that explains `K²` more than another weighs `e⁴` ≈ 55 times as much). So a
+/// fault too small to be isolated moves the pose less than it moves the models that read it.
+pub(crate) fn weights(t: &Test) -> [f32; N_SENSORS] {
+    let best = t
+        .explained
+        .iter()
+        .fold(0.0f32, |a, &b| if b > a { b } else { a });
+    let mut w = [0.0f32; N_SENSORS];
+    let mut sum = 0.0f32;
+    for (w, e) in w.iter_mut().zip(&t.explained) {
+        let x = -4.0 * (best - e);
+        // exp(-88) is already below f32's normal range; NaN or -inf weigh nothing.
+        *w = if x > -80.0 { libm::expf(x) } else { 0.0 };
+        sum += *w;
+    }
+    if !(sum > 0.0 && sum.is_finite()) {
+        return [1.0 / N_SENSORS as f32; N_SENSORS];
+    }
+    let inv = 1.0 / sum;
+    w.map(|v| v * inv)
+}
+
+/// The hypothesis that explains a vector `v` of normalised influences best: `(best,
+/// E_best, E_second, E_f for every f)`. A NaN explains everything (fails closed).
+fn explain(t: &Influence, v: &[f32; N_SENSORS]) -> (u8, f32, f32, [f32; N_SENSORS]) {
+    let mut best = (0u8, 0.0f32);
+    let mut second = 0.0f32;
+    let mut explained = [0.0f32; N_SENSORS];
+    for ((f, sig_f), ex) in t.signature.iter().enumerate().zip(explained.iter_mut()) {
+        let (mut num, mut den) = (0.0f32, 0.0f32);
+        for ((a, s), r) in sig_f.iter().zip(&t.sigma).zip(v) {
+            let a = a / s;
+            num += a * r;
+            den += a * a;
+        }
+        let e = if den > 0.0 { num * num / den } else { 0.0 };
+        let e = if e.is_nan() { f32::INFINITY } else { e };
+        *ex = e;
+        if e > best.1 {
+            second = best.1;
+            best = (f as u8, e);
+        } else if e > second {
+            second = e;
+        }
+    }
+    (best.0, best.1, second, explained)
+}
+
+/// The normalised influences `ρ_g = w[g]·Δ_g / σ_g` of `delta[g] = Δ_g = P − A_g`.
+pub(crate) fn normalised(t: &Influence, delta: &[[f32; N_DOF]; N_SENSORS]) -> [f32; N_SENSORS] {
+    let mut rho = [0.0f32; N_SENSORS];
+    for (((r, w), d), s) in rho.iter_mut().zip(&t.w).zip(delta).zip(&t.sigma) {
+        let mut acc = 0.0;
+        for (w, d) in w.iter().zip(d) {
+            acc += w * d;
+        }
+        *r = acc / s;
+    }
+    rho
+}
+
+/// The level test on normalised influences `rho`.
+pub(crate) fn test(t: &Influence, rho: &[f32; N_SENSORS]) -> Test {
+    let (best, e_best, e_second, explained) = explain(t, rho);
+    let inv = 1.0 / t.threshold;
+    Test {
+        best,
+        score: e_best * inv,
+        gap: (e_best - e_second) * inv,
+        explained: explained.map(|e| e * inv),
+    }
+}
+
+/// Time constant of the smoothing of the influences before the level test (s): sensor noise
+/// averages out, a fault stays.
+pub const TAU_LEVEL_S: f32 = 0.02;
+/// Time constant of the baseline a step is measured against (s).
+pub const TAU_BASE_S: f32 = 0.5;
+/// Time constant of the mean of what the step test explains on clean samples (s).
+pub const TAU_ENERGY_S: f32 = 1.0;
+/// A step must explain this many times that mean.
+pub const STEP_K2: f32 = 25.0;
+/// Floor of that mean (normalised units): changes of the order of the leave-one-out spread
+/// are never a step.
+pub const STEP_FLOOR: f32 = 1.0;
+/// The step test runs only at sample periods up to this (s): between two samples of a slower
+/// stream the neck moves as much as a fault would (at 10 Hz a move of 0.5 s is 5 samples).
+pub const STEP_MAX_PERIOD_S: f32 = 0.02;
+
+fn alpha(period_s: f32, tau_s: f32) -> f32 {
+    let a = period_s / tau_s;
+    if a > 0.0 && a < 1.0 {
+        a
+    } else {
+        1.0
+    }
+}
+
+/// The influence test over time.
+///
+/// - **Level**: the influences are smoothed over [`TAU_LEVEL_S`] and tested against `K²`.
+/// - **Step**: a fault that appears from one sample to the next (a slack tendon, a slipped
+///   encoder, a loose connector) moves the smoothed influences away from their recent baseline
+///   (smoothed over [`TAU_BASE_S`]) far faster than the neck's motion does, even when its level
+///   stays within the models' disagreement. The departure is explained by each single-fault
+///   hypothesis as the level is, against the recent mean of what it explains on clean samples
+///   (a constant-false-alarm-rate test that follows the noise and the speed of motion).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Tracker {
+    level: Option<[f32; N_SENSORS]>,
+    base: [f32; N_SENSORS],
+    energy: f32,
+    a_level: f32,
+    a_base: f32,
+    a_energy: f32,
+    steps: bool,
+}
+
+/// What the tracker saw at one step.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Observation {
+    /// The level test on the smoothed influences.
+    pub(crate) level: Test,
+    /// Score of the step test (≥ 1: a step).
+    pub(crate) step: f32,
+    /// The sensor a step isolates.
+    pub(crate) step_sensor: Option<u8>,
+}
+
+impl Tracker {
+    /// A tracker for samples `period_s` apart.
+    pub(crate) fn new(period_s: f32) -> Self {
+        Tracker {
+            level: None,
+            base: [0.0; N_SENSORS],
+            energy: STEP_FLOOR,
+            a_level: alpha(period_s, TAU_LEVEL_S),
+            a_base: alpha(period_s, TAU_BASE_S),
+            a_energy: alpha(period_s, TAU_ENERGY_S),
+            steps: period_s <= STEP_MAX_PERIOD_S,
+        }
+    }
+
+    /// The influences were not computed at this sample (sensors excluded): start afresh.
+    pub(crate) fn forget(&mut self) {
+        self.level = None;
+    }
+
+    /// Takes this sample's normalised influences.
+    pub(crate) fn observe(&mut self, table: &Influence, rho: &[f32; N_SENSORS]) -> Observation {
+        let level = match self.level {
+            Some(mut l) => {
+                for (l, r) in l.iter_mut().zip(rho) {
+                    *l += self.a_level * (r - *l);
+                }
+                l
+            }
+            None => {
+                self.base = *rho;
+                *rho
+            }
+        };
+        self.level = Some(level);
+        let mut d = [0.0f32; N_SENSORS];
+        for ((d, l), b) in d.iter_mut().zip(&level).zip(&self.base) {
+            *d = l - b;
+        }
+        let (best, e_best, e_second, _) = explain(table, &d);
+        let scale = STEP_K2
+            * if self.energy > STEP_FLOOR {
+                self.energy
+            } else {
+                STEP_FLOOR
+            };
+        let step = if self.steps { e_best / scale } else { 0.0 };
+        let step_sensor = if step >= 1.0 {
+            (e_best - e_second >= ISOLATION_GAP * scale).then_some(best)
+        } else {
+            // Only clean samples teach the baseline and the mean.
+            for (b, l) in self.base.iter_mut().zip(&level) {
+                *b += self.a_base * (l - *b);
+            }
+            if e_best.is_finite() {
+                self.energy += self.a_energy * (e_best - self.energy);
+            }
+            None
+        };
+        Observation {
+            level: test(table, &level),
+            step,
+            step_sensor,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A table where `r_g` is the first pose component of `Δ_g` and a fault on `f` shows only
+    /// in `r_f`, except that sensors 0 and 1 look alike.
+    fn table() -> Influence {
+        let mut t = Influence::inert();
+        for g in 0..N_SENSORS {
+            t.w[g][0] = 1.0;
+            t.signature[g][g] = 1.0;
+        }
+        t.signature[0][1] = 0.95;
+        t.signature[1][0] = 0.95;
+        t.threshold = 25.0;
+        t
+    }
+
+    fn run(t: &Influence, d: &[[f32; N_DOF]; N_SENSORS]) -> Test {
+        test(t, &normalised(t, d))
+    }
+
+    fn delta_on(g: usize, v: f32) -> [[f32; N_DOF]; N_SENSORS] {
+        let mut d = [[0.0; N_DOF]; N_SENSORS];
+        d[g][0] = v;
+        d
+    }
+
+    #[test]
+    fn a_clear_fault_is_detected_and_isolated() {
+        let r = run(&table(), &delta_on(5, 10.0));
+        assert_eq!(r.best, 5);
+        assert!(r.score >= 1.0 && r.gap >= 1.0, "{r:?}");
+    }
+
+    #[test]
+    fn a_small_one_is_not_detected() {
+        let r = run(&table(), &delta_on(5, 3.0));
+        assert!(r.score < 1.0, "{r:?}");
+    }
+
+    #[test]
+    fn look_alike_sensors_are_detected_but_not_isolated() {
+        let mut d = delta_on(0, 10.0);
+        d[1][0] = 9.5;
+        let r = run(&table(), &d);
+        assert!(r.score >= 1.0 && r.gap < 1.0, "{r:?}");
+    }
+
+    #[test]
+    fn weights_are_uniform_without_evidence_and_follow_a_clear_one() {
+        let w = weights(&run(&table(), &[[0.0; N_DOF]; N_SENSORS]));
+        assert!(w.iter().all(|&v| (v - 0.125).abs() < 1e-6), "{w:?}");
+        let w = weights(&run(&table(), &delta_on(3, 8.0)));
+        assert!(w[3] > 0.99, "{w:?}");
+        let sum: f32 = w.iter().sum();
+        assert!((sum - 1.0).abs() < 1e-5);
+    }
+
+    #[test]
+    fn an_inert_table_never_fires_and_nan_fails_closed() {
+        let r = run(&Influence::inert(), &delta_on(2, 1e30));
+        assert!(r.score < 1.0);
+        let mut d = delta_on(2, 1.0);
+        d[2][0] = f32::NAN;
+        let r = run(&table(), &d);
+        assert!(
+            r.score >= 1.0,
+            "a NaN influence must not read as consistent"
+        );
+    }
+}
