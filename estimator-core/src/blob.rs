@@ -27,7 +27,8 @@ use crate::masks::{
 /// First bytes of every blob.
 pub const MAGIC: [u8; 4] = *b"NKPS";
 /// Format version this core reads and writes.
-pub const FORMAT_VERSION: u16 = 1;
+/// Version 2 added the rails ([`Header::rail_lo`], [`Header::rail_hi`]).
+pub const FORMAT_VERSION: u16 = 2;
 /// Bytes before the postcard header.
 pub const PREFIX_LEN: usize = 12;
 /// Upper bound of the serialised header, for sizing buffers.
@@ -64,10 +65,19 @@ pub struct Header {
     pub offset: [f32; N_SENSORS],
     /// Standardisation scale per sensor (> 0).
     pub scale: [f32; N_SENSORS],
-    /// Smallest reading of each sensor in the calibration data.
+    /// Smallest reading of each sensor in the calibration data, ignoring values far outside
+    /// the rest of the column (robust: see host-trainer's `robust_range`).
     pub range_lo: [f32; N_SENSORS],
-    /// Largest reading of each sensor in the calibration data.
+    /// Largest reading of each sensor in the calibration data, ignoring values far outside
+    /// the rest of the column.
     pub range_hi: [f32; N_SENSORS],
+    /// Lower rail per sensor: the value at which its ADC saturates (readings `≤ rail_lo` are
+    /// saturated, see `Estimate::saturated`), `-∞` when the sensor has no lower rail. Finite
+    /// or `-∞`, never NaN.
+    pub rail_lo: [f32; N_SENSORS],
+    /// Upper rail per sensor (readings `≥ rail_hi` are saturated), `+∞` when none. Finite or
+    /// `+∞`, never NaN.
+    pub rail_hi: [f32; N_SENSORS],
     /// Variance thresholds of a sub-ensemble, per stage (2..=5) and pose component (mm², deg²).
     pub threshold: [[f32; N_DOF]; N_STAGES],
     /// Leave-one-out RMS error of a sub-ensemble's mean, per stage and pose component (mm, deg).
@@ -260,6 +270,14 @@ impl<'a> ModelSet<'a> {
                 return Err(Error::BadSensorCalibration { sensor: s as u8 });
             };
             if !o.is_finite() || !divisor(sc) || !lo.is_finite() || !hi.is_finite() || lo > hi {
+                return Err(Error::BadSensorCalibration { sensor: s as u8 });
+            }
+            // Rails: NaN, a lower rail at +∞, an upper one at −∞, or crossed rails are not
+            // rails (the comparisons below are all false for NaN).
+            let (Some(&rl), Some(&rh)) = (h.rail_lo.get(s), h.rail_hi.get(s)) else {
+                return Err(Error::BadSensorCalibration { sensor: s as u8 });
+            };
+            if !(rl < f32::INFINITY && rh > f32::NEG_INFINITY && rl < rh) {
                 return Err(Error::BadSensorCalibration { sensor: s as u8 });
             }
         }

@@ -1,4 +1,5 @@
-//! The one error type of the core: what can be wrong with a model blob.
+//! The one error type of the core: what can be wrong with a model blob (or a run-time
+//! configuration value).
 
 use core::fmt;
 
@@ -75,7 +76,7 @@ pub enum Error {
         /// Index of the coefficient among all of them.
         index: u32,
     },
-    /// A sensor's standardisation (offset, scale) or calibrated range is not usable.
+    /// A sensor's standardisation (offset, scale), calibrated range or rails are not usable.
     BadSensorCalibration {
         /// Sensor index, 0-based (sensor `l{sensor+1}`).
         sensor: u8,
@@ -91,6 +92,12 @@ pub enum Error {
     BufferTooSmall {
         /// Bytes needed.
         needed: u32,
+    },
+    /// A run-time [`Config`](crate::Config) value is out of its domain (e.g. a duration that
+    /// is not positive and finite); the configuration was left unchanged.
+    InvalidConfig {
+        /// Name of the parameter (`stale_s`, `sample_period_s`, …).
+        parameter: &'static str,
     },
 }
 
@@ -133,7 +140,7 @@ impl fmt::Display for Error {
             }
             Error::BadSensorCalibration { sensor } => write!(
                 f,
-                "sensor l{} has an unusable standardisation or range",
+                "sensor l{} has an unusable standardisation, range or rail",
                 u16::from(sensor) + 1
             ),
             Error::BadThreshold { stage, dof } => {
@@ -141,6 +148,9 @@ impl fmt::Display for Error {
             }
             Error::BufferTooSmall { needed } => {
                 write!(f, "output buffer too small: {needed} bytes needed")
+            }
+            Error::InvalidConfig { parameter } => {
+                write!(f, "invalid estimator configuration: {parameter} is out of its domain")
             }
         }
     }

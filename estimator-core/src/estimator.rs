@@ -6,40 +6,63 @@ use heapless::Deque;
 use crate::blob::ModelSet;
 use crate::detector::{search, Verdict};
 use crate::ensemble::{Ensemble, StageCache};
+use crate::error::{Error, Result};
 use crate::features::N_DOF;
 use crate::masks::{stage_index, FIRST_STAGE, N_SENSORS, N_STAGES};
 
 /// Capacity of the event ring.
 pub const EVENT_CAPACITY: usize = 32;
 
+/// Fewest samples the stale check counts before it flags a repeated reading, whatever
+/// [`Config::stale_s`] and the sample period: a slow loop (10 Hz) or a short window must not
+/// turn two equal quantised readings into a fault.
+pub const MIN_STALE_SAMPLES: u32 = 8;
+
+/// Fewest consistent samples a latched sensor needs before it is re-admitted.
+pub const MIN_READMIT_SAMPLES: u32 = 1;
+
 /// Tuning of the run-time checks. The detection thresholds themselves come from the blob.
+///
+/// The fields are private: every value goes through a `with_*` setter, which rejects values
+/// out of their domain with [`Error::InvalidConfig`] (the configuration is left as it was), so
+/// a `Config` always holds usable values. Durations are in seconds and converted to sample
+/// counts with [`Config::sample_period_s`] ([`Config::stale_samples`],
+/// [`Config::readmit_samples`]).
+///
+/// ```
+/// use estimator_core::Config;
+/// let c = Config::default().with_sample_period_s(0.01)?.with_stale_s(0.3)?;
+/// assert_eq!((c.stale_samples(), c.readmit_samples()), (30, 100));
+/// assert!(Config::default().with_stale_s(f32::NAN).is_err());
+/// # Ok::<(), estimator_core::Error>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Config {
-    /// Samples a reading may repeat exactly, while the others move, before it is stale.
-    pub stale_samples: u16,
-    /// Other sensors that must change for a repeated reading to count as stuck.
-    pub moving_sensors: u8,
-    /// Samples a latched sensor must stay consistent before it is re-admitted.
-    pub readmit_samples: u16,
-    /// Largest score (test ratio) of the re-admission check. Recovery is stricter than
-    /// detection, which excludes above 1: hysteresis, so a sensor near the limit does not
-    /// flicker in and out.
-    pub readmit_ratio: f32,
-    /// Margin around the calibrated range of each sensor, as a fraction of that range,
-    /// outside which a reading is invalid.
-    pub range_margin: f32,
-    /// Run-time multiplier of the blob's variance thresholds.
-    pub threshold_scale: f32,
+    sample_period_s: f32,
+    stale_s: f32,
+    moving_sensors: u8,
+    moving_fraction: f32,
+    readmit_s: f32,
+    readmit_ratio: f32,
+    range_margin: f32,
+    threshold_scale: f32,
 }
 
 impl Default for Config {
-    /// Defaults for a 300 Hz loop: stale after 0.2 s, re-admission after 1 s.
+    /// A 300 Hz loop; stale after 0.5 s, re-admission after 1 s; 3 other sensors moving by
+    /// more than 1 % of their calibrated span; re-admission ratio 0.5; range margin 100 %;
+    /// thresholds as calibrated.
+    ///
+    /// Why 0.5 s and not less: a quantised (integer-count) sensor legitimately holds its value
+    /// while the neck moves slowly along a direction that barely changes its length.
     fn default() -> Self {
         Config {
-            stale_samples: 60,
+            sample_period_s: 1.0 / 300.0,
+            stale_s: 0.5,
             moving_sensors: 3,
-            readmit_samples: 300,
+            moving_fraction: 0.01,
+            readmit_s: 1.0,
             readmit_ratio: 0.5,
             range_margin: 1.0,
             threshold_scale: 1.0,
@@ -47,37 +70,126 @@ impl Default for Config {
     }
 }
 
+fn positive_finite(x: f32) -> bool {
+    x.is_finite() && x > 0.0
+}
+
+/// `Ok(())` if `ok`, else the typed error naming `parameter`.
+fn check(ok: bool, parameter: &'static str) -> Result<()> {
+    if ok {
+        Ok(())
+    } else {
+        Err(Error::InvalidConfig { parameter })
+    }
+}
+
+/// `ceil(duration / period)` as a sample count, at least `min`. An excess below 1e-3 of a
+/// sample is float rounding (0.5 s at 1/300 s is 150.00001 in f32) and is ignored; the
+/// count saturates at `u32::MAX`.
+fn samples(duration: f32, period: f32, min: u32) -> u32 {
+    let n = libm::ceilf(duration / period - 1e-3);
+    // `as` saturates (and maps NaN to 0): never a panic.
+    (n as u32).max(min)
+}
+
 impl Config {
-    /// Sets [`Config::stale_samples`] (at least 2).
-    pub fn stale_samples(mut self, n: u16) -> Self {
-        self.stale_samples = n.max(2);
-        self
+    /// Time between two calls of [`Estimator::step`] (s). Default 1/300 s.
+    pub fn sample_period_s(&self) -> f32 {
+        self.sample_period_s
     }
-    /// Sets [`Config::readmit_samples`] (at least 1).
-    pub fn readmit_samples(mut self, n: u16) -> Self {
-        self.readmit_samples = n.max(1);
-        self
+    /// How long a reading may repeat bit for bit, while the others move, before it is stale
+    /// (s). Default 0.5 s.
+    pub fn stale_s(&self) -> f32 {
+        self.stale_s
     }
-    /// Sets [`Config::readmit_ratio`] (in (0, 1]; otherwise unchanged).
-    pub fn readmit_ratio(mut self, ratio: f32) -> Self {
-        if ratio > 0.0 && ratio <= 1.0 {
-            self.readmit_ratio = ratio;
-        }
-        self
+    /// The stale window in samples: `max(ceil(stale_s / sample_period_s), MIN_STALE_SAMPLES)`
+    /// (see [`MIN_STALE_SAMPLES`]). It is also the window over which the other sensors must
+    /// have moved.
+    pub fn stale_samples(&self) -> u32 {
+        samples(self.stale_s, self.sample_period_s, MIN_STALE_SAMPLES)
     }
-    /// Sets [`Config::range_margin`] (non-negative; NaN leaves it unchanged).
-    pub fn range_margin(mut self, margin: f32) -> Self {
-        if margin >= 0.0 {
-            self.range_margin = margin;
-        }
-        self
+    /// Other sensors that must be moving for a repeated reading to count as stuck. Default 3.
+    pub fn moving_sensors(&self) -> u8 {
+        self.moving_sensors
     }
-    /// Sets [`Config::threshold_scale`] (positive and finite; otherwise unchanged).
-    pub fn threshold_scale(mut self, scale: f32) -> Self {
-        if scale.is_finite() && scale > 0.0 {
-            self.threshold_scale = scale;
-        }
-        self
+    /// How far a sensor must move to count as moving, as a fraction of its calibrated span
+    /// (`range_hi − range_lo` of the blob): a sensor is moving while it moved by more than
+    /// this within the last stale window, so a 1-count flicker of an integer ADC does not
+    /// count. Default 0.01.
+    pub fn moving_fraction(&self) -> f32 {
+        self.moving_fraction
+    }
+    /// How long a latched sensor must stay consistent before it is re-admitted (s). Default 1 s.
+    pub fn readmit_s(&self) -> f32 {
+        self.readmit_s
+    }
+    /// The re-admission time in samples: `max(ceil(readmit_s / sample_period_s), 1)`.
+    pub fn readmit_samples(&self) -> u32 {
+        samples(self.readmit_s, self.sample_period_s, MIN_READMIT_SAMPLES)
+    }
+    /// Largest score (test ratio) of the re-admission check. Recovery is stricter than
+    /// detection, which excludes above 1: hysteresis, so a sensor near the limit does not
+    /// flicker in and out. Default 0.5.
+    pub fn readmit_ratio(&self) -> f32 {
+        self.readmit_ratio
+    }
+    /// Margin around the calibrated range of each sensor, as a fraction of that range,
+    /// outside which a reading is invalid. Default 1 (100 % of the span on either side).
+    pub fn range_margin(&self) -> f32 {
+        self.range_margin
+    }
+    /// Run-time multiplier of the blob's variance thresholds. Default 1.
+    pub fn threshold_scale(&self) -> f32 {
+        self.threshold_scale
+    }
+
+    /// Sets [`Config::sample_period_s`] (positive and finite).
+    pub fn with_sample_period_s(mut self, s: f32) -> Result<Self> {
+        check(positive_finite(s), "sample_period_s")?;
+        self.sample_period_s = s;
+        Ok(self)
+    }
+    /// Sets [`Config::stale_s`] (positive and finite).
+    pub fn with_stale_s(mut self, s: f32) -> Result<Self> {
+        check(positive_finite(s), "stale_s")?;
+        self.stale_s = s;
+        Ok(self)
+    }
+    /// Sets [`Config::moving_sensors`] (1..=7).
+    pub fn with_moving_sensors(mut self, n: u8) -> Result<Self> {
+        check((1..N_SENSORS as u8).contains(&n), "moving_sensors")?;
+        self.moving_sensors = n;
+        Ok(self)
+    }
+    /// Sets [`Config::moving_fraction`] (finite, ≥ 0; 0 counts any change as motion).
+    pub fn with_moving_fraction(mut self, f: f32) -> Result<Self> {
+        check(f.is_finite() && f >= 0.0, "moving_fraction")?;
+        self.moving_fraction = f;
+        Ok(self)
+    }
+    /// Sets [`Config::readmit_s`] (positive and finite).
+    pub fn with_readmit_s(mut self, s: f32) -> Result<Self> {
+        check(positive_finite(s), "readmit_s")?;
+        self.readmit_s = s;
+        Ok(self)
+    }
+    /// Sets [`Config::readmit_ratio`] (in (0, 1]).
+    pub fn with_readmit_ratio(mut self, ratio: f32) -> Result<Self> {
+        check(ratio > 0.0 && ratio <= 1.0, "readmit_ratio")?;
+        self.readmit_ratio = ratio;
+        Ok(self)
+    }
+    /// Sets [`Config::range_margin`] (finite, ≥ 0).
+    pub fn with_range_margin(mut self, margin: f32) -> Result<Self> {
+        check(margin.is_finite() && margin >= 0.0, "range_margin")?;
+        self.range_margin = margin;
+        Ok(self)
+    }
+    /// Sets [`Config::threshold_scale`] (positive and finite).
+    pub fn with_threshold_scale(mut self, scale: f32) -> Result<Self> {
+        check(positive_finite(scale), "threshold_scale")?;
+        self.threshold_scale = scale;
+        Ok(self)
     }
 }
 
@@ -85,9 +197,10 @@ impl Config {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Status {
-    /// No sensor excluded: the pose comes from all 28 stage-2 models. A `test_ratio` above 1
-    /// means they disagree without any one sensor to blame (e.g. beyond the calibrated
-    /// workspace).
+    /// No sensor faulty: the pose comes from all 28 stage-2 models, or, when sensors sit at
+    /// their rail (`Estimate::saturated`), from the sub-ensemble that masks them (`stage`
+    /// says which). A `test_ratio` above 1 means they disagree without any one sensor to
+    /// blame (e.g. beyond the calibrated workspace).
     Nominal = 0,
     /// Faulty sensors isolated; the pose comes from models that do not read them.
     Degraded = 1,
@@ -153,6 +266,12 @@ pub struct Estimate {
     pub invalid: u8,
     /// Of those, the ones currently stale.
     pub stale: u8,
+    /// Sensors at or beyond their ADC rail at this sample (`≤ rail_lo` or `≥ rail_hi` of the
+    /// blob, within the valid range). They are left out of the models for this sample like
+    /// an invalid reading, but they are not faults: not latched, no [`Event::Fault`], not in
+    /// `faulty`, and alone they leave the status nominal. (A latched sensor at its rail stays
+    /// in `faulty`.)
+    pub saturated: u8,
     /// Masked sensors of the models that produced the pose (2..=5).
     pub stage: u8,
     /// Trust in the pose.
@@ -171,12 +290,38 @@ pub struct Estimate {
 }
 
 /// Per-sensor state of the run-time checks.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug)]
 struct SensorState {
+    /// Bits of the previous reading.
     last: u32,
-    repeats: u16,
+    /// Samples the reading has repeated bit for bit while enough others were moving.
+    repeats: u32,
+    /// Reading at the last time the sensor moved by more than its dead band (NaN: none yet).
+    anchor: f32,
+    /// Sample of that last move.
+    moved_at: Option<u32>,
     /// First sample of the current run of consistent checks while latched.
     clean_since: Option<u32>,
+}
+
+impl Default for SensorState {
+    fn default() -> Self {
+        SensorState {
+            last: 0,
+            repeats: 0,
+            anchor: f32::NAN,
+            moved_at: None,
+            clean_since: None,
+        }
+    }
+}
+
+/// What the screening of one sample found (sensor bit masks).
+#[derive(Clone, Copy, Debug)]
+struct Screen {
+    invalid: u8,
+    stale: u8,
+    saturated: u8,
 }
 
 /// The fault-tolerant estimator. Fixed-size state; `step` allocates nothing. `Clone` takes a
@@ -188,8 +333,13 @@ pub struct Estimator<'s, 'a> {
     inv_threshold: [[f32; N_DOF]; N_STAGES],
     lo: [f32; N_SENSORS],
     hi: [f32; N_SENSORS],
+    /// Dead band of the motion detector per sensor (`moving_fraction` of the span).
+    deadband: [f32; N_SENSORS],
+    stale_samples: u32,
+    readmit_samples: u32,
     sensors: [SensorState; N_SENSORS],
     latched: u8,
+    /// Sensors not in use at the previous step (faulty or saturated), for the reset counter.
     last_faulty: u8,
     unreliable: bool,
     turn: u8,
@@ -217,15 +367,18 @@ impl<'s, 'a> Estimator<'s, 'a> {
         }
         let mut lo = [0.0; N_SENSORS];
         let mut hi = [0.0; N_SENSORS];
-        for (((lo, hi), a), b) in lo
+        let mut deadband = [0.0; N_SENSORS];
+        for ((((lo, hi), d), a), b) in lo
             .iter_mut()
             .zip(hi.iter_mut())
+            .zip(deadband.iter_mut())
             .zip(&h.range_lo)
             .zip(&h.range_hi)
         {
             let margin = (b - a) * config.range_margin;
             *lo = a - margin;
             *hi = b + margin;
+            *d = (b - a) * config.moving_fraction;
         }
         Estimator {
             set,
@@ -233,6 +386,9 @@ impl<'s, 'a> Estimator<'s, 'a> {
             inv_threshold,
             lo,
             hi,
+            deadband,
+            stale_samples: config.stale_samples(),
+            readmit_samples: config.readmit_samples(),
             sensors: [SensorState::default(); N_SENSORS],
             latched: 0,
             last_faulty: 0,
@@ -279,51 +435,84 @@ impl<'s, 'a> Estimator<'s, 'a> {
         let _ = self.events.push_back(e);
     }
 
-    /// Screens the readings: invalid ones (bit set) and stuck ones.
-    fn screen(&mut self, readings: &[f32; N_SENSORS]) -> (u8, u8) {
-        let mut invalid = 0u8;
-        let mut changed = 0u8;
-        for (i, ((r, lo), hi)) in readings.iter().zip(&self.lo).zip(&self.hi).enumerate() {
+    /// Screens the readings.
+    ///
+    /// - **Invalid**: NaN, ±∞, or outside the calibrated range widened by `range_margin`.
+    /// - **Saturated**: valid, and at or beyond the sensor's rail (`≤ rail_lo`, `≥ rail_hi`).
+    /// - **Stale**: the reading has repeated bit for bit for `stale_samples` samples on which
+    ///   at least `moving_sensors` other sensors (valid, not saturated) were moving. A sensor
+    ///   is moving while it has moved by more than its dead band (`moving_fraction` of its
+    ///   calibrated span, measured from where it was at its previous move) within the last
+    ///   `stale_samples` samples, so a 1-count flicker of a quantised sensor is not motion.
+    ///   A saturated sensor holds its value legitimately: its count restarts.
+    fn screen(&mut self, readings: &[f32; N_SENSORS], sample: u32) -> Screen {
+        let h = self.set.header();
+        let window = self.stale_samples;
+        let (mut invalid, mut saturated, mut changed, mut moving) = (0u8, 0u8, 0u8, 0u8);
+        for (i, (s, &r)) in self.sensors.iter_mut().zip(readings).enumerate() {
             let bit = 1u8 << i;
-            if !(r.is_finite() && r >= lo && r <= hi) {
+            let at = |v: &[f32; N_SENSORS], d: f32| v.get(i).copied().unwrap_or(d);
+            if !(r.is_finite() && r >= at(&self.lo, 0.0) && r <= at(&self.hi, 0.0)) {
                 invalid |= bit;
+            } else if r >= at(&h.rail_hi, f32::INFINITY) || r <= at(&h.rail_lo, f32::NEG_INFINITY) {
+                saturated |= bit;
+            } else {
+                if s.anchor.is_nan() {
+                    s.anchor = r;
+                } else if (r - s.anchor).abs() > at(&self.deadband, 0.0) {
+                    s.anchor = r;
+                    s.moved_at = Some(sample);
+                }
+                if s.moved_at.is_some_and(|m| sample.wrapping_sub(m) < window) {
+                    moving |= bit;
+                }
             }
-            if self.sensors.get(i).is_some_and(|s| s.last != r.to_bits()) {
+            if s.last != r.to_bits() {
                 changed |= bit;
-            }
-        }
-        let mut stale = 0u8;
-        for (i, (s, r)) in self.sensors.iter_mut().zip(readings).enumerate() {
-            let bit = 1u8 << i;
-            if changed & bit != 0 {
-                s.repeats = 0;
-            } else if (changed & !bit & !invalid).count_ones()
-                >= u32::from(self.config.moving_sensors)
-            {
-                s.repeats = s.repeats.saturating_add(1);
-            }
-            if s.repeats >= self.config.stale_samples {
-                stale |= bit;
             }
             s.last = r.to_bits();
         }
-        (invalid, stale & !invalid)
+        let mut stale = 0u8;
+        for (i, s) in self.sensors.iter_mut().enumerate() {
+            let bit = 1u8 << i;
+            if (changed | saturated) & bit != 0 {
+                s.repeats = 0;
+            } else if (moving & !bit).count_ones() >= u32::from(self.config.moving_sensors) {
+                s.repeats = s.repeats.saturating_add(1);
+            }
+            if s.repeats >= window {
+                stale |= bit;
+            }
+        }
+        Screen {
+            invalid,
+            stale: stale & !invalid,
+            saturated,
+        }
     }
 
     /// One estimation step: call once per sample with the 8 readings (mm; NaN allowed).
     pub fn step(&mut self, readings: &[f32; N_SENSORS]) -> Estimate {
         let sample = self.sample;
         self.sample = self.sample.wrapping_add(1);
-        let (invalid, stale) = self.screen(readings);
+        let Screen {
+            invalid,
+            stale,
+            saturated,
+        } = self.screen(readings, sample);
         let h = self.set.header();
+        // Invalid and saturated readings are replaced by the offset (z = 0): no model that
+        // reads them is used at this sample, and the value cannot overflow anything.
         let mut clean = *readings;
         for (i, (c, o)) in clean.iter_mut().zip(&h.offset).enumerate() {
-            if invalid & (1 << i) != 0 {
+            if (invalid | saturated) & (1 << i) != 0 {
                 *c = *o;
             }
         }
         let z = self.set.standardise(&clean);
-        let forced = self.latched | invalid | stale;
+        let forced = self.latched | invalid | stale | saturated;
+        // Saturated sensors are excluded like faults but are not faults themselves.
+        let not_fault = saturated & !self.latched;
         let reference = match self.reference {
             Some(r) => r,
             None => finite_or_zero(self.set.predict(0, &z)),
@@ -342,18 +531,20 @@ impl<'s, 'a> Estimator<'s, 'a> {
         // makes the statistics non-finite: such an estimate is never reported as trusted.
         let numeric = chosen.mean.iter().chain(&chosen.var).all(|v| v.is_finite())
             && !chosen.ratio.iter().any(|r| r.is_nan());
+        let faulty = decision.faulty & !not_fault;
         let status = match decision.verdict {
             _ if !numeric => Status::Unreliable,
             Verdict::Nominal => Status::Nominal,
+            Verdict::Isolated if faulty == 0 => Status::Nominal,
             Verdict::Isolated => Status::Degraded,
             Verdict::Unreliable => Status::Unreliable,
         };
 
         // Latch what was excluded; an unreliable search isolates nothing new.
         let newly = if status == Status::Unreliable {
-            forced
+            forced & !not_fault
         } else {
-            decision.faulty
+            faulty
         } & !self.latched;
         for i in 0..N_SENSORS as u8 {
             let bit = 1u8 << i;
@@ -378,13 +569,14 @@ impl<'s, 'a> Estimator<'s, 'a> {
         }
         self.latched |= newly;
         if newly == 0 {
-            self.readmission(&mut ens, sample, invalid | stale);
+            self.readmission(&mut ens, sample, invalid | stale | saturated);
         }
         let evaluations = ens.evaluations;
 
-        let faulty = decision.faulty;
-        if faulty != self.last_faulty {
-            self.last_faulty = faulty;
+        // The set of sensors in use changes with faults and with rails alike.
+        let excluded = faulty | saturated;
+        if excluded != self.last_faulty {
+            self.last_faulty = excluded;
             self.resets = self.resets.wrapping_add(1);
         }
         if (status == Status::Unreliable) != self.unreliable {
@@ -420,6 +612,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
             faulty,
             invalid,
             stale,
+            saturated,
             stage,
             status,
             test_ratio: chosen.ratio,
@@ -431,7 +624,8 @@ impl<'s, 'a> Estimator<'s, 'a> {
     }
 
     /// Checks one latched sensor per step (round robin) for consistency with the sensors in
-    /// use, and re-admits it once it has been consistent for `readmit_samples`.
+    /// use, and re-admits it once it has been consistent for `readmit_samples`
+    /// ([`Config::readmit_samples`]).
     fn readmission(&mut self, ens: &mut Ensemble<'_, '_>, sample: u32, bad_now: u8) {
         for (i, s) in self.sensors.iter_mut().enumerate() {
             if bad_now & (1 << i) != 0 {
@@ -477,7 +671,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
             return;
         }
         let since = *state.clean_since.get_or_insert(sample);
-        if sample.wrapping_sub(since).saturating_add(1) >= u32::from(self.config.readmit_samples) {
+        if sample.wrapping_sub(since).saturating_add(1) >= self.readmit_samples {
             state.clean_since = None;
             self.latched &= !bit;
             self.push(Event::Readmitted {

@@ -273,7 +273,8 @@ fn not_a_blob_at_all_is_rejected() {
     assert_eq!(reject(b"l1,l2,l3,l4,l5,l6,l7,l8\n1,2,3"), Error::BadMagic);
     assert_eq!(reject(&[0u8; 4096]), Error::BadMagic);
     let mut b = MAGIC.to_vec();
-    b.extend([1, 0, 0, 0, 16, 0, 0, 0, 0, 0, 0, 0]);
+    b.extend(FORMAT_VERSION.to_le_bytes());
+    b.extend([0, 0, 16, 0, 0, 0, 0, 0, 0, 0]);
     // An empty header: the CRC is checked first (this one is zero).
     assert!(matches!(reject(&b), Error::CrcMismatch { stored: 0, .. }));
     // A header length past the declared end.
@@ -350,6 +351,26 @@ fn wrong_headers_behind_a_valid_crc_get_their_own_error() {
         (
             Error::BadSensorCalibration { sensor: 7 },
             forged(|h, _| h.range_lo[7] = h.range_hi[7] + 1.0),
+        ),
+        // Rails: NaN, a lower rail at +∞, an upper one at −∞, crossed rails.
+        (
+            Error::BadSensorCalibration { sensor: 1 },
+            forged(|h, _| h.rail_hi[1] = f32::NAN),
+        ),
+        (
+            Error::BadSensorCalibration { sensor: 3 },
+            forged(|h, _| h.rail_lo[3] = f32::INFINITY),
+        ),
+        (
+            Error::BadSensorCalibration { sensor: 5 },
+            forged(|h, _| h.rail_hi[5] = f32::NEG_INFINITY),
+        ),
+        (
+            Error::BadSensorCalibration { sensor: 6 },
+            forged(|h, _| {
+                h.rail_lo[6] = 10.0;
+                h.rail_hi[6] = 5.0;
+            }),
         ),
         (
             Error::BadThreshold { stage: 3, dof: 5 },

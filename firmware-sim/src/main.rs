@@ -50,6 +50,11 @@ enum Command {
         /// Multiplier of the blob's detection thresholds.
         #[arg(long, default_value_t = 1.0)]
         threshold_scale: f32,
+        /// Sample rate of the stream (Hz). Default: from the stream's `t` column (median
+        /// of its first differences over the first rows), else 300 Hz. Sets the estimator's
+        /// sample period (stale and re-admission times) and the output `t` without `t`.
+        #[arg(long)]
+        rate: Option<f64>,
         /// Also draw estimate vs truth, test ratio and fault flags (as the paper's Figures 8
         /// and 9) into this PNG; truth and injected faults are taken from the input when it
         /// has the simulator's columns.
@@ -131,8 +136,16 @@ fn main() -> ExitCode {
             input,
             output,
             threshold_scale,
+            rate,
             plot,
-        } => replay_cmd(&models, &input, &output, threshold_scale, plot.as_deref()),
+        } => replay_cmd(
+            &models,
+            &input,
+            &output,
+            threshold_scale,
+            rate,
+            plot.as_deref(),
+        ),
         Command::Matrix {
             seeds,
             clean_seconds,
@@ -166,13 +179,23 @@ fn replay_cmd(
     input: &Path,
     output: &Path,
     threshold_scale: f32,
+    rate: Option<f64>,
     plot: Option<&Path>,
 ) -> Result<(), String> {
+    if let Some(hz) = rate {
+        if !(hz.is_finite() && hz > 0.0 && (1.0 / hz as f32).is_finite()) {
+            return Err(format!(
+                "--rate must be a positive sample rate in Hz, got {hz}"
+            ));
+        }
+    }
     let buf = BlobBuf::read(models).map_err(|e| e.to_string())?;
     let set = buf.models(models).map_err(|e| e.to_string())?;
-    let config = Config::default().threshold_scale(threshold_scale);
+    let config = Config::default()
+        .with_threshold_scale(threshold_scale)
+        .map_err(|_| format!("--threshold-scale must be positive, got {threshold_scale}"))?;
     let mut points = Vec::new();
-    let s = replay_file(&set, config, input, output, |t, e| {
+    let s = replay_file(&set, config, rate, input, output, |t, e| {
         if plot.is_some() {
             points.push(EstimatePoint::new(t, e));
         }
@@ -185,9 +208,10 @@ fn replay_cmd(
         println!("plotted {}", png.display());
     }
     println!(
-        "replayed {} rows of {} -> {}: {} nominal, {} degraded, {} unreliable; faulty at the end: {}",
+        "replayed {} rows of {} at {} Hz -> {}: {} nominal, {} degraded, {} unreliable; faulty at the end: {}",
         s.rows,
         input.display(),
+        s.rate_hz,
         output.display(),
         s.status[0],
         s.status[1],

@@ -2,13 +2,13 @@
 //! at once, intermittent faults, and long clean streams — with the figures the detector must
 //! reach (`firmware-sim matrix` prints them; the matrix test asserts them).
 
-use estimator_core::{Config, ModelKind};
+use estimator_core::ModelKind;
 use host_trainer::BlobBuf;
 
 use crate::faults::{Fault, FaultKind};
 use crate::neck::{Neck, NeckParams};
 use crate::pipeline::{fit_blob, split, to_calibration, RATE_HZ};
-use crate::replay::replay;
+use crate::replay::{replay, sim_config};
 use crate::scenario::{evaluate, Grace, Scenario, ScenarioResult};
 use crate::stream::Stream;
 use crate::trajectory::{calibration_poses, trajectory, Sample};
@@ -182,7 +182,7 @@ pub fn run_bench(b: &Bench, seed: u64) -> Vec<(Group, Scenario, ScenarioResult)>
         .into_iter()
         .map(|(g, sc)| {
             let st = Stream::from_samples(&b.trajectory, &sc.faults, seed);
-            let est = replay(&set, Config::default(), &st);
+            let est = replay(&set, sim_config(), &st);
             let r = evaluate(&st, &est, Grace::default());
             (g, sc, r)
         })
@@ -203,7 +203,7 @@ pub fn clean_run_on(mut b: Bench, seed: u64, seconds: f64) -> (usize, usize) {
         .models(std::path::Path::new("models.bin"))
         .expect("valid blob");
     let st = Stream::from_samples(&traj, &[], seed);
-    let est = replay(&set, Config::default(), &st);
+    let est = replay(&set, sim_config(), &st);
     (est.len(), est.iter().filter(|e| e.faulty != 0).count())
 }
 

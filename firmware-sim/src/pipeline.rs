@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use estimator_core::{Config, Estimate, ModelKind};
+use estimator_core::{Estimate, ModelKind};
 use host_trainer::csv::{write_file, Calibration, DataError};
 use host_trainer::eval::{static_accuracy, Accuracy};
 use host_trainer::fit::FitMethod;
@@ -13,7 +13,7 @@ use rand::SeedableRng;
 
 use crate::neck::Neck;
 use crate::plot::{fault_figure, EstimatePoint};
-use crate::replay::{replay, write_row, ESTIMATE_HEADER};
+use crate::replay::{replay, sim_config, write_row, ESTIMATE_HEADER};
 use crate::scenario::{demo_scenarios, evaluate, Grace, Scenario, ScenarioResult};
 use crate::stream::Stream;
 use crate::trajectory::{calibration_poses, trajectory, Sample};
@@ -137,7 +137,7 @@ pub fn demo(dir: &Path, seed: u64, train_rows: usize) -> Result<DemoReport, Stri
     let static_nominal = static_accuracy(&set, &test_set, 0);
     let mut scenarios = Vec::new();
     for (sc, st) in &sim.streams {
-        let est = replay(&set, Config::default(), st);
+        let est = replay(&set, sim_config(), st);
         write_estimates(&dir.join(format!("{}.estimates.csv", sc.name)), &st.t, &est)
             .map_err(|e| e.to_string())?;
         let points: Vec<EstimatePoint> =

@@ -77,6 +77,11 @@ pub fn check(readings: &[f32; N_SENSORS], e: &Estimate) {
         0,
         "stale sensor not in faulty mask: {e:?}"
     );
+    assert_eq!(
+        e.saturated & (e.invalid | e.stale),
+        0,
+        "a saturated sensor is neither invalid nor stale: {e:?}"
+    );
     if e.status == Status::Nominal {
         assert_eq!(e.faulty, 0, "nominal with a faulty mask: {e:?}");
     }
@@ -89,8 +94,9 @@ pub fn check(readings: &[f32; N_SENSORS], e: &Estimate) {
 
 /// The `step` target: one control byte, then 32 bytes (8 little-endian f32) per step.
 /// - bit 0: linear blob instead of quadratic;
-/// - bit 1: short timers (stale after 3 repeats, re-admission after 4 clean samples), so the
-///   stale and re-admission paths are reached within a short input;
+/// - bit 1: short timers (stale after the minimum of 8 repeats, any change counting as
+///   motion, re-admission after 4 clean samples at 300 Hz), so the stale and re-admission
+///   paths are reached within a short input;
 /// - bit 2: each f32 is an offset from the middle of the sensor's calibrated range (arbitrary
 ///   bits still: NaN, ±inf, subnormals, huge), so small values give plausible readings.
 pub fn step_input(data: &[u8]) {
@@ -100,7 +106,11 @@ pub fn step_input(data: &[u8]) {
     let set = &sets()[usize::from(ctl & 1)];
     let mut config = Config::default();
     if ctl & 2 != 0 {
-        config = config.stale_samples(3).readmit_samples(4);
+        config = config
+            .with_stale_s(1e-3)
+            .and_then(|c| c.with_moving_fraction(0.0))
+            .and_then(|c| c.with_readmit_s(4.0 / 300.0))
+            .unwrap_or(config);
     }
     let base = if ctl & 4 != 0 {
         centre(set)

@@ -7,8 +7,10 @@ pub mod csv;
 pub mod eval;
 pub mod fit;
 pub mod metrics;
+pub mod screens;
 pub mod train;
 
 pub use blobfile::BlobBuf;
 pub use csv::{Calibration, DataError};
+pub use screens::TrainWarning;
 pub use train::{train, TrainError, TrainOptions, Trained};

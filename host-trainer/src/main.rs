@@ -169,6 +169,9 @@ fn fit(
     let t0 = std::time::Instant::now();
     let trained = train(&calib, &opts).map_err(|e| e.to_string())?;
     let fit_time = t0.elapsed();
+    for w in &trained.warnings {
+        eprintln!("host-trainer: warning: {w}");
+    }
     let blob = trained.to_blob().map_err(|e| e.to_string())?;
     write_file(out, &blob).map_err(|e| e.to_string())?;
     println!(
@@ -266,15 +269,24 @@ fn inspect(models: &Path) -> Result<(), String> {
         h.n_models, h.kind, h.first_stage, h.last_stage, h.n_sensors
     );
     println!("  trained on      {} rows (seed {})", h.train_rows, h.seed);
-    println!("  sensor  offset     scale    calibrated range");
+    println!("  sensor  offset     scale    calibrated range        rails");
     for s in 0..8 {
+        let rail = |v: f32| {
+            if v.is_finite() {
+                format!("{v:.3}")
+            } else {
+                "-".to_string()
+            }
+        };
         println!(
-            "  l{}     {:9.3}  {:7.3}  [{:.3}, {:.3}]",
+            "  l{}     {:9.3}  {:7.3}  [{:.3}, {:.3}]  {} / {}",
             s + 1,
             h.offset[s],
             h.scale[s],
             h.range_lo[s],
-            h.range_hi[s]
+            h.range_hi[s],
+            rail(h.rail_lo[s]),
+            rail(h.rail_hi[s])
         );
     }
     println!(

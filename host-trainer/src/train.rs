@@ -8,6 +8,7 @@ use nalgebra::DMatrix;
 
 use crate::csv::{Calibration, DataError};
 use crate::fit::{fit, FeatureLayout, Fit, FitMethod};
+use crate::screens::{railed, rails, range_screen, TrainWarning, MIN_RAIL_FREE_ROWS};
 
 /// Options of a fit.
 #[derive(Debug, Clone)]
@@ -64,8 +65,12 @@ pub struct Trained {
     pub coefficients: Vec<f32>,
     /// Per-stage figures.
     pub stages: Vec<StageSummary>,
-    /// Leave-one-out predictions of every model on every calibration row (model, row).
+    /// Leave-one-out predictions of every model on every calibration row (model, row); on a
+    /// row the model was not fitted on (a sensor it reads on its rail), its prediction.
     pub loo: Vec<DMatrix<f64>>,
+    /// What `fit` should report: calibration values refused by the range screen, models
+    /// fitted on rows with a railed sensor.
+    pub warnings: Vec<TrainWarning>,
 }
 
 /// Why a fit failed.
@@ -227,12 +232,27 @@ pub fn normal_quantile_upper(alpha: f64) -> f64 {
 
 /// Fits all 210 models on `calib` and calibrates the thresholds.
 ///
+/// Screens first ([`crate::screens`]): the range of each sensor comes from robust statistics
+/// of its column, rows with an absurd value are left out, and the rows where a sensor sits
+/// on its rail are not used to fit (nor to calibrate the thresholds of) the models that read
+/// that sensor (unless fewer than [`MIN_RAIL_FREE_ROWS`] would remain).
+///
 /// Thresholds: for every stage, hypothesis and calibration row, the variance of the
 /// sub-ensemble's leave-one-out predictions (each model predicting a pose it was not fitted
 /// on) is one sample of what a consistent sub-ensemble shows on unseen data. Per stage and
 /// component, a log-normal is fitted to those samples and the threshold is its upper quantile
 /// at the false-alarm rate, times `threshold_scale`.
 pub fn train(calib: &Calibration, opts: &TrainOptions) -> Result<Trained, TrainError> {
+    let screen = range_screen(&calib.file, &calib.readings, &calib.lines);
+    let mut warnings = screen.outliers.clone();
+    let kept;
+    let calib = if screen.kept.len() == calib.len() {
+        calib
+    } else {
+        kept = calib.select(&screen.kept);
+        &kept
+    };
+    let (rail_lo, rail_hi) = rails(&calib.readings);
     let n = calib.len();
     let kind = opts.kind;
     let needed = 3;
@@ -248,7 +268,14 @@ pub fn train(calib: &Calibration, opts: &TrainOptions) -> Result<Trained, TrainE
     let (offset, scale) = standardisation(calib)?;
     let z = standardise(&calib.readings, &offset, &scale);
     let y = DMatrix::from_fn(n, N_DOF, |r, c| calib.poses[r][c]);
+    let railed: Vec<u8> = calib
+        .readings
+        .iter()
+        .map(|r| railed(r, &rail_lo, &rail_hi))
+        .collect();
     let mut fits: Vec<Fit> = Vec::with_capacity(N_MODELS);
+    // Per model, whether it was fitted on each row.
+    let mut fitted_on: Vec<Vec<bool>> = Vec::with_capacity(N_MODELS);
     for (model, &mask) in MASKS.iter().enumerate() {
         let x = feature_matrix(kind, model, &z);
         let k = x.ncols() - 1;
@@ -257,11 +284,43 @@ pub fn train(calib: &Calibration, opts: &TrainOptions) -> Result<Trained, TrainE
             n_lin,
             n_quad: k - n_lin,
         };
-        let f = fit(&x, &y, layout, &opts.method).map_err(|e| TrainError::Fit {
+        let mut on: Vec<bool> = railed.iter().map(|&r| r & !mask == 0).collect();
+        let rail_free = on.iter().filter(|&&b| b).count();
+        if rail_free < n && rail_free < MIN_RAIL_FREE_ROWS {
+            warnings.push(TrainWarning::RailRowsKept { mask, rail_free });
+            on = vec![true; n];
+        }
+        let fit_err = |e: crate::fit::FitError| TrainError::Fit {
             mask,
             message: e.to_string(),
-        })?;
+        };
+        let f = if on.iter().all(|&b| b) {
+            fit(&x, &y, layout, &opts.method).map_err(fit_err)?
+        } else {
+            let rows: Vec<usize> = (0..n).filter(|&r| on[r]).collect();
+            let sub = fit(
+                &x.select_rows(&rows),
+                &y.select_rows(&rows),
+                layout,
+                &opts.method,
+            )
+            .map_err(fit_err)?;
+            // Back to one row per calibration row: the rows left out are predicted by the
+            // model, which never saw them.
+            let pred = &x * &sub.coef;
+            let (mut loo_pred, mut train_pred) = (pred.clone(), pred);
+            for (i, &r) in rows.iter().enumerate() {
+                loo_pred.set_row(r, &sub.loo_pred.row(i));
+                train_pred.set_row(r, &sub.train_pred.row(i));
+            }
+            Fit {
+                loo_pred,
+                train_pred,
+                ..sub
+            }
+        };
         fits.push(f);
+        fitted_on.push(on);
     }
     let mut coefficients = Vec::with_capacity(n_coefficients(kind));
     for f in &fits {
@@ -287,11 +346,13 @@ pub fn train(calib: &Calibration, opts: &TrainOptions) -> Result<Trained, TrainE
         };
         for &i in &models {
             let f = &fits[i];
+            let rows: Vec<usize> = (0..n).filter(|&r| fitted_on[i][r]).collect();
             for d in 0..N_DOF {
-                let e: f64 = (0..n)
-                    .map(|r| (f.train_pred[(r, d)] - y[(r, d)]).powi(2))
+                let e: f64 = rows
+                    .iter()
+                    .map(|&r| (f.train_pred[(r, d)] - y[(r, d)]).powi(2))
                     .sum::<f64>()
-                    / n as f64;
+                    / rows.len() as f64;
                 st.train_rmse[d] += e.sqrt() / models.len() as f64;
                 st.loo_rmse[d] += f.loo_rmse[d] / models.len() as f64;
             }
@@ -313,6 +374,11 @@ pub fn train(calib: &Calibration, opts: &TrainOptions) -> Result<Trained, TrainE
                 .filter(|&i| MASKS[i].count_ones() == m as u32 && MASKS[i] & h == h)
                 .collect();
             for r in 0..n {
+                // A row with a member's sensor on its rail: at run time that sensor would be
+                // excluded and this sub-ensemble not evaluated.
+                if members.iter().any(|&i| !fitted_on[i][r]) {
+                    continue;
+                }
                 for d in 0..N_DOF {
                     let p: Vec<f64> = members.iter().map(|&i| fits[i].loo_pred[(r, d)]).collect();
                     let mean = p.iter().sum::<f64>() / p.len() as f64;
@@ -336,10 +402,6 @@ pub fn train(calib: &Calibration, opts: &TrainOptions) -> Result<Trained, TrainE
         }
         stages.push(st);
     }
-    let range_lo: [f64; 8] =
-        std::array::from_fn(|s| calib.readings.iter().map(|r| r[s]).fold(f64::MAX, f64::min));
-    let range_hi: [f64; 8] =
-        std::array::from_fn(|s| calib.readings.iter().map(|r| r[s]).fold(f64::MIN, f64::max));
     let header = Header {
         n_sensors: N_SENSORS as u8,
         kind,
@@ -350,8 +412,10 @@ pub fn train(calib: &Calibration, opts: &TrainOptions) -> Result<Trained, TrainE
         n_coefficients: coefficients.len() as u32,
         offset: offset.map(|v| v as f32),
         scale: scale.map(|v| v as f32),
-        range_lo: range_lo.map(|v| v as f32),
-        range_hi: range_hi.map(|v| v as f32),
+        range_lo: screen.lo.map(|v| v as f32),
+        range_hi: screen.hi.map(|v| v as f32),
+        rail_lo: rail_lo.map(|v| v as f32),
+        rail_hi: rail_hi.map(|v| v as f32),
         threshold,
         accuracy,
         false_alarm_rate: opts.false_alarm_rate as f32,
@@ -365,6 +429,7 @@ pub fn train(calib: &Calibration, opts: &TrainOptions) -> Result<Trained, TrainE
         coefficients,
         stages,
         loo,
+        warnings,
     })
 }
 

@@ -197,6 +197,7 @@ fn main() -> ! {
                 faulty: 0,
                 invalid: 0,
                 stale: 0,
+                saturated: 0,
                 stage: 0,
                 status: Status::Nominal,
                 test_ratio: [0.0; 6],
