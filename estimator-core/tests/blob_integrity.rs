@@ -459,6 +459,9 @@ fn every_error_has_a_message() {
         Error::BadSensorCalibration { sensor: 0 },
         Error::BadThreshold { stage: 2, dof: 0 },
         Error::BufferTooSmall { needed: 9 },
+        Error::InvalidConfig {
+            parameter: "stale_s",
+        },
     ];
     for e in errors {
         let m = e.to_string();

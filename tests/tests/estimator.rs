@@ -152,9 +152,9 @@ fn a_stuck_reading_is_stale_only_while_the_others_move() {
             assert_eq!(e.stale, 1 << 3);
         }
     }
-    // THEN it is flagged stale 60 samples after it froze (the default), unless the variance
-    // test caught it first
-    assert!(stale_at.is_some_and(|i| i <= 300 + 60), "{stale_at:?}");
+    // THEN it is flagged stale 150 samples (0.5 s, the default) after it froze, unless the
+    // variance test caught it first
+    assert!(stale_at.is_some_and(|i| i <= 300 + 150), "{stale_at:?}");
 }
 
 #[test]

@@ -76,6 +76,7 @@ fn replay_to(out: &Path) {
     replay_file(
         &set,
         Config::default(),
+        None,
         &dir().join("stream.csv"),
         out,
         |_, _| {},

@@ -147,12 +147,13 @@ fn corrupt_blobs_are_rejected_with_the_right_error() {
     assert_eq!(check(&b), Error::BadMagic);
     // Another format version names both.
     let mut b = good.clone();
-    b[4] = 2;
+    let other = estimator_core::FORMAT_VERSION + 1;
+    b[4..6].copy_from_slice(&other.to_le_bytes());
     assert_eq!(
         check(&b),
         Error::UnsupportedVersion {
-            found: 2,
-            supported: 1
+            found: other,
+            supported: estimator_core::FORMAT_VERSION
         }
     );
     // Misaligned in memory.

@@ -1,0 +1,179 @@
+//! The run-time screens in time and at the rails: the stale window in seconds at any sample
+//! rate, robustness to quantised readings, and saturated (railed) sensors excluded without
+//! being faults.
+
+mod common;
+
+use common::{fixture, quadratic};
+use estimator_core::{encode, Config, Estimator, Header, ModelSet, Status};
+use host_trainer::BlobBuf;
+
+/// The fixture's quadratic blob with its header edited (and re-encoded, valid CRC).
+fn with_header(edit: impl FnOnce(&mut Header)) -> BlobBuf {
+    let set = quadratic();
+    let mut h = set.header().clone();
+    edit(&mut h);
+    let coef: Vec<f32> = set.coefficients().iter().flatten().copied().collect();
+    let mut out = vec![0u8; 2048 + 4 * coef.len()];
+    let n = encode(&h, &coef, &mut out).expect("encode");
+    BlobBuf::new(&out[..n])
+}
+
+/// First sample at which `sensor` is flagged faulty (any kind), replaying `stream`.
+fn first_flag(
+    set: &ModelSet<'_>,
+    config: Config,
+    stream: &[[f32; 8]],
+    sensor: usize,
+) -> Option<usize> {
+    let mut est = Estimator::with_config(set, config);
+    stream
+        .iter()
+        .position(|r| (est.step(r).faulty | est.latched()) & (1 << sensor) != 0)
+}
+
+/// First sample at which `sensor` is stale, replaying `stream`.
+fn first_stale(
+    set: &ModelSet<'_>,
+    config: Config,
+    stream: &[[f32; 8]],
+    sensor: usize,
+) -> Option<usize> {
+    let mut est = Estimator::with_config(set, config);
+    stream
+        .iter()
+        .position(|r| est.step(r).stale & (1 << sensor) != 0)
+}
+
+#[test]
+fn durations_become_sample_counts_with_a_floor() {
+    let c = Config::default();
+    assert_eq!((c.stale_s(), c.readmit_s()), (0.5, 1.0));
+    assert_eq!((c.stale_samples(), c.readmit_samples()), (150, 300));
+    let slow = c.with_sample_period_s(0.1).unwrap();
+    // 0.5 s at 10 Hz is 5 samples: the floor of 8 applies.
+    assert_eq!((slow.stale_samples(), slow.readmit_samples()), (8, 10));
+    for bad in [0.0, -1.0, f32::NAN, f32::INFINITY] {
+        assert!(c.with_sample_period_s(bad).is_err());
+        assert!(c.with_stale_s(bad).is_err());
+        assert!(c.with_readmit_s(bad).is_err());
+        assert!(c.with_threshold_scale(bad).is_err());
+    }
+    assert!(c.with_moving_sensors(0).is_err() && c.with_moving_sensors(8).is_err());
+}
+
+#[test]
+fn at_10_hz_a_reading_held_for_3_samples_is_not_stale() {
+    let set = quadratic();
+    let config = Config::default().with_sample_period_s(0.1).unwrap();
+    // The moving trajectory at 10 Hz (every 30th sample); l4 holds each value for 3 samples,
+    // as a quantised sensor does while the neck moves slowly.
+    let mut stream: Vec<[f32; 8]> = fixture().trajectory.iter().step_by(30).copied().collect();
+    for k in 0..stream.len() {
+        stream[k][3] = stream[k - k % 3][3];
+    }
+    assert!(stream.len() >= 30);
+    // (Whether the variance test blames it is another matter: 0.3 s is a long hold.)
+    assert_eq!(first_stale(&set, config, &stream, 3), None);
+    // Held for good, it is stale after the floor of 8 samples (0.8 s at 10 Hz).
+    let mut frozen = stream.clone();
+    for r in frozen.iter_mut().skip(10) {
+        r[3] = stream[9][3];
+    }
+    let at = first_stale(&set, config, &frozen, 3).expect("stale");
+    assert!((10..=10 + 8).contains(&at), "{at}");
+}
+
+#[test]
+fn a_stale_sensor_is_caught_at_300_hz_within_stale_s_plus_one_sample() {
+    let set = quadratic();
+    let config = Config::default();
+    let onset = 300;
+    let mut stream = fixture().trajectory.clone();
+    let held = stream[onset - 1][5];
+    for r in stream.iter_mut().skip(onset) {
+        r[5] = held;
+    }
+    let at = first_flag(&set, config, &stream, 5).expect("caught");
+    let window = config.stale_samples() as usize;
+    assert!(
+        at >= onset && at - onset < window + 1,
+        "caught {} samples after it froze",
+        at - onset
+    );
+}
+
+#[test]
+fn a_one_count_flicker_of_the_others_is_not_motion() {
+    let set = quadratic();
+    let h = set.header().clone();
+    let base = fixture().trajectory[100];
+    // Every sensor flickers by 0.1 % of its span (an ADC count) but l2 holds: nothing moves.
+    let stream: Vec<[f32; 8]> = (0..1000)
+        .map(|k| {
+            let mut r = base;
+            for (s, v) in r.iter_mut().enumerate() {
+                if s != 1 && k % 2 == 1 {
+                    *v += 1e-3 * (h.range_hi[s] - h.range_lo[s]);
+                }
+            }
+            r
+        })
+        .collect();
+    assert_eq!(first_stale(&set, Config::default(), &stream, 1), None);
+    assert_eq!(first_flag(&set, Config::default(), &stream, 1), None);
+    // Counting any change as motion, the flicker would make l2 stale.
+    let any_change = Config::default().with_moving_fraction(0.0).unwrap();
+    assert!(first_stale(&set, any_change, &stream, 1).is_some());
+}
+
+#[test]
+fn a_sensor_at_its_rail_is_excluded_but_not_a_fault() {
+    let plain = quadratic();
+    assert!(plain
+        .header()
+        .rail_lo
+        .iter()
+        .all(|&r| r == f32::NEG_INFINITY));
+    assert!(plain.header().rail_hi.iter().all(|&r| r == f32::INFINITY));
+    // l3's ADC saturates at the top of its calibrated range.
+    let rail = plain.header().range_hi[2];
+    let blob = with_header(|h| h.rail_hi[2] = rail);
+    let set = ModelSet::from_bytes(blob.bytes()).unwrap();
+    let railed: Vec<[f32; 8]> = fixture()
+        .trajectory
+        .iter()
+        .map(|r| {
+            let mut r = *r;
+            r[2] = rail;
+            r
+        })
+        .collect();
+    let nan: Vec<[f32; 8]> = railed
+        .iter()
+        .map(|r| {
+            let mut r = *r;
+            r[2] = f32::NAN;
+            r
+        })
+        .collect();
+    let (mut a, mut b) = (Estimator::new(&set), Estimator::new(&set));
+    for (ra, rb) in railed.iter().zip(&nan) {
+        let (ea, eb) = (a.step(ra), b.step(rb));
+        // At its rail for 4 s while the others move: saturated, never stale nor faulty.
+        assert_eq!(
+            (ea.saturated, ea.faulty, ea.stale, ea.invalid),
+            (1 << 2, 0, 0, 0)
+        );
+        assert_eq!(ea.status, Status::Nominal, "{ea:?}");
+        assert_eq!((eb.faulty, eb.status), (1 << 2, Status::Degraded));
+        // The same models, the same pose.
+        assert_eq!((ea.pose, ea.std, ea.stage), (eb.pose, eb.std, eb.stage));
+        assert_eq!(ea.test_ratio, eb.test_ratio);
+    }
+    assert_eq!(a.latched(), 0);
+    assert_eq!(a.pop_event(), None, "no fault event");
+    // Off the rail again, l3 is used at once (nothing to re-admit).
+    let e = a.step(&fixture().trajectory[10]);
+    assert_eq!((e.saturated, e.faulty), (0, 0));
+}
