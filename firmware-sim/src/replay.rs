@@ -199,9 +199,10 @@ impl<'p> StreamReader<'p> {
     }
 }
 
-/// The sample rate of a stream file (Hz): the median of the first differences of its `t`
-/// column over the first [`RATE_ROWS`] rows; `None` when it has no `t` column, fewer than
-/// two rows, or times that do not increase.
+/// The sample rate of a stream file (Hz): one over the median of the first differences of
+/// its `t` column over the first [`RATE_ROWS`] rows (refined as the mean of the differences
+/// within 10 % of that median, gaps and repeats left out); `None` when it has no `t` column,
+/// fewer than two rows, or times that do not increase.
 pub fn stream_rate(input: &Path) -> Result<Option<f64>, DataError> {
     let mut r = StreamReader::open(input)?;
     if r.t_col.is_none() {
@@ -222,7 +223,17 @@ pub fn stream_rate(input: &Path) -> Result<Option<f64>, DataError> {
         n if n % 2 == 1 => dt[n / 2],
         n => 0.5 * (dt[n / 2 - 1] + dt[n / 2]),
     };
-    Ok((median > 0.0 && (1.0 / median).is_finite()).then(|| 1.0 / median))
+    if median <= 0.0 {
+        return Ok(None);
+    }
+    // Refined as the mean of the differences near the median: times written to the
+    // microsecond make single differences of a 300 Hz stream 3.333 or 3.334 ms.
+    let near: Vec<f64> = dt
+        .into_iter()
+        .filter(|d| (d - median).abs() <= 0.1 * median)
+        .collect();
+    let period = near.iter().sum::<f64>() / near.len() as f64;
+    Ok((1.0 / period).is_finite().then(|| 1.0 / period))
 }
 
 /// Replays `input` (CSV with `l1..l8`, optional `t`, other columns ignored) into `output`.

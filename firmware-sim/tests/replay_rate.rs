@@ -80,6 +80,17 @@ fn the_rate_is_inferred_from_t_at_100_hz() {
         (ts[0].as_str(), ts[199].as_str()),
         ("12.500000", "14.500000")
     );
+    // AND a 300 Hz stream whose t is written to the microsecond is at 300 Hz, to the
+    // sample of its stale window
+    let t300 = |k: usize| k as f64 / 300.0;
+    let at300 = d.join("t300.csv");
+    std::fs::write(&at300, csv(Some(&t300), &readings)).unwrap();
+    let rate = stream_rate(&at300).unwrap().unwrap();
+    assert!((rate - 300.0).abs() < 1e-3, "{rate}");
+    let config = Config::default()
+        .with_sample_period_s((1.0 / rate) as f32)
+        .unwrap();
+    assert_eq!(config.stale_samples(), 150);
     // AND a stream without t is replayed at 300 Hz
     let plain = d.join("plain.csv");
     std::fs::write(&plain, csv(None, &readings)).unwrap();
