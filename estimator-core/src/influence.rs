@@ -80,6 +80,12 @@ pub(crate) struct Test {
     pub(crate) explained: [f32; N_SENSORS],
 }
 
+/// The level test asks the best hypothesis to explain `K²` plus this multiple of what it
+/// leaves unexplained: where the models extrapolate beyond the calibrated workspace they
+/// disagree in every direction at once, and no single sensor explains that; a fault on one
+/// sensor leaves little unexplained.
+pub const RESIDUAL_WEIGHT: f32 = 3.0;
+
 /// The influence test isolates its best hypothesis only if it explains the models'
 /// disagreement better than the runner-up by this share of the detection threshold `K²`.
 pub const ISOLATION_GAP: f32 = 0.25;
@@ -112,7 +118,8 @@ pub(crate) fn weights(t: &Test) -> [f32; N_SENSORS] {
 
 /// The hypothesis that explains a vector `v` of normalised influences best: `(best,
 /// E_best, E_second, E_f for every f)`. A NaN explains everything (fails closed).
-fn explain(t: &Influence, v: &[f32; N_SENSORS]) -> (u8, f32, f32, [f32; N_SENSORS]) {
+fn explain(t: &Influence, v: &[f32; N_SENSORS]) -> (u8, f32, f32, [f32; N_SENSORS], f32) {
+    let total: f32 = v.iter().map(|x| x * x).sum();
     let mut best = (0u8, 0.0f32);
     let mut second = 0.0f32;
     let mut explained = [0.0f32; N_SENSORS];
@@ -133,7 +140,7 @@ fn explain(t: &Influence, v: &[f32; N_SENSORS]) -> (u8, f32, f32, [f32; N_SENSOR
             second = e;
         }
     }
-    (best.0, best.1, second, explained)
+    (best.0, best.1, second, explained, total)
 }
 
 /// The normalised influences `ρ_g = w[g]·Δ_g / σ_g` of `delta[g] = Δ_g = P − A_g`.
@@ -151,8 +158,10 @@ pub(crate) fn normalised(t: &Influence, delta: &[[f32; N_DOF]; N_SENSORS]) -> [f
 
 /// The level test on normalised influences `rho`.
 pub(crate) fn test(t: &Influence, rho: &[f32; N_SENSORS]) -> Test {
-    let (best, e_best, e_second, explained) = explain(t, rho);
-    let inv = 1.0 / t.threshold;
+    let (best, e_best, e_second, explained, total) = explain(t, rho);
+    let unexplained = total - e_best;
+    let unexplained = if unexplained > 0.0 { unexplained } else { 0.0 };
+    let inv = 1.0 / (t.threshold + RESIDUAL_WEIGHT * unexplained);
     Test {
         best,
         score: e_best * inv,
@@ -169,7 +178,7 @@ pub const TAU_BASE_S: f32 = 0.5;
 /// Time constant of the mean of what the step test explains on clean samples (s).
 pub const TAU_ENERGY_S: f32 = 1.0;
 /// A step must explain this many times that mean.
-pub const STEP_K2: f32 = 25.0;
+pub const STEP_K2: f32 = 50.0;
 /// Floor of that mean (normalised units): changes of the order of the leave-one-out spread
 /// are never a step.
 pub const STEP_FLOOR: f32 = 1.0;
@@ -255,7 +264,7 @@ impl Tracker {
         for ((d, l), b) in d.iter_mut().zip(&level).zip(&self.base) {
             *d = l - b;
         }
-        let (best, e_best, e_second, _) = explain(table, &d);
+        let (best, e_best, e_second, _, _) = explain(table, &d);
         let scale = STEP_K2
             * if self.energy > STEP_FLOOR {
                 self.energy

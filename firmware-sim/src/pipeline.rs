@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use estimator_core::{Config, Estimate, ModelKind};
+use estimator_core::{Estimate, ModelKind};
 use host_trainer::csv::{write_file, Calibration, DataError};
 use host_trainer::eval::{static_accuracy, Accuracy};
 use host_trainer::fit::FitMethod;
@@ -13,7 +13,7 @@ use rand::SeedableRng;
 
 use crate::neck::Neck;
 use crate::plot::{fault_figure, EstimatePoint};
-use crate::replay::{replay, write_row, ESTIMATE_HEADER};
+use crate::replay::{replay, sim_config, write_row, ESTIMATE_HEADER};
 use crate::scenario::{demo_scenarios, evaluate, Grace, Scenario, ScenarioResult};
 use crate::stream::Stream;
 use crate::trajectory::{calibration_poses, trajectory, Sample};
@@ -22,11 +22,6 @@ use crate::trajectory::{calibration_poses, trajectory, Sample};
 pub const RATE_HZ: f64 = 300.0;
 /// Length of the demo's fault streams (s).
 pub const STREAM_SECONDS: f64 = 12.0;
-
-/// The estimator's run-time configuration for streams at `rate_hz`.
-pub fn config_for_rate(_rate_hz: f64) -> Config {
-    Config::default()
-}
 
 /// Calibration samples as the calibration CSV holds them (readings and tracked poses).
 pub fn to_calibration(samples: &[Sample], file: &Path) -> Calibration {
@@ -100,10 +95,7 @@ pub fn fit_blob(calib: &Calibration, kind: ModelKind, seed: u64) -> Result<Vec<u
         kind,
         method: FitMethod::default(),
         seed,
-        influence_k: std::env::var("NECK_K")
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(host_trainer::train::INFLUENCE_K),
+        influence_k: std::env::var("NECK_K").ok().and_then(|v| v.parse().ok()).unwrap_or(host_trainer::train::INFLUENCE_K),
         ..TrainOptions::default()
     };
     train(calib, &opts)?.to_blob()
@@ -146,7 +138,7 @@ pub fn demo(dir: &Path, seed: u64, train_rows: usize) -> Result<DemoReport, Stri
     let static_nominal = static_accuracy(&set, &test_set, 0);
     let mut scenarios = Vec::new();
     for (sc, st) in &sim.streams {
-        let est = replay(&set, Config::default(), st);
+        let est = replay(&set, sim_config(), st);
         write_estimates(&dir.join(format!("{}.estimates.csv", sc.name)), &st.t, &est)
             .map_err(|e| e.to_string())?;
         let points: Vec<EstimatePoint> =

@@ -16,6 +16,7 @@ use crate::design::Design;
 use crate::faults::{inject, Fault, FaultKind};
 use crate::matrix::{bench_at, Bench};
 use crate::neck::Pose;
+use crate::trajectory::trajectory;
 
 /// Seconds scored after an onset for steps (the "following second").
 pub const STEP_WINDOW_S: f64 = 1.0;
@@ -88,6 +89,8 @@ pub struct SweepOptions {
     pub train_rows: usize,
     /// Sensors swept (0-based).
     pub sensors: Vec<usize>,
+    /// Seconds of extra clean motion per seed, only counted for flags.
+    pub clean_seconds: f64,
 }
 
 impl SweepOptions {
@@ -102,6 +105,7 @@ impl SweepOptions {
             onsets: 2,
             train_rows: 20,
             sensors: (0..8).collect(),
+            clean_seconds: 0.0,
         }
     }
 }
@@ -145,8 +149,11 @@ pub struct Sweep {
     pub options: SweepOptions,
     /// Worst trusted error of each seed's clean stream (mm, deg).
     pub clean_max: Vec<(u64, (f64, f64))>,
-    /// Samples of the clean streams flagged (a sensor faulty, or unreliable), and their count.
+    /// Samples of the clean streams flagged (a sensor faulty, or unreliable), and their count
+    /// (the sweep's trajectories and the long clean streams).
     pub clean_flagged: (usize, usize),
+    /// Largest influence-test score on the clean streams (detection at 1).
+    pub clean_influence: f32,
     /// Every case.
     pub cases: Vec<CaseResult>,
 }
@@ -192,13 +199,37 @@ fn max2(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
     (a.0.max(b.0), a.1.max(b.1))
 }
 
-/// Runs one seed: its clean stream and every case.
-fn run_seed(
-    opts: &SweepOptions,
-    seed: u64,
-    config: Config,
-) -> (Vec<CaseResult>, (f64, f64), (usize, usize)) {
-    let b: Bench = bench_at(
+/// What one seed gave.
+struct SeedResult {
+    cases: Vec<CaseResult>,
+    clean_max: (f64, f64),
+    flagged: usize,
+    samples: usize,
+    influence_max: f32,
+}
+
+/// Flags and the largest influence score of a clean stream.
+fn clean_flags(set: &estimator_core::ModelSet<'_>, config: Config, readings: &[[f64; 8]]) -> (usize, f32) {
+    let mut est = Estimator::with_config(set, config);
+    let mut flagged = 0;
+    let mut influence = 0.0f32;
+    let mut was = false;
+    for r in readings {
+        let e = est.step(&r.map(|v| v as f32));
+        let now = e.faulty != 0 || e.status == Status::Unreliable;
+        if now && !was && std::env::var("NECK_DIAG").is_ok() {
+            eprintln!("episode: faulty {} status {:?} influence {:.2} step {:.2} stage {}", e.faulty, e.status, e.influence, e.jump, e.stage);
+        }
+        was = now;
+        flagged += usize::from(e.faulty != 0 || e.status == Status::Unreliable);
+        influence = influence.max(e.influence);
+    }
+    (flagged, influence)
+}
+
+/// Runs one seed: its clean streams and every case.
+fn run_seed(opts: &SweepOptions, seed: u64, config: Config) -> SeedResult {
+    let mut b: Bench = bench_at(
         opts.design.params(),
         seed,
         opts.train_rows,
@@ -220,7 +251,7 @@ fn run_seed(
     let mut snaps = Vec::new();
     let mut clean_max = (0.0f64, 0.0f64);
     let mut flagged = 0usize;
-    let mut imax = 0.0f32;
+    let mut influence_max = 0.0f32;
     for (i, r) in clean.iter().enumerate() {
         if starts.iter().any(|&(o, _)| o == i) {
             snaps.push((i, est.clone()));
@@ -230,12 +261,8 @@ fn run_seed(
             clean_max = max2(clean_max, error(&e, &truth[i]));
         }
         flagged += usize::from(e.faulty != 0 || e.status == Status::Unreliable);
-        imax = imax.max(e.influence);
+        influence_max = influence_max.max(e.influence);
     }
-    eprintln!(
-        "seed {seed}: clean influence max {imax:.3} -> k needed {:.1}",
-        10.0 * imax.sqrt()
-    );
 
     let mut kinds = Vec::new();
     for &s in &opts.steps_mm {
@@ -285,20 +312,6 @@ fn run_seed(
                 };
                 for k in 0..n {
                     let x = e.step(&faulty[k].map(|v| v as f32));
-                    if k < 4
-                        && std::env::var("NECK_DEBUG")
-                            .is_ok_and(|v| v == format!("{seed},{sensor},{:?},{}", kind, *onset))
-                    {
-                        eprintln!(
-                            "k {k} faulty {} status {:?} infl {:.3} jump {:.3} hyp {:?} ratio {:?}",
-                            x.faulty,
-                            x.status,
-                            x.influence,
-                            x.jump,
-                            x.hypothesis_score,
-                            x.test_ratio
-                        );
-                    }
                     if k == 0 && kind == Kind::Zero {
                         r.out_of_range = x.invalid & bit != 0;
                     }
@@ -328,7 +341,23 @@ fn run_seed(
             }
         }
     }
-    (out, clean_max, (flagged, clean.len()))
+    let mut samples = clean.len();
+    if opts.clean_seconds > 0.0 {
+        b.neck.reset_warm_start();
+        let long = trajectory(&mut b.neck, opts.clean_seconds, opts.rate_hz, seed.wrapping_add(2000));
+        let readings: Vec<[f64; 8]> = long.iter().map(|s| s.readings).collect();
+        let (f, i) = clean_flags(&set, config, &readings);
+        flagged += f;
+        samples += readings.len();
+        influence_max = influence_max.max(i);
+    }
+    SeedResult {
+        cases: out,
+        clean_max,
+        flagged,
+        samples,
+        influence_max,
+    }
 }
 
 /// Runs the sweep (seeds in parallel).
@@ -348,13 +377,15 @@ pub fn run(opts: &SweepOptions, config: Config) -> Sweep {
         options: opts.clone(),
         clean_max: Vec::new(),
         clean_flagged: (0, 0),
+        clean_influence: 0.0,
         cases: Vec::new(),
     };
-    for (seed, (cases, cm, (f, n))) in results {
-        sweep.clean_max.push((seed, cm));
-        sweep.clean_flagged.0 += f;
-        sweep.clean_flagged.1 += n;
-        sweep.cases.extend(cases);
+    for (seed, r) in results {
+        sweep.clean_max.push((seed, r.clean_max));
+        sweep.clean_flagged.0 += r.flagged;
+        sweep.clean_flagged.1 += r.samples;
+        sweep.clean_influence = sweep.clean_influence.max(r.influence_max);
+        sweep.cases.extend(r.cases);
     }
     sweep
 }
@@ -580,8 +611,8 @@ impl Sweep {
         let cm = self.clean_worst();
         let _ = writeln!(
             s,
-            "Design `{}` at {} Hz, seeds {:?}, blobs fitted on {} poses; clean max (worst seed) {:.3} mm / {:.3}°.\n",
-            o.design, o.rate_hz, o.seeds, o.train_rows, cm.0, cm.1
+            "Design `{}` at {} Hz, seeds {:?}, blobs fitted on {} poses; clean max (worst seed) {:.3} mm / {:.3}°; largest influence score on clean streams {:.2} (detection at 1).\n",
+            o.design, o.rate_hz, o.seeds, o.train_rows, cm.0, cm.1, self.clean_influence
         );
         s.push_str("| case | cases | isolated ≤ 10 samples | ≤ 0.5 s | ≤ 1.5 s | latency median / max (s) | trusted max 0–1 s (mm / deg) | 0.5–1 s (mm / deg) | 0.5–1 s ÷ clean max | unreliable (worst case) | cases flagging another sensor |\n");
         s.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");

@@ -40,7 +40,7 @@ fn dot(a: &[f64; N_DOF], b: &[f64; N_DOF]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// Calibrates the influence test.
+/// Calibrates the influence test on the calibration `rows` given.
 ///
 /// - Directions `D[f][g] = ∂Δ_g/∂l_f`: central differences of the blob's own models (as the
 ///   core evaluates them) at every calibration row, ±1 % of the sensor's spread, averaged.
@@ -53,14 +53,15 @@ fn dot(a: &[f64; N_DOF], b: &[f64; N_DOF]) -> f64 {
 pub fn calibrate(
     set: &ModelSet<'_>,
     readings: &[[f64; N_SENSORS]],
+    rows: &[usize],
     loo: &[DMatrix<f64>],
     k: f64,
 ) -> Influence {
-    let n = readings.len().max(1);
+    let n = rows.len().max(1);
     let scale = set.header().scale;
     let mut dir = [[[0.0f64; N_DOF]; N_SENSORS]; N_SENSORS];
-    for r in readings {
-        let raw = r.map(|v| v as f32);
+    for &r in rows {
+        let raw = readings[r].map(|v| v as f32);
         for f in 0..N_SENSORS {
             let eps = 0.01 * scale[f];
             let (mut up, mut dn) = (raw, raw);
@@ -75,8 +76,9 @@ pub fn calibrate(
             }
         }
     }
-    let loo_delta: Vec<[[f64; N_DOF]; N_SENSORS]> = (0..readings.len())
-        .map(|r| {
+    let loo_delta: Vec<[[f64; N_DOF]; N_SENSORS]> = rows
+        .iter()
+        .map(|&r| {
             let p: Vec<[f64; N_DOF]> = (0..N2)
                 .map(|m| std::array::from_fn(|d| loo[m][(r, d)]))
                 .collect();

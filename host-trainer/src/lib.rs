@@ -8,8 +8,10 @@ pub mod eval;
 pub mod fit;
 pub mod influence;
 pub mod metrics;
+pub mod screens;
 pub mod train;
 
 pub use blobfile::BlobBuf;
 pub use csv::{Calibration, DataError};
+pub use screens::TrainWarning;
 pub use train::{train, TrainError, TrainOptions, Trained};
