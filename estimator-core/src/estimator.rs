@@ -51,7 +51,7 @@ pub struct Config {
 
 impl Default for Config {
     /// A 300 Hz loop; stale after 0.5 s, re-admission after 1 s; 3 other sensors moving by
-    /// more than 1 % of their calibrated span; re-admission ratio 0.5; range margin 100 %;
+    /// more than 0.2 % of their calibrated span; re-admission ratio 0.5; range margin 100 %;
     /// thresholds as calibrated.
     ///
     /// Why 0.5 s and not less: a quantised (integer-count) sensor legitimately holds its value
@@ -61,7 +61,7 @@ impl Default for Config {
             sample_period_s: 1.0 / 300.0,
             stale_s: 0.5,
             moving_sensors: 3,
-            moving_fraction: 0.01,
+            moving_fraction: 0.002,
             readmit_s: 1.0,
             readmit_ratio: 0.5,
             range_margin: 1.0,
@@ -115,7 +115,8 @@ impl Config {
     /// How far a sensor must move to count as moving, as a fraction of its calibrated span
     /// (`range_hi − range_lo` of the blob): a sensor is moving while it moved by more than
     /// this within the last stale window, so a 1-count flicker of an integer ADC does not
-    /// count. Default 0.01.
+    /// count (a 12-bit ADC spanning twice the calibrated range reads 4 counts per 0.2 %).
+    /// Default 0.002.
     pub fn moving_fraction(&self) -> f32 {
         self.moving_fraction
     }
