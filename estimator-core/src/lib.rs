@@ -56,6 +56,9 @@ pub mod masks;
 
 pub use blob::{encode, n_coefficients, AlignedBlob, Header, Layout, ModelSet, FORMAT_VERSION};
 pub use error::{Error, Result};
-pub use estimator::{Config, Estimate, Estimator, Event, FaultKind, Status, EVENT_CAPACITY};
+pub use estimator::{
+    Config, Estimate, Estimator, Event, FaultKind, Status, EVENT_CAPACITY, MIN_READMIT_SAMPLES,
+    MIN_STALE_SAMPLES,
+};
 pub use features::{ModelKind, N_DOF};
 pub use masks::{N_MODELS, N_SENSORS};
