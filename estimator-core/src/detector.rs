@@ -109,7 +109,12 @@ fn add6(acc: &mut [f32; N_DOF], v: &[f32; N_DOF]) {
 /// stand out blame nobody: with nothing excluded the estimate stays nominal (the whole
 /// stage-2 ensemble), which is what keeps clean streams free of false alarms where the models
 /// extrapolate beyond the calibrated workspace.
-pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8, tracker: &mut Tracker) -> Decision {
+pub(crate) fn search(
+    ens: &mut Ensemble<'_, '_>,
+    forced: u8,
+    saturated_only: bool,
+    tracker: &mut Tracker,
+) -> Decision {
     let f = forced.count_ones() as u8;
     if f > 0 {
         tracker.forget();
@@ -241,7 +246,9 @@ pub(crate) fn search(ens: &mut Ensemble<'_, '_>, forced: u8, tracker: &mut Track
         // With nothing excluded, the stage-2 decision is the one taken on every clean sample:
         // a sensor is blamed only if its sub-ensemble is the single consistent one. Later
         // stages are only reached once an inconsistency was established.
-        let inconsistent = f > 0 || m > FIRST_STAGE || passing == 1;
+        // Saturated sensors alone establish no inconsistency either: a sensor close to its own
+        // rail reads where the models were never fitted, so blame needs the same uniqueness.
+        let inconsistent = passing == 1 || (!saturated_only && (f > 0 || m > FIRST_STAGE));
         if inconsistent && second >= SEPARATION * best.score {
             // One hypothesis explains the inconsistency far better than any other.
             return Decision {

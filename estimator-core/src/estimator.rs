@@ -534,7 +534,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
             cache: StageCache::new(),
             evaluations: 0,
         };
-        let decision = search(&mut ens, forced, &mut self.tracker);
+        let decision = search(&mut ens, forced, forced == not_fault, &mut self.tracker);
         let chosen = decision.chosen;
         // A blob whose finite coefficients still overflow f32 (or a pathological threshold)
         // makes the statistics non-finite: such an estimate is never reported as trusted.
@@ -664,8 +664,9 @@ impl<'s, 'a> Estimator<'s, 'a> {
         let ratio = self.config.readmit_ratio;
         let consistent = if rest == 0 {
             // ... and the influence test, which reads every sensor, must be quiet with the
-            // same hysteresis: a bias the variances cannot see keeps the sensor out.
-            influence_alone(ens).score <= ratio
+            // same hysteresis: a bias the variances cannot see keeps the sensor out. (It needs
+            // every other reading; with one invalid or saturated the variances decide alone.)
+            (bad_now & !bit != 0 || influence_alone(ens).score <= ratio)
                 && (0..N_SENSORS as u8)
                     .filter(|&i| i != candidate)
                     .any(|i| ens.evaluate(1 << i).score <= ratio)

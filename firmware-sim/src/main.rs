@@ -335,7 +335,9 @@ fn sweep_cmd(
         return Err("--seeds and --onsets must not be empty or zero".into());
     }
     if !(clean_seconds.is_finite() && (0.0..=36_000.0).contains(&clean_seconds)) {
-        return Err(format!("--clean-seconds must be in [0, 36000], got {clean_seconds}"));
+        return Err(format!(
+            "--clean-seconds must be in [0, 36000], got {clean_seconds}"
+        ));
     }
     let opts = SweepOptions {
         seeds,
@@ -343,7 +345,8 @@ fn sweep_cmd(
         clean_seconds,
         ..SweepOptions::full(design, rate)
     };
-    let config = firmware_sim::replay::config_at(rate).map_err(|e| format!("--rate {rate}: {e}"))?;
+    let config =
+        firmware_sim::replay::config_at(rate).map_err(|e| format!("--rate {rate}: {e}"))?;
     let sweep = run(&opts, config);
     let md = sweep.markdown();
     print!("{md}");

@@ -95,7 +95,6 @@ pub fn fit_blob(calib: &Calibration, kind: ModelKind, seed: u64) -> Result<Vec<u
         kind,
         method: FitMethod::default(),
         seed,
-        influence_k: std::env::var("NECK_K").ok().and_then(|v| v.parse().ok()).unwrap_or(host_trainer::train::INFLUENCE_K),
         ..TrainOptions::default()
     };
     train(calib, &opts)?.to_blob()

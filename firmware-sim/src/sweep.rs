@@ -209,18 +209,16 @@ struct SeedResult {
 }
 
 /// Flags and the largest influence score of a clean stream.
-fn clean_flags(set: &estimator_core::ModelSet<'_>, config: Config, readings: &[[f64; 8]]) -> (usize, f32) {
+fn clean_flags(
+    set: &estimator_core::ModelSet<'_>,
+    config: Config,
+    readings: &[[f64; 8]],
+) -> (usize, f32) {
     let mut est = Estimator::with_config(set, config);
     let mut flagged = 0;
     let mut influence = 0.0f32;
-    let mut was = false;
     for r in readings {
         let e = est.step(&r.map(|v| v as f32));
-        let now = e.faulty != 0 || e.status == Status::Unreliable;
-        if now && !was && std::env::var("NECK_DIAG").is_ok() {
-            eprintln!("episode: faulty {} status {:?} influence {:.2} step {:.2} stage {}", e.faulty, e.status, e.influence, e.jump, e.stage);
-        }
-        was = now;
         flagged += usize::from(e.faulty != 0 || e.status == Status::Unreliable);
         influence = influence.max(e.influence);
     }
@@ -344,7 +342,12 @@ fn run_seed(opts: &SweepOptions, seed: u64, config: Config) -> SeedResult {
     let mut samples = clean.len();
     if opts.clean_seconds > 0.0 {
         b.neck.reset_warm_start();
-        let long = trajectory(&mut b.neck, opts.clean_seconds, opts.rate_hz, seed.wrapping_add(2000));
+        let long = trajectory(
+            &mut b.neck,
+            opts.clean_seconds,
+            opts.rate_hz,
+            seed.wrapping_add(2000),
+        );
         let readings: Vec<[f64; 8]> = long.iter().map(|s| s.readings).collect();
         let (f, i) = clean_flags(&set, config, &readings);
         flagged += f;

@@ -280,7 +280,15 @@ mod tests {
         let (lo, hi) = rails(&r);
         assert_eq!((lo[4], hi[4]), (0.0, 4095.0));
         assert_eq!((lo[5], hi[5]), (0.0, 1023.0));
-        assert_eq!((lo[6], hi[6]), (f64::NEG_INFINITY, f64::INFINITY), "narrow: not counts");
-        assert_eq!((lo[0], hi[0]), (f64::NEG_INFINITY, f64::INFINITY), "not counts");
+        assert_eq!(
+            (lo[6], hi[6]),
+            (f64::NEG_INFINITY, f64::INFINITY),
+            "narrow: not counts"
+        );
+        assert_eq!(
+            (lo[0], hi[0]),
+            (f64::NEG_INFINITY, f64::INFINITY),
+            "not counts"
+        );
     }
 }

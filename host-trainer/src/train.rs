@@ -449,7 +449,8 @@ pub fn train(calib: &Calibration, opts: &TrainOptions) -> Result<Trained, TrainE
     if rows.len() < MIN_RAIL_FREE_ROWS {
         rows = (0..n).collect();
     }
-    trained.header.influence = calibrate(&set, &calib.readings, &rows, &trained.loo, opts.influence_k);
+    trained.header.influence =
+        calibrate(&set, &calib.readings, &rows, &trained.loo, opts.influence_k);
     Ok(trained)
 }
 
