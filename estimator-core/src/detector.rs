@@ -27,6 +27,14 @@ use crate::masks::{FIRST_STAGE, LAST_STAGE, N_SENSORS};
 /// workspace raises all of them alike.
 pub const SEPARATION: f32 = 10.0;
 
+/// Influence-test score from which a detection that cannot be pinned on one sensor makes the
+/// estimate unreliable (twice the detection level in amplitude). Between 1 and this, the
+/// estimate stays nominal, its pose weighted away from the suspected sensors
+/// ([`influence::weights`]): where the models extrapolate, their disagreement reaches the
+/// detection level on clean data now and then, and a controller should not lose its pose
+/// for that.
+pub const UNRELIABLE_SCORE: f32 = 4.0;
+
 /// Hypotheses (sets of 1..=4 sensors), by size, increasing within a size.
 const HYPOTHESES: [u8; 162] = build_hypotheses();
 /// First index of each size in [`HYPOTHESES`] (size 1..=4), and the end.
@@ -215,7 +223,13 @@ pub(crate) fn search(
             };
             if let Some(g) = isolated {
                 let e = ens.evaluate(1 << g);
-                if e.score <= 1.0 {
+                // The paper's statistic must agree: the sub-ensemble that does not read the
+                // sensor is consistent, and the most consistent of the eight.
+                let lowest = hyp_score
+                    .iter()
+                    .enumerate()
+                    .all(|(i, &s)| i == usize::from(g) || e.score <= s);
+                if e.score <= 1.0 && lowest {
                     tracker.forget();
                     return Decision {
                         verdict: Verdict::Isolated,
@@ -227,7 +241,7 @@ pub(crate) fn search(
                     };
                 }
             }
-            if t.score >= 1.0 {
+            if t.score >= UNRELIABLE_SCORE {
                 // A fault is there but cannot be pinned on one sensor: fail closed.
                 return Decision {
                     verdict: Verdict::Unreliable,

@@ -12,8 +12,9 @@ use crate::influence::calibrate;
 use crate::screens::{railed, rails, range_screen, TrainWarning, MIN_RAIL_FREE_ROWS};
 use estimator_core::influence::Influence;
 
-/// Default detection level of the influence test (leave-one-out standard deviations).
-pub const INFLUENCE_K: f64 = 10.0;
+/// Default detection level of the influence test, in leave-one-out standard deviations of
+/// the influences (see docs/detection.md for how it was chosen).
+pub const INFLUENCE_K: f64 = 20.0;
 
 /// Options of a fit.
 #[derive(Debug, Clone)]
