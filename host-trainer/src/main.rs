@@ -64,6 +64,10 @@ enum Command {
         /// Per-test false-alarm rate the thresholds are calibrated for.
         #[arg(long, default_value_t = 1e-6)]
         false_alarm_rate: f64,
+        /// Detection level of the influence test, in leave-one-out standard deviations
+        /// (docs/detection.md): lower detects smaller faults and flags clean data more often.
+        #[arg(long, default_value_t = host_trainer::train::INFLUENCE_K)]
+        influence_k: f64,
     },
     /// Static accuracy of a blob on test poses, nominal and with each sensor failed.
     Eval {
@@ -92,6 +96,7 @@ fn main() -> ExitCode {
             method,
             threshold_scale,
             false_alarm_rate,
+            influence_k,
         } => fit(
             &data,
             &out,
@@ -101,6 +106,7 @@ fn main() -> ExitCode {
             method,
             threshold_scale,
             false_alarm_rate,
+            influence_k,
         ),
         Command::Eval { models, data } => eval(&models, &data),
         Command::Inspect { models } => inspect(&models),
@@ -124,7 +130,11 @@ fn fit(
     method: Method,
     threshold_scale: f64,
     false_alarm_rate: f64,
+    influence_k: f64,
 ) -> Result<(), String> {
+    if !(influence_k.is_finite() && influence_k > 0.0) {
+        return Err(format!("--influence-k must be positive, got {influence_k}"));
+    }
     if !(threshold_scale.is_finite() && threshold_scale > 0.0) {
         return Err(format!(
             "--threshold-scale must be positive, got {threshold_scale}"
@@ -165,6 +175,7 @@ fn fit(
         false_alarm_rate,
         threshold_scale,
         seed,
+        influence_k,
     };
     let t0 = std::time::Instant::now();
     let trained = train(&calib, &opts).map_err(|e| e.to_string())?;
@@ -307,5 +318,16 @@ fn inspect(models: &Path) -> Result<(), String> {
             f(a)
         );
     }
+    let inf = &h.influence;
+    println!(
+        "  influence test: K = {:.1}; leave-one-out spread of each sensor's influence (reading units): {}",
+        inf.threshold.sqrt(),
+        inf.sigma
+            .iter()
+            .enumerate()
+            .map(|(s, v)| format!("l{} {v:.3}", s + 1))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
     Ok(())
 }
