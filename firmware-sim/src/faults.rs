@@ -183,11 +183,11 @@ mod tests {
         let t = [0.0, 1.0];
         let r = [[4000.0; 8]; 2];
         let faults = [
-            Fault::new(5, FaultKind::Bias(2.0), 0.5),
+            Fault::new(5, FaultKind::Bias(4.0), 0.5),
             Fault::new(6, FaultKind::Bias(-2.0), 0.5),
         ];
         let (v, _) = inject(&t, &r, &faults, &[adc; 8], 1);
-        assert_eq!(v[1][5], 4095.0, "4070 counts clip at the rail");
+        assert_eq!(v[1][5], 4095.0, "4140 counts clip at the rail");
         assert_eq!(v[1][6], 3930.0);
         assert_eq!(v[0][5], 4000.0);
     }

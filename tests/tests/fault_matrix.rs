@@ -7,7 +7,7 @@
 
 use std::sync::OnceLock;
 
-use firmware_sim::matrix::{clean_run, run_seed, Group};
+use firmware_sim::matrix::{clean_run, run_seed, Group, ONSET, SECONDS};
 use firmware_sim::scenario::{Scenario, ScenarioResult};
 
 const SEEDS: [u64; 3] = [1, 2, 3];
@@ -21,10 +21,18 @@ fn group(g: Group) -> impl Iterator<Item = &'static (Group, Scenario, ScenarioRe
     results().iter().filter(move |r| r.0 == g)
 }
 
-/// Common THEN: no healthy sensor flagged outside the grace windows, never unreliable.
+/// Common THEN: no healthy sensor flagged outside the grace windows, and at most 5 % of the
+/// samples after the onset unreliable (a fault detected before it can be pinned on one sensor
+/// makes the estimate unreliable until it is: fail closed, issue 9).
 fn no_false_flags(sc: &Scenario, r: &ScenarioResult) {
     assert_eq!(r.false_flags, 0, "{}: healthy sensor flagged", sc.name);
-    assert_eq!(r.unreliable, 0, "{}: unreliable samples", sc.name);
+    let after_onset = (SECONDS - ONSET) * 300.0;
+    assert!(
+        r.unreliable as f64 <= 0.05 * after_onset,
+        "{}: {} unreliable samples",
+        sc.name,
+        r.unreliable
+    );
 }
 
 fn latencies(r: &ScenarioResult) -> Vec<usize> {
