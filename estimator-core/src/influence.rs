@@ -53,6 +53,7 @@ impl Influence {
     }
 
     /// Whether every number is one the test may use.
+    #[inline(never)]
     pub(crate) fn valid(&self) -> bool {
         let finite = |v: &f32| v.is_finite();
         self.w.iter().flatten().all(finite)
@@ -118,6 +119,7 @@ pub(crate) fn weights(t: &Test) -> [f32; N_SENSORS] {
 
 /// The hypothesis that explains a vector `v` of normalised influences best: `(best,
 /// E_best, E_second, E_f for every f)`. A NaN explains everything (fails closed).
+#[inline(never)] // called three times per step at most: one copy in flash
 fn explain(t: &Influence, v: &[f32; N_SENSORS]) -> (u8, f32, f32, [f32; N_SENSORS], f32) {
     let total: f32 = v.iter().map(|x| x * x).sum();
     let mut best = (0u8, 0.0f32);

@@ -202,6 +202,8 @@ fn main() -> ! {
                 status: Status::Nominal,
                 test_ratio: [0.0; 6],
                 hypothesis_score: [0.0; 8],
+                influence: 0.0,
+                jump: 0.0,
                 reset_count: 0,
                 sample: 0,
                 evaluations: 0,
