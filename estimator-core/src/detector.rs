@@ -27,6 +27,11 @@ use crate::masks::{FIRST_STAGE, LAST_STAGE, N_SENSORS};
 /// workspace raises all of them alike.
 pub const SEPARATION: f32 = 10.0;
 
+/// An influence-test isolation of sensor `f` stands only if every other stage-2 sub-ensemble
+/// scores at least this many times the variance score of `{f}`'s: where the models merely
+/// extrapolate, the sub-ensembles' variances do not single one out.
+pub const CONFIRMATION: f32 = 2.0;
+
 /// Influence-test score from which a detection that cannot be pinned on one sensor makes the
 /// estimate unreliable (twice the detection level in amplitude). Between 1 and this, the
 /// estimate stays nominal, its pose weighted away from the suspected sensors
@@ -34,6 +39,9 @@ pub const SEPARATION: f32 = 10.0;
 /// detection level on clean data now and then, and a controller should not lose its pose
 /// for that.
 pub const UNRELIABLE_SCORE: f32 = 4.0;
+/// The same for the disagreement's size alone ([`influence`]'s raw score): a fault too large
+/// for the linearised signatures leaves much unexplained, which must not hide it.
+pub const UNRELIABLE_RAW: f32 = 16.0;
 
 /// Hypotheses (sets of 1..=4 sensors), by size, increasing within a size.
 const HYPOTHESES: [u8; 162] = build_hypotheses();
@@ -224,11 +232,11 @@ pub(crate) fn search(
             if let Some(g) = isolated {
                 let e = ens.evaluate(1 << g);
                 // The paper's statistic must agree: the sub-ensemble that does not read the
-                // sensor is consistent, and the most consistent of the eight.
+                // sensor is consistent, and the most consistent of the eight by a margin.
                 let lowest = hyp_score
                     .iter()
                     .enumerate()
-                    .all(|(i, &s)| i == usize::from(g) || e.score <= s);
+                    .all(|(i, &s)| i == usize::from(g) || CONFIRMATION * e.score <= s);
                 if e.score <= 1.0 && lowest {
                     tracker.forget();
                     return Decision {
@@ -241,7 +249,7 @@ pub(crate) fn search(
                     };
                 }
             }
-            if t.score >= UNRELIABLE_SCORE {
+            if t.score >= UNRELIABLE_SCORE || t.raw >= UNRELIABLE_RAW {
                 // A fault is there but cannot be pinned on one sensor: fail closed.
                 return Decision {
                     verdict: Verdict::Unreliable,

@@ -79,6 +79,9 @@ pub(crate) struct Test {
     pub(crate) gap: f32,
     /// Explained part of every hypothesis, over the threshold.
     pub(crate) explained: [f32; N_SENSORS],
+    /// The best hypothesis' explained part over `K²` alone, whatever it leaves unexplained:
+    /// how large the disagreement is.
+    pub(crate) raw: f32,
 }
 
 /// The level test asks the best hypothesis to explain `K²` plus this multiple of what it
@@ -169,6 +172,7 @@ pub(crate) fn test(t: &Influence, rho: &[f32; N_SENSORS]) -> Test {
         score: e_best * inv,
         gap: (e_best - e_second) * inv,
         explained: explained.map(|e| e * inv),
+        raw: e_best / t.threshold,
     }
 }
 

@@ -149,11 +149,8 @@ pub struct Sweep {
     pub options: SweepOptions,
     /// Worst trusted error of each seed's clean stream (mm, deg).
     pub clean_max: Vec<(u64, (f64, f64))>,
-    /// Samples of the clean streams flagged (a sensor faulty, or unreliable), and their count
-    /// (the sweep's trajectories and the long clean streams).
-    pub clean_flagged: (usize, usize),
-    /// Largest influence-test score on the clean streams (detection at 1).
-    pub clean_influence: f32,
+    /// The clean streams (the sweep's trajectories and the long clean streams).
+    pub clean: CleanStats,
     /// Every case.
     pub cases: Vec<CaseResult>,
 }
@@ -203,26 +200,65 @@ fn max2(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
 struct SeedResult {
     cases: Vec<CaseResult>,
     clean_max: (f64, f64),
-    flagged: usize,
-    samples: usize,
-    influence_max: f32,
+    clean: CleanStats,
 }
 
-/// Flags and the largest influence score of a clean stream.
-fn clean_flags(
-    set: &estimator_core::ModelSet<'_>,
-    config: Config,
-    readings: &[[f64; 8]],
-) -> (usize, f32) {
-    let mut est = Estimator::with_config(set, config);
-    let mut flagged = 0;
-    let mut influence = 0.0f32;
-    for r in readings {
-        let e = est.step(&r.map(|v| v as f32));
-        flagged += usize::from(e.faulty != 0 || e.status == Status::Unreliable);
-        influence = influence.max(e.influence);
+/// What the clean streams showed: flagged samples (a sensor faulty, or unreliable), and the
+/// episodes of flags by what started them.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CleanStats {
+    /// Samples seen.
+    pub samples: usize,
+    /// Samples flagged.
+    pub flagged: usize,
+    /// Largest influence-test score.
+    pub influence_max: f32,
+    /// Episodes started by: the influence level, its step test, a screen (invalid or stale),
+    /// the variance search, a detection without isolation (unreliable).
+    pub episodes: [usize; 5],
+    was_flagged: bool,
+}
+
+impl CleanStats {
+    /// Names of [`CleanStats::episodes`].
+    pub const CAUSES: [&'static str; 5] = [
+        "influence level",
+        "step",
+        "screen",
+        "variances",
+        "unreliable",
+    ];
+
+    fn observe(&mut self, e: &Estimate) {
+        let flagged = e.faulty != 0 || e.status == Status::Unreliable;
+        self.samples += 1;
+        self.flagged += usize::from(flagged);
+        self.influence_max = self.influence_max.max(e.influence);
+        if flagged && !self.was_flagged {
+            let cause = if e.status == Status::Unreliable {
+                4
+            } else if e.invalid | e.stale != 0 {
+                2
+            } else if e.influence >= 1.0 {
+                0
+            } else if e.jump >= 1.0 {
+                1
+            } else {
+                3
+            };
+            self.episodes[cause] += 1;
+        }
+        self.was_flagged = flagged;
     }
-    (flagged, influence)
+
+    fn add(&mut self, o: &CleanStats) {
+        self.samples += o.samples;
+        self.flagged += o.flagged;
+        self.influence_max = self.influence_max.max(o.influence_max);
+        for (a, b) in self.episodes.iter_mut().zip(&o.episodes) {
+            *a += b;
+        }
+    }
 }
 
 /// Runs one seed: its clean streams and every case.
@@ -248,8 +284,7 @@ fn run_seed(opts: &SweepOptions, seed: u64, config: Config) -> SeedResult {
     let mut est = Estimator::with_config(&set, config);
     let mut snaps = Vec::new();
     let mut clean_max = (0.0f64, 0.0f64);
-    let mut flagged = 0usize;
-    let mut influence_max = 0.0f32;
+    let mut stats = CleanStats::default();
     for (i, r) in clean.iter().enumerate() {
         if starts.iter().any(|&(o, _)| o == i) {
             snaps.push((i, est.clone()));
@@ -258,8 +293,7 @@ fn run_seed(opts: &SweepOptions, seed: u64, config: Config) -> SeedResult {
         if trusted(&e) {
             clean_max = max2(clean_max, error(&e, &truth[i]));
         }
-        flagged += usize::from(e.faulty != 0 || e.status == Status::Unreliable);
-        influence_max = influence_max.max(e.influence);
+        stats.observe(&e);
     }
 
     let mut kinds = Vec::new();
@@ -339,7 +373,6 @@ fn run_seed(opts: &SweepOptions, seed: u64, config: Config) -> SeedResult {
             }
         }
     }
-    let mut samples = clean.len();
     if opts.clean_seconds > 0.0 {
         b.neck.reset_warm_start();
         let long = trajectory(
@@ -348,18 +381,15 @@ fn run_seed(opts: &SweepOptions, seed: u64, config: Config) -> SeedResult {
             opts.rate_hz,
             seed.wrapping_add(2000),
         );
-        let readings: Vec<[f64; 8]> = long.iter().map(|s| s.readings).collect();
-        let (f, i) = clean_flags(&set, config, &readings);
-        flagged += f;
-        samples += readings.len();
-        influence_max = influence_max.max(i);
+        let mut est = Estimator::with_config(&set, config);
+        for s in &long {
+            stats.observe(&est.step(&s.readings.map(|v| v as f32)));
+        }
     }
     SeedResult {
         cases: out,
         clean_max,
-        flagged,
-        samples,
-        influence_max,
+        clean: stats,
     }
 }
 
@@ -379,15 +409,12 @@ pub fn run(opts: &SweepOptions, config: Config) -> Sweep {
     let mut sweep = Sweep {
         options: opts.clone(),
         clean_max: Vec::new(),
-        clean_flagged: (0, 0),
-        clean_influence: 0.0,
+        clean: CleanStats::default(),
         cases: Vec::new(),
     };
     for (seed, r) in results {
         sweep.clean_max.push((seed, r.clean_max));
-        sweep.clean_flagged.0 += r.flagged;
-        sweep.clean_flagged.1 += r.samples;
-        sweep.clean_influence = sweep.clean_influence.max(r.influence_max);
+        sweep.clean.add(&r.clean);
         sweep.cases.extend(r.cases);
     }
     sweep
@@ -597,7 +624,7 @@ impl Sweep {
             format!("{} / {}", z.0, z.1),
             z.0 == z.1,
         ));
-        let (f, n) = self.clean_flagged;
+        let (f, n) = (self.clean.flagged, self.clean.samples);
         g.push((
             "clean streams: no sample flagged".to_string(),
             format!("{f} of {n} samples"),
@@ -615,7 +642,7 @@ impl Sweep {
         let _ = writeln!(
             s,
             "Design `{}` at {} Hz, seeds {:?}, blobs fitted on {} poses; clean max (worst seed) {:.3} mm / {:.3}°; largest influence score on clean streams {:.2} (detection at 1).\n",
-            o.design, o.rate_hz, o.seeds, o.train_rows, cm.0, cm.1, self.clean_influence
+            o.design, o.rate_hz, o.seeds, o.train_rows, cm.0, cm.1, self.clean.influence_max
         );
         s.push_str("| case | cases | isolated ≤ 10 samples | ≤ 0.5 s | ≤ 1.5 s | latency median / max (s) | trusted max 0–1 s (mm / deg) | 0.5–1 s (mm / deg) | 0.5–1 s ÷ clean max | unreliable (worst case) | cases flagging another sensor |\n");
         s.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
@@ -648,6 +675,18 @@ impl Sweep {
                 if met { "yes" } else { "**no**" }
             );
         }
+        let causes: Vec<String> = CleanStats::CAUSES
+            .iter()
+            .zip(&self.clean.episodes)
+            .map(|(c, n)| format!("{c} {n}"))
+            .collect();
+        let _ = writeln!(
+            s,
+            "\nClean streams: {} samples, {} flagged; episodes of flags by what started them: {}.",
+            self.clean.samples,
+            self.clean.flagged,
+            causes.join(", ")
+        );
         s
     }
 
