@@ -1,0 +1,114 @@
+//! The fault-size sweep at reduced size (the full one is `firmware-sim sweep`, docs/detection.md),
+//! on every neck design at 300 Hz and at 10 Hz.
+//!
+//! GIVEN a blob fitted on 20 static poses of a design (two seeds), WHEN step biases of 1, 2 and
+//! 4 mm of both signs, drifts of 1 mm/s, freezes and zeros are injected on each sensor during a
+//! hold and during a move, THEN the clean stream is never flagged, large steps are isolated
+//! at once, and the pose a controller would trust stays close to the clean one.
+//!
+//! The floors below are what the detector reaches on each design, less a margin: they guard
+//! against regressions. Where they are below the goals of issue 9, docs/detection.md says so
+//! and why.
+
+use firmware_sim::design::Design;
+use firmware_sim::replay::config_at;
+use firmware_sim::sweep::{run, Kind, Sweep, SweepOptions};
+
+fn sweep(design: Design, rate_hz: f64) -> Sweep {
+    let opts = SweepOptions {
+        seeds: vec![1, 2],
+        steps_mm: vec![1.0, 2.0, 4.0],
+        onsets: 1,
+        ..SweepOptions::full(design, rate_hz)
+    };
+    run(&opts, config_at(rate_hz).expect("a valid rate"))
+}
+
+/// Share of the steps of at least `min_mm` isolated within `samples`.
+fn isolated(s: &Sweep, min_mm: f64, samples: usize) -> f64 {
+    let steps: Vec<_> = s
+        .cases
+        .iter()
+        .filter(|c| matches!(c.kind, Kind::Step(v) if v.abs() >= min_mm))
+        .collect();
+    let k = steps
+        .iter()
+        .filter(|c| c.latency.is_some_and(|l| l <= samples))
+        .count();
+    k as f64 / steps.len() as f64
+}
+
+/// (design, rate, floor of steps ≥ 2 mm isolated within 10 samples, largest number of cases
+/// that may flag another sensor)
+const FLOORS: [(Design, f64, f64, usize); 8] = [
+    (Design::Default, 300.0, 0.85, 0),
+    (Design::Variant, 300.0, 0.80, 0),
+    (Design::IncrementalAdc, 300.0, 0.60, 4),
+    (Design::WeakTorsion, 300.0, 0.65, 30),
+    (Design::Default, 10.0, 0.75, 0),
+    (Design::Variant, 10.0, 0.80, 0),
+    (Design::IncrementalAdc, 10.0, 0.70, 4),
+    (Design::WeakTorsion, 10.0, 0.55, 10),
+];
+
+#[test]
+fn every_design_at_both_rates() {
+    let mut report = String::new();
+    let mut failures = Vec::new();
+    for (design, rate, floor, others) in FLOORS {
+        let s = sweep(design, rate);
+        let share = isolated(&s, 2.0, 10);
+        let flagging_others = s.cases.iter().filter(|c| c.other_flagged > 0).count();
+        let zero_ok = s
+            .cases
+            .iter()
+            .filter(|c| c.kind == Kind::Zero && c.out_of_range)
+            .all(|c| c.latency == Some(0));
+        report.push_str(&format!(
+            "{design} @ {rate} Hz: steps >= 2 mm within 10 samples {:.1} %, clean flagged {} of {}, cases flagging another sensor {flagging_others}\n",
+            100.0 * share,
+            s.clean.flagged,
+            s.clean.samples
+        ));
+        if s.clean.flagged != 0 {
+            failures.push(format!("{design} @ {rate} Hz: clean stream flagged"));
+        }
+        if share < floor {
+            failures.push(format!("{design} @ {rate} Hz: {share:.3} < {floor}"));
+        }
+        if flagging_others > others {
+            failures.push(format!(
+                "{design} @ {rate} Hz: {flagging_others} cases flag another sensor"
+            ));
+        }
+        if !zero_ok {
+            failures.push(format!(
+                "{design} @ {rate} Hz: a zero out of range not isolated at once"
+            ));
+        }
+    }
+    println!("{report}");
+    assert!(failures.is_empty(), "{failures:#?}\n{report}");
+}
+
+#[test]
+fn large_steps_on_the_default_neck_do_not_reach_the_trusted_pose() {
+    // THEN, once a 4 mm step is isolated, the trusted pose is as good as the clean one within
+    // the issue's factor 2 (the degraded sub-ensemble is a little less accurate).
+    let s = sweep(Design::Default, 300.0);
+    let clean = s.clean_worst();
+    for c in s
+        .cases
+        .iter()
+        .filter(|c| matches!(c.kind, Kind::Step(v) if v.abs() >= 4.0))
+    {
+        assert!(
+            c.trusted_late.0 <= 2.0 * clean.0 && c.trusted_late.1 <= 2.5 * clean.1,
+            "l{} {:?}: late {:?} vs clean {:?}",
+            c.sensor + 1,
+            c.kind,
+            c.trusted_late,
+            clean
+        );
+    }
+}
