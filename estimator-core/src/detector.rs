@@ -165,6 +165,7 @@ pub(crate) fn search(
         ([0.0f32; N_DOF], [0.0f32; N_DOF], [0.0f32; N_DOF]);
     let mut sub = [([0.0f32; N_DOF], 1.0f32); N_SENSORS];
     let mut influence_score = 0.0;
+    let mut influence_best: Option<[f32; N_SENSORS]> = None;
     let mut nominal_mean = None;
     let mut jump_score = 0.0;
     for m in (f + 2).max(FIRST_STAGE)..=LAST_STAGE {
@@ -222,6 +223,7 @@ pub(crate) fn search(
             );
             let t = obs.level;
             influence_score = t.score;
+            influence_best = Some(t.explained);
             jump_score = obs.step;
             nominal_mean = Some(weighted_mean(&sub, &influence::weights(&t)));
             let isolated = if t.score >= 1.0 {
@@ -271,7 +273,15 @@ pub(crate) fn search(
         // Saturated sensors alone establish no inconsistency either: a sensor close to its own
         // rail reads where the models were never fitted, so blame needs the same uniqueness.
         let inconsistent = passing == 1 || (!saturated_only && (f > 0 || m > FIRST_STAGE));
-        if inconsistent && second >= SEPARATION * best.score {
+        // With nothing excluded, the influence test must not contradict it: the sensor's
+        // fault explains at least half of what the best hypothesis explains.
+        let agreed = f > 0
+            || influence_best.is_none_or(|ex| {
+                let top = ex.iter().fold(0.0f32, |a, &b| if b > a { b } else { a });
+                ex.get(best.h.trailing_zeros() as usize)
+                    .is_some_and(|&e| e >= 0.5 * top)
+            });
+        if inconsistent && agreed && second >= SEPARATION * best.score {
             // One hypothesis explains the inconsistency far better than any other.
             return Decision {
                 verdict: Verdict::Isolated,
