@@ -109,36 +109,40 @@ mod tests {
     use crate::neck::Neck;
     use crate::trajectory::calibration_poses;
 
+    /// Share of 200 calibration poses with sensor `s` at a rail, and its range.
+    fn column(d: Design, s: usize) -> (f64, f64, f64) {
+        let mut neck = Neck::with_params(d.params(), 1);
+        let units = neck.units()[s];
+        let c = calibration_poses(&mut neck, 200, 1);
+        let v: Vec<f64> = c.iter().map(|x| x.readings[s]).collect();
+        let railed = v
+            .iter()
+            .filter(|&&x| x <= units.rail.0 || x >= units.rail.1)
+            .count();
+        let lo = v.iter().cloned().fold(f64::MAX, f64::min);
+        let hi = v.iter().cloned().fold(f64::MIN, f64::max);
+        (railed as f64 / v.len() as f64, lo, hi)
+    }
+
     #[test]
-    fn print_ranges() {
-        for d in Design::ALL {
-            let mut neck = Neck::with_params(d.params(), 1);
-            let c = calibration_poses(&mut neck, 200, 1);
-            let units = neck.units();
-            print!("{d}:");
-            for s in 0..8 {
-                let v: Vec<f64> = c.iter().map(|x| x.readings[s]).collect();
-                let lo = v.iter().cloned().fold(f64::MAX, f64::min);
-                let hi = v.iter().cloned().fold(f64::MIN, f64::max);
-                let rail = v
-                    .iter()
-                    .filter(|&&x| x >= units[s].rail.1 || x <= units[s].rail.0)
-                    .count();
-                print!(" l{}[{lo:.1},{hi:.1}|{rail}]", s + 1);
-            }
-            let span = |k: usize| {
-                let v = c.iter().map(|s| s.true_pose[k]);
-                v.clone().fold(f64::MIN, f64::max) - v.fold(f64::MAX, f64::min)
-            };
-            println!(
-                "  spans {:.1} {:.1} {:.1} {:.1} {:.1} {:.1}",
-                span(0),
-                span(1),
-                span(2),
-                span(3),
-                span(4),
-                span(5)
-            );
+    fn the_new_designs_have_the_conventions_they_claim() {
+        // Incremental encoders: 0 at rest, so readings of both signs; a slack tendon's 0 is in range.
+        let (_, lo, hi) = column(Design::IncrementalAdc, 0);
+        assert!(lo < -10.0 && hi > 10.0, "{lo} {hi}");
+        // 12-bit counts whose upper rail the workspace reaches in places, not everywhere.
+        for s in 4..8 {
+            let (railed, lo, hi) = column(Design::IncrementalAdc, s);
+            assert!(railed > 0.0 && railed < 0.15, "l{}: {railed}", s + 1);
+            assert!(lo >= 0.0 && hi <= 4095.0 && lo.fract() == 0.0);
         }
+        // 10-bit counts on the weak-torsion neck.
+        let (_, lo, hi) = column(Design::WeakTorsion, 5);
+        assert!(lo >= 0.0 && hi <= 1023.0 && hi.fract() == 0.0, "{lo} {hi}");
+        // The default neck reads millimetres, no rails.
+        let (railed, lo, _) = column(Design::Default, 4);
+        assert_eq!(railed, 0.0);
+        assert!(lo > 50.0 && lo.fract() != 0.0);
+        assert_eq!(Design::from_name("weak-torsion"), Some(Design::WeakTorsion));
+        assert_eq!(Design::from_name("nope"), None);
     }
 }

@@ -24,7 +24,7 @@ pub fn sim_config() -> Config {
 /// Header of the estimate CSV: the stable columns of DESIGN.md, then extensions.
 pub const ESTIMATE_HEADER: &str = "t,x_mm,y_mm,z_mm,rx_deg,ry_deg,rz_deg,faulty_mask,stage,status,\
 std_x_mm,std_y_mm,std_z_mm,std_rx_deg,std_ry_deg,std_rz_deg,test_ratio,invalid_mask,stale_mask,reset_count,\
-saturated_mask";
+saturated_mask,influence_score,step_score";
 
 /// The `status` word of the estimate CSV.
 pub fn status_word(s: Status) -> &'static str {
@@ -42,11 +42,11 @@ pub fn write_row(w: &mut impl Write, t: f64, e: &Estimate) -> std::io::Result<()
     let ratio = e.test_ratio.iter().fold(0.0f32, |a, &b| a.max(b));
     writeln!(
         w,
-        "{t:.6},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{},{}",
+        "{t:.6},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{},{},{:.4},{:.4}",
         p[0], p[1], p[2], p[3], p[4], p[5],
         e.faulty, e.stage, status_word(e.status),
         s[0], s[1], s[2], s[3], s[4], s[5],
-        ratio, e.invalid, e.stale, e.reset_count, e.saturated
+        ratio, e.invalid, e.stale, e.reset_count, e.saturated, e.influence, e.jump
     )
 }
 

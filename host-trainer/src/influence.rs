@@ -107,8 +107,8 @@ pub fn calibrate(
             .max(1e-6 * f64::from(scale[g]));
         t.w[g] = w.map(|v| v as f32);
         t.sigma[g] = sigma as f32;
-        for f in 0..N_SENSORS {
-            t.signature[f][g] = dot(&w, &dir[f][g]) as f32;
+        for (sig, d) in t.signature.iter_mut().zip(&dir) {
+            sig[g] = dot(&w, &d[g]) as f32;
         }
     }
     t.threshold = (k * k) as f32;
