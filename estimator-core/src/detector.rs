@@ -166,6 +166,7 @@ pub(crate) fn search(
     let mut sub = [([0.0f32; N_DOF], 1.0f32); N_SENSORS];
     let mut influence_score = 0.0;
     let mut influence_best: Option<[f32; N_SENSORS]> = None;
+    let mut distrust = false;
     let mut nominal_mean = None;
     let mut jump_score = 0.0;
     for m in (f + 2).max(FIRST_STAGE)..=LAST_STAGE {
@@ -217,10 +218,11 @@ pub(crate) fn search(
         if f == 0 && m == FIRST_STAGE {
             // The influence test decides first: it sees faults the variances miss.
             let table = &ens.set.header().influence;
-            let obs = tracker.observe(
-                table,
-                &influence::normalised(table, &influences(&sub, &all_s)),
-            );
+            let rho = influence::normalised(table, &influences(&sub, &all_s));
+            let obs = tracker.observe(table, &rho);
+            // The disagreement's size on this sample alone, before smoothing: a large fault is
+            // not trusted for the few samples the smoothed level takes to reach it.
+            distrust = influence::test(table, &rho).raw >= UNRELIABLE_RAW;
             let t = obs.level;
             influence_score = t.score;
             influence_best = Some(t.explained);
@@ -301,7 +303,12 @@ pub(crate) fn search(
                 chosen.mean = mean;
             }
             return Decision {
-                verdict: Verdict::Nominal,
+                // Nothing isolated, but this sample's disagreement is too large to trust.
+                verdict: if distrust {
+                    Verdict::Unreliable
+                } else {
+                    Verdict::Nominal
+                },
                 chosen,
                 faulty: 0,
                 hyp_score,

@@ -101,9 +101,9 @@ pub const SCENARIOS: [Scenario; 8] = [
     },
     Scenario {
         name: "worst",
-        what: "nominal.csv row 1001, first step after power-up, sensors offset by ±0.60 of their calibrated range ([1.0, -1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0]): no consistent sub-ensemble at any stage",
+        what: "nominal.csv row 1001, first step after power-up, sensors offset by 0.04 × (-0.72, -0.49, -0.97, -1.00, -0.72, -0.13, -0.20, 1.00) of their calibrated range: the most models of any offset tried (154)",
         prefix: &[
         ],
-        step: [133.35794, 98.19836, 96.72459, 55.190163, 134.14194, 86.16661, 97.49517, 91.66033],
+        step: [116.55055, 119.63221, 80.246544, 76.08033, 120.189095, 97.423515, 83.28313, 103.57184],
     },
 ];
