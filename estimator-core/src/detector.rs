@@ -1,9 +1,15 @@
 //! Staged fault detection and isolation (paper §4.3), starting from the sensors already known
 //! to be faulty.
 //!
-//! Given the set `F` of sensors excluded before the search (latched, invalid or stale):
-//! - `F = ∅`: at stage 2, test the 8 sub-ensembles `H = {i}`. All consistent, or none
-//!   standing out: nominal.
+//! Given the set `F` of sensors excluded before the search (latched, invalid, stale or
+//! saturated):
+//! - `F = ∅`: at stage 2, the 8 sub-ensembles `H = {i}` give the influence test
+//!   ([`crate::influence`]), which decides first: it isolates a sensor when its fault explains
+//!   the models' disagreement and the sub-ensembles' variances agree, and makes the estimate
+//!   unreliable when a large disagreement cannot be pinned on one sensor. Otherwise the
+//!   paper's test of the 8 sub-ensembles: all consistent, or none standing out (or the one
+//!   standing out contradicted by the influence test): nominal, the pose the
+//!   hypothesis-weighted mean of the 8 ([`crate::influence`]'s weights).
 //! - `F ≠ ∅`: at stage `|F| + 1`, test the one sub-ensemble `H = F`. Consistent: degraded, no
 //!   new fault.
 //! - Otherwise, stage by stage up to 5, test every `H ⊇ F` of `m − 1` sensors; the one with
@@ -100,8 +106,8 @@ pub(crate) struct Decision {
     pub(crate) hyp_score: [f32; N_SENSORS],
     /// Score of the influence test where it ran (nothing excluded; 0 elsewhere).
     pub(crate) influence: f32,
-    /// Score of its jump test where it ran.
-    pub(crate) jump: f32,
+    /// Score of its step test where it ran.
+    pub(crate) step: f32,
 }
 
 fn better(best: Option<SubEnsemble>, e: SubEnsemble) -> Option<SubEnsemble> {
@@ -154,7 +160,7 @@ pub(crate) fn search(
                 faulty: forced,
                 hyp_score,
                 influence: 0.0,
-                jump: 0.0,
+                step: 0.0,
             };
         }
         least = Some(e);
@@ -168,7 +174,7 @@ pub(crate) fn search(
     let mut influence_best: Option<[f32; N_SENSORS]> = None;
     let mut distrust = false;
     let mut nominal_mean = None;
-    let mut jump_score = 0.0;
+    let mut step_score = 0.0;
     for m in (f + 2).max(FIRST_STAGE)..=LAST_STAGE {
         let mut best: Option<SubEnsemble> = None;
         let mut second = f32::INFINITY;
@@ -226,7 +232,7 @@ pub(crate) fn search(
             let t = obs.level;
             influence_score = t.score;
             influence_best = Some(t.explained);
-            jump_score = obs.step;
+            step_score = obs.step;
             nominal_mean = Some(weighted_mean(&sub, &influence::weights(&t)));
             let isolated = if t.score >= 1.0 {
                 (t.gap >= ISOLATION_GAP).then_some(t.best)
@@ -249,7 +255,7 @@ pub(crate) fn search(
                         faulty: 1 << g,
                         hyp_score,
                         influence: t.score,
-                        jump: jump_score,
+                        step: step_score,
                     };
                 }
             }
@@ -261,7 +267,7 @@ pub(crate) fn search(
                     faulty: 0,
                     hyp_score,
                     influence: t.score,
-                    jump: jump_score,
+                    step: step_score,
                 };
             }
         }
@@ -291,7 +297,7 @@ pub(crate) fn search(
                 faulty: best.h,
                 hyp_score,
                 influence: influence_score,
-                jump: jump_score,
+                step: step_score,
             };
         }
         // Consistent sub-ensembles, none standing out: no sensor to blame (e.g. the whole
@@ -313,7 +319,7 @@ pub(crate) fn search(
                 faulty: 0,
                 hyp_score,
                 influence: influence_score,
-                jump: jump_score,
+                step: step_score,
             };
         }
         return Decision {
@@ -322,7 +328,7 @@ pub(crate) fn search(
             faulty: forced,
             hyp_score,
             influence: influence_score,
-            jump: jump_score,
+            step: step_score,
         };
     }
     unreliable(least, forced, hyp_score)
@@ -343,7 +349,7 @@ fn unreliable(least: Option<SubEnsemble>, forced: u8, hyp_score: [f32; N_SENSORS
         faulty: forced | chosen.h,
         hyp_score,
         influence: 0.0,
-        jump: 0.0,
+        step: 0.0,
     }
 }
 

@@ -285,9 +285,10 @@ pub struct Estimate {
     pub hypothesis_score: [f32; N_SENSORS],
     /// Score of the influence test ([`crate::influence`]) where it ran (nothing excluded):
     /// at or above 1 a fault was detected.
-    pub influence: f32,
-    /// Score of the influence test's jump half (≥ 1: a jump from the previous sample).
-    pub jump: f32,
+    pub influence_score: f32,
+    /// Score of the influence test's step test where it ran (≥ 1: a step away from the recent
+    /// baseline).
+    pub step_score: f32,
     /// Increments whenever the set of sensors in use changes (the pose may jump).
     pub reset_count: u32,
     /// Sample index of this estimate.
@@ -626,8 +627,8 @@ impl<'s, 'a> Estimator<'s, 'a> {
             status,
             test_ratio: chosen.ratio,
             hypothesis_score: decision.hyp_score,
-            influence: decision.influence,
-            jump: decision.jump,
+            influence_score: decision.influence,
+            step_score: decision.step,
             reset_count: self.resets,
             sample,
             evaluations,

@@ -46,7 +46,7 @@ pub fn write_row(w: &mut impl Write, t: f64, e: &Estimate) -> std::io::Result<()
         p[0], p[1], p[2], p[3], p[4], p[5],
         e.faulty, e.stage, status_word(e.status),
         s[0], s[1], s[2], s[3], s[4], s[5],
-        ratio, e.invalid, e.stale, e.reset_count, e.saturated, e.influence, e.jump
+        ratio, e.invalid, e.stale, e.reset_count, e.saturated, e.influence_score, e.step_score
     )
 }
 

@@ -233,15 +233,15 @@ impl CleanStats {
         let flagged = e.faulty != 0 || e.status == Status::Unreliable;
         self.samples += 1;
         self.flagged += usize::from(flagged);
-        self.influence_max = self.influence_max.max(e.influence);
+        self.influence_max = self.influence_max.max(e.influence_score);
         if flagged && !self.was_flagged {
             let cause = if e.status == Status::Unreliable {
                 4
             } else if e.invalid | e.stale != 0 {
                 2
-            } else if e.influence >= 1.0 {
+            } else if e.influence_score >= 1.0 {
                 0
-            } else if e.jump >= 1.0 {
+            } else if e.step_score >= 1.0 {
                 1
             } else {
                 3
