@@ -24,7 +24,7 @@
 
 use crate::ensemble::{stats, Ensemble, SubEnsemble};
 use crate::features::N_DOF;
-use crate::influence::{self, Test, Tracker, ISOLATION_GAP};
+use crate::influence::{self, Signatures, Test, Tracker, ISOLATION_GAP};
 use crate::masks::{FIRST_STAGE, LAST_STAGE, N_SENSORS};
 
 /// A hypothesis isolates its sensors only if the next best one at its stage scores at least
@@ -224,11 +224,11 @@ pub(crate) fn search(
         if f == 0 && m == FIRST_STAGE {
             // The influence test decides first: it sees faults the variances miss.
             let table = &ens.set.header().influence;
-            let rho = influence::normalised(table, &influences(&sub, &all_s));
-            let obs = tracker.observe(table, &rho);
+            let rho = influence::normalised(table, tracker.signatures(), &influences(&sub, &all_s));
             // The disagreement's size on this sample alone, before smoothing: a large fault is
             // not trusted for the few samples the smoothed level takes to reach it.
-            distrust = influence::test(table, &rho).raw >= UNRELIABLE_RAW;
+            distrust = influence::test(table, tracker.signatures(), &rho).raw >= UNRELIABLE_RAW;
+            let obs = tracker.observe(table, &rho);
             let t = obs.level;
             influence_score = t.score;
             influence_best = Some(t.explained);
@@ -395,7 +395,7 @@ fn influences(
 
 /// The influence test with nothing excluded, on its own (the re-admission check): evaluates
 /// the 28 stage-2 models (cached within a step).
-pub(crate) fn influence_alone(ens: &mut Ensemble<'_, '_>) -> Test {
+pub(crate) fn influence_alone(ens: &mut Ensemble<'_, '_>, sig: &Signatures) -> Test {
     let mut sub = [([0.0f32; N_DOF], 1.0f32); N_SENSORS];
     let mut all = [0.0f32; N_DOF];
     for (g, slot) in sub.iter_mut().enumerate() {
@@ -406,6 +406,7 @@ pub(crate) fn influence_alone(ens: &mut Ensemble<'_, '_>) -> Test {
     let table = &ens.set.header().influence;
     influence::test(
         table,
-        &influence::normalised(table, &influences(&sub, &all)),
+        sig,
+        &influence::normalised(table, sig, &influences(&sub, &all)),
     )
 }

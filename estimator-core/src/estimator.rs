@@ -406,7 +406,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
             sample: 0,
             resets: 0,
             reference: None,
-            tracker: Tracker::new(config.sample_period_s()),
+            tracker: Tracker::new(&h.influence, config.sample_period_s()),
             events: Deque::new(),
             dropped: 0,
         }
@@ -667,7 +667,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
             // ... and the influence test, which reads every sensor, must be quiet with the
             // same hysteresis: a bias the variances cannot see keeps the sensor out. (It needs
             // every other reading; with one invalid or saturated the variances decide alone.)
-            (bad_now & !bit != 0 || influence_alone(ens).score <= ratio)
+            (bad_now & !bit != 0 || influence_alone(ens, self.tracker.signatures()).score <= ratio)
                 && (0..N_SENSORS as u8)
                     .filter(|&i| i != candidate)
                     .any(|i| ens.evaluate(1 << i).score <= ratio)

@@ -120,50 +120,93 @@ pub(crate) fn weights(t: &Test) -> [f32; N_SENSORS] {
     w.map(|v| v * inv)
 }
 
-/// The hypothesis that explains a vector `v` of normalised influences best: `(best,
-/// E_best, E_second, E_f for every f)`. A NaN explains everything (fails closed).
-#[inline(never)] // called three times per step at most: one copy in flash
-fn explain(t: &Influence, v: &[f32; N_SENSORS]) -> (u8, f32, f32, [f32; N_SENSORS], f32) {
-    let total: f32 = v.iter().map(|x| x * x).sum();
-    let mut best = (0u8, 0.0f32);
-    let mut second = 0.0f32;
-    let mut explained = [0.0f32; N_SENSORS];
-    for ((f, sig_f), ex) in t.signature.iter().enumerate().zip(explained.iter_mut()) {
-        let (mut num, mut den) = (0.0f32, 0.0f32);
-        for ((a, s), r) in sig_f.iter().zip(&t.sigma).zip(v) {
-            let a = a / s;
-            num += a * r;
-            den += a * a;
+/// What the test derives once from a table: the signatures in normalised units
+/// (`a_f[g] = signature[f][g]/σ_g`), their inverse squared norms and `1/σ_g`, so that a step
+/// divides by nothing.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Signatures {
+    a: [[f32; N_SENSORS]; N_SENSORS],
+    inv_norm2: [f32; N_SENSORS],
+    inv_sigma: [f32; N_SENSORS],
+    inv_threshold: f32,
+}
+
+impl Signatures {
+    /// From a validated table (σ and the threshold positive with finite reciprocals).
+    #[inline(never)] // once per estimator: not worth a copy in every caller
+    pub(crate) fn new(t: &Influence) -> Self {
+        let inv_sigma = t.sigma.map(|s| 1.0 / s);
+        let mut a = [[0.0f32; N_SENSORS]; N_SENSORS];
+        let mut inv_norm2 = [0.0f32; N_SENSORS];
+        for ((a, sig), inv) in a.iter_mut().zip(&t.signature).zip(inv_norm2.iter_mut()) {
+            let mut n2 = 0.0f32;
+            for ((a, s), i) in a.iter_mut().zip(sig).zip(&inv_sigma) {
+                *a = s * i;
+                n2 += *a * *a;
+            }
+            *inv = if n2 > 0.0 { 1.0 / n2 } else { 0.0 };
         }
-        let e = if den > 0.0 { num * num / den } else { 0.0 };
-        let e = if e.is_nan() { f32::INFINITY } else { e };
-        *ex = e;
-        if e > best.1 {
-            second = best.1;
-            best = (f as u8, e);
-        } else if e > second {
-            second = e;
+        Signatures {
+            a,
+            inv_norm2,
+            inv_sigma,
+            inv_threshold: 1.0 / t.threshold,
         }
     }
-    (best.0, best.1, second, explained, total)
+
+    /// The hypothesis that explains a vector `v` of normalised influences best: `(best,
+    /// E_best, E_second, E_f for every f, |v|²)`. A NaN explains everything (fails closed).
+    #[inline(never)] // three calls per step at most: one copy in flash
+    fn explain(&self, v: &[f32; N_SENSORS]) -> (u8, f32, f32, [f32; N_SENSORS], f32) {
+        let total: f32 = v.iter().map(|x| x * x).sum();
+        let mut best = (0u8, 0.0f32);
+        let mut second = 0.0f32;
+        let mut explained = [0.0f32; N_SENSORS];
+        for (f, ((a, inv), ex)) in self
+            .a
+            .iter()
+            .zip(&self.inv_norm2)
+            .zip(explained.iter_mut())
+            .enumerate()
+        {
+            let mut num = 0.0f32;
+            for (a, r) in a.iter().zip(v) {
+                num += a * r;
+            }
+            let e = num * num * inv;
+            let e = if e.is_nan() { f32::INFINITY } else { e };
+            *ex = e;
+            if e > best.1 {
+                second = best.1;
+                best = (f as u8, e);
+            } else if e > second {
+                second = e;
+            }
+        }
+        (best.0, best.1, second, explained, total)
+    }
 }
 
 /// The normalised influences `ρ_g = w[g]·Δ_g / σ_g` of `delta[g] = Δ_g = P − A_g`.
-pub(crate) fn normalised(t: &Influence, delta: &[[f32; N_DOF]; N_SENSORS]) -> [f32; N_SENSORS] {
+pub(crate) fn normalised(
+    t: &Influence,
+    sig: &Signatures,
+    delta: &[[f32; N_DOF]; N_SENSORS],
+) -> [f32; N_SENSORS] {
     let mut rho = [0.0f32; N_SENSORS];
-    for (((r, w), d), s) in rho.iter_mut().zip(&t.w).zip(delta).zip(&t.sigma) {
+    for (((r, w), d), i) in rho.iter_mut().zip(&t.w).zip(delta).zip(&sig.inv_sigma) {
         let mut acc = 0.0;
         for (w, d) in w.iter().zip(d) {
             acc += w * d;
         }
-        *r = acc / s;
+        *r = acc * i;
     }
     rho
 }
 
 /// The level test on normalised influences `rho`.
-pub(crate) fn test(t: &Influence, rho: &[f32; N_SENSORS]) -> Test {
-    let (best, e_best, e_second, explained, total) = explain(t, rho);
+pub(crate) fn test(t: &Influence, sig: &Signatures, rho: &[f32; N_SENSORS]) -> Test {
+    let (best, e_best, e_second, explained, total) = sig.explain(rho);
     let unexplained = total - e_best;
     let unexplained = if unexplained > 0.0 { unexplained } else { 0.0 };
     let inv = 1.0 / (t.threshold + RESIDUAL_WEIGHT * unexplained);
@@ -172,7 +215,7 @@ pub(crate) fn test(t: &Influence, rho: &[f32; N_SENSORS]) -> Test {
         score: e_best * inv,
         gap: (e_best - e_second) * inv,
         explained: explained.map(|e| e * inv),
-        raw: e_best / t.threshold,
+        raw: e_best * sig.inv_threshold,
     }
 }
 
@@ -212,6 +255,7 @@ fn alpha(period_s: f32, tau_s: f32) -> f32 {
 ///   (a constant-false-alarm-rate test that follows the noise and the speed of motion).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Tracker {
+    signatures: Signatures,
     level: Option<[f32; N_SENSORS]>,
     base: [f32; N_SENSORS],
     energy: f32,
@@ -233,9 +277,10 @@ pub(crate) struct Observation {
 }
 
 impl Tracker {
-    /// A tracker for samples `period_s` apart.
-    pub(crate) fn new(period_s: f32) -> Self {
+    /// A tracker of the test with `table`, for samples `period_s` apart.
+    pub(crate) fn new(table: &Influence, period_s: f32) -> Self {
         Tracker {
+            signatures: Signatures::new(table),
             level: None,
             base: [0.0; N_SENSORS],
             energy: STEP_FLOOR,
@@ -244,6 +289,11 @@ impl Tracker {
             a_energy: alpha(period_s, TAU_ENERGY_S),
             steps: period_s <= STEP_MAX_PERIOD_S,
         }
+    }
+
+    /// The table's signatures.
+    pub(crate) fn signatures(&self) -> &Signatures {
+        &self.signatures
     }
 
     /// The influences were not computed at this sample (sensors excluded): start afresh.
@@ -270,7 +320,7 @@ impl Tracker {
         for ((d, l), b) in d.iter_mut().zip(&level).zip(&self.base) {
             *d = l - b;
         }
-        let (best, e_best, e_second, _, _) = explain(table, &d);
+        let (best, e_best, e_second, _, _) = self.signatures.explain(&d);
         let scale = STEP_K2
             * if self.energy > STEP_FLOOR {
                 self.energy
@@ -291,7 +341,7 @@ impl Tracker {
             None
         };
         Observation {
-            level: test(table, &level),
+            level: test(table, &self.signatures, &level),
             step,
             step_sensor,
         }
@@ -317,7 +367,8 @@ mod tests {
     }
 
     fn run(t: &Influence, d: &[[f32; N_DOF]; N_SENSORS]) -> Test {
-        test(t, &normalised(t, d))
+        let sig = Signatures::new(t);
+        test(t, &sig, &normalised(t, &sig, d))
     }
 
     fn delta_on(g: usize, v: f32) -> [[f32; N_DOF]; N_SENSORS] {
