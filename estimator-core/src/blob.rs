@@ -29,8 +29,8 @@ use crate::masks::{
 pub const MAGIC: [u8; 4] = *b"NKPS";
 /// Format version this core reads and writes.
 /// Version 2 added the rails ([`Header::rail_lo`], [`Header::rail_hi`]) and the influence
-/// test ([`Header::influence`]).
-pub const FORMAT_VERSION: u16 = 2;
+/// test ([`Header::influence`]); version 3 the influence test's calibration reach.
+pub const FORMAT_VERSION: u16 = 3;
 /// Bytes before the postcard header.
 pub const PREFIX_LEN: usize = 12;
 /// Upper bound of the serialised header, for sizing buffers.

@@ -82,6 +82,9 @@ fn hypotheses(size: u8) -> &'static [u8] {
     HYPOTHESES.get(a..b).unwrap_or(&[])
 }
 
+/// Sums `(Σd, Σd², n)` of the 8 stage-2 sub-ensembles `{g}` ([`Ensemble::sums`]).
+type Stage2 = [([f32; N_DOF], [f32; N_DOF], u8); N_SENSORS];
+
 /// Outcome of the search.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum Verdict {
@@ -169,26 +172,43 @@ pub(crate) fn search(
     // twice, so their summed sums are the whole ensemble's.
     let (mut all_s, mut all_ss, mut all_ratio) =
         ([0.0f32; N_DOF], [0.0f32; N_DOF], [0.0f32; N_DOF]);
-    let mut sub = [([0.0f32; N_DOF], 1.0f32); N_SENSORS];
     let mut influence_score = 0.0;
     let mut influence_best: Option<[f32; N_SENSORS]> = None;
     let mut distrust = false;
+    let mut alarm = false;
     let mut nominal_mean = None;
     let mut step_score = 0.0;
+    // With nothing excluded, how far the models extrapolate (from the 8 stage-2
+    // sub-ensembles' poses) scales what the stage-2 tests accept as consistent.
+    let mut stage2: Stage2 = [([0.0f32; N_DOF], [0.0f32; N_DOF], 0u8); N_SENSORS];
+    let extrapolation = if f == 0 {
+        for (g, slot) in stage2.iter_mut().enumerate() {
+            *slot = ens.sums(1 << g);
+        }
+        extrapolation(ens, &stage2)
+    } else {
+        1.0
+    };
     for m in (f + 2).max(FIRST_STAGE)..=LAST_STAGE {
         let mut best: Option<SubEnsemble> = None;
         let mut second = f32::INFINITY;
         let mut passing = 0u8;
-        let inv = ens
+        let mut inv = ens
             .inv_threshold
             .get(usize::from(m - FIRST_STAGE))
             .copied()
             .unwrap_or([0.0; N_DOF]);
+        if m == FIRST_STAGE {
+            inv = inv.map(|i| i / extrapolation);
+        }
         for &h in hypotheses(m - 1) {
             if h & forced != forced {
                 continue;
             }
-            let (s, ss, n) = ens.sums(h);
+            let (s, ss, n) = match stage2.get(h.trailing_zeros() as usize) {
+                Some(sums) if m == FIRST_STAGE => *sums,
+                _ => ens.sums(h),
+            };
             let e = stats(h, m, &s, &ss, f32::from(n.max(1)), &inv);
             if m == f + 2 {
                 if let Some(slot) = hyp_score.get_mut((h & !forced).trailing_zeros() as usize) {
@@ -196,9 +216,6 @@ pub(crate) fn search(
                 }
             }
             if m == FIRST_STAGE {
-                if let Some(slot) = sub.get_mut(h.trailing_zeros() as usize) {
-                    *slot = (s, f32::from(n.max(1)));
-                }
                 add6(&mut all_s, &s);
                 add6(&mut all_ss, &ss);
                 for (r, x) in all_ratio.iter_mut().zip(&e.ratio) {
@@ -224,7 +241,10 @@ pub(crate) fn search(
         if f == 0 && m == FIRST_STAGE {
             // The influence test decides first: it sees faults the variances miss.
             let table = &ens.set.header().influence;
-            let rho = influence::normalised(table, tracker.signatures(), &influences(&sub, &all_s));
+            let mut rho =
+                influence::normalised(table, tracker.signatures(), &influences(&stage2, &all_s));
+            let k = 1.0 / libm::sqrtf(extrapolation);
+            rho = rho.map(|r| r * k);
             // The disagreement's size on this sample alone, before smoothing: a large fault is
             // not trusted for the few samples the smoothed level takes to reach it.
             distrust = influence::test(table, tracker.signatures(), &rho).raw >= UNRELIABLE_RAW;
@@ -233,20 +253,22 @@ pub(crate) fn search(
             influence_score = t.score;
             influence_best = Some(t.explained);
             step_score = obs.step;
-            nominal_mean = Some(weighted_mean(&sub, &influence::weights(&t)));
-            let isolated = if t.score >= 1.0 {
-                (t.gap >= ISOLATION_GAP).then_some(t.best)
+            nominal_mean = Some(weighted_mean(&stage2, &influence::weights(&t)));
+            let isolated = if t.score < 1.0 {
+                obs.step_sensor.map(|g| (g, CONFIRMATION))
+            } else if t.gap >= ISOLATION_GAP {
+                Some((t.best, CONFIRMATION))
             } else {
-                obs.step_sensor
+                look_alike(&t, &hyp_score).map(|g| (g, SEPARATION))
             };
-            if let Some(g) = isolated {
+            if let Some((g, margin)) = isolated {
                 let e = ens.evaluate(1 << g);
                 // The paper's statistic must agree: the sub-ensemble that does not read the
                 // sensor is consistent, and the most consistent of the eight by a margin.
                 let lowest = hyp_score
                     .iter()
                     .enumerate()
-                    .all(|(i, &s)| i == usize::from(g) || CONFIRMATION * e.score <= s);
+                    .all(|(i, &s)| i == usize::from(g) || margin * e.score <= s);
                 if e.score <= 1.0 && lowest {
                     tracker.forget();
                     return Decision {
@@ -259,19 +281,22 @@ pub(crate) fn search(
                     };
                 }
             }
-            if t.score >= UNRELIABLE_SCORE || t.raw >= UNRELIABLE_RAW {
-                // A fault is there but cannot be pinned on one sensor: fail closed.
-                return Decision {
-                    verdict: Verdict::Unreliable,
-                    chosen: whole(m, &all_s, &all_ss, all_ratio),
-                    faulty: 0,
-                    hyp_score,
-                    influence: t.score,
-                    step: step_score,
-                };
-            }
+            // A fault is there but the influence test cannot pin it on one sensor (a large
+            // fault leaves much its linearised signatures do not explain): the paper's
+            // variances may still single it out; if they do not, fail closed.
+            alarm = t.score >= UNRELIABLE_SCORE || t.raw >= UNRELIABLE_RAW;
         }
         let Some(best) = best else { continue };
+        if alarm && (best.score > 1.0 || passing != 1 || second < SEPARATION * best.score) {
+            return Decision {
+                verdict: Verdict::Unreliable,
+                chosen: whole(m, &all_s, &all_ss, all_ratio),
+                faulty: 0,
+                hyp_score,
+                influence: influence_score,
+                step: step_score,
+            };
+        }
         if best.score > 1.0 {
             continue; // nothing consistent at this stage: more faults than m - 1
         }
@@ -284,6 +309,7 @@ pub(crate) fn search(
         // With nothing excluded, the influence test must not contradict it: the sensor's
         // fault explains at least half of what the best hypothesis explains.
         let agreed = f > 0
+            || alarm
             || influence_best.is_none_or(|ex| {
                 let top = ex.iter().fold(0.0f32, |a, &b| if b > a { b } else { a });
                 ex.get(best.h.trailing_zeros() as usize)
@@ -334,6 +360,22 @@ pub(crate) fn search(
     unreliable(least, forced, hyp_score)
 }
 
+/// Where the influence test detects a fault but sensors with look-alike signatures explain it
+/// about as well (within [`ISOLATION_GAP`] of the best), the one of them whose stage-2
+/// sub-ensemble scores lowest: the variances tell look-alikes apart, since only the faulty
+/// sensor's sub-ensemble reads none of its readings. Its isolation then needs the paper's
+/// [`SEPARATION`] from every other sub-ensemble, not just [`CONFIRMATION`].
+fn look_alike(t: &Test, hyp_score: &[f32; N_SENSORS]) -> Option<u8> {
+    let top = t.explained.get(usize::from(t.best)).copied()?;
+    let mut pick: Option<(u8, f32)> = None;
+    for (g, (&e, &s)) in t.explained.iter().zip(hyp_score).enumerate() {
+        if e >= top - ISOLATION_GAP && pick.is_none_or(|(_, b)| s < b) {
+            pick = Some((g as u8, s));
+        }
+    }
+    pick.map(|(g, _)| g)
+}
+
 fn unreliable(least: Option<SubEnsemble>, forced: u8, hyp_score: [f32; N_SENSORS]) -> Decision {
     let chosen = least.unwrap_or(SubEnsemble {
         h: forced,
@@ -363,13 +405,10 @@ fn whole(m: u8, s: &[f32; N_DOF], ss: &[f32; N_DOF], ratio: [f32; N_DOF]) -> Sub
 }
 
 /// `Σ_g π_g·A_g`: the sub-ensembles' means weighted by the hypotheses' weights.
-fn weighted_mean(
-    sub: &[([f32; N_DOF], f32); N_SENSORS],
-    weights: &[f32; N_SENSORS],
-) -> [f32; N_DOF] {
+fn weighted_mean(sub: &Stage2, weights: &[f32; N_SENSORS]) -> [f32; N_DOF] {
     let mut mean = [0.0f32; N_DOF];
-    for ((s, n), w) in sub.iter().zip(weights) {
-        let k = w / n;
+    for ((s, _, n), w) in sub.iter().zip(weights) {
+        let k = w / f32::from((*n).max(1));
         for (m, s) in mean.iter_mut().zip(s) {
             *m += k * s;
         }
@@ -377,15 +416,12 @@ fn weighted_mean(
     mean
 }
 
-/// The influences `Δ_g = P − A_g` from the stage-2 sub-ensembles' sums `sub[g] = (Σd, n)`
-/// and the sum over all of them `all` (every model twice).
-fn influences(
-    sub: &[([f32; N_DOF], f32); N_SENSORS],
-    all: &[f32; N_DOF],
-) -> [[f32; N_DOF]; N_SENSORS] {
+/// The influences `Δ_g = P − A_g` from the stage-2 sub-ensembles' sums and the sum over all
+/// of them `all` (every model twice).
+fn influences(sub: &Stage2, all: &[f32; N_DOF]) -> [[f32; N_DOF]; N_SENSORS] {
     let mut delta = [[0.0f32; N_DOF]; N_SENSORS];
-    for (d, (s, n)) in delta.iter_mut().zip(sub) {
-        let inv_n = 1.0 / n;
+    for (d, (s, _, n)) in delta.iter_mut().zip(sub) {
+        let inv_n = 1.0 / f32::from((*n).max(1));
         for ((d, a), s) in d.iter_mut().zip(all).zip(s) {
             *d = a * (1.0 / 56.0) - s * inv_n;
         }
@@ -393,20 +429,36 @@ fn influences(
     delta
 }
 
+/// How far the models extrapolate ([`influence::Influence::scale`]), from the least distant
+/// of the stage-2 sub-ensembles' poses (their sums are relative to the reference pose).
+fn extrapolation(ens: &Ensemble<'_, '_>, sub: &Stage2) -> f32 {
+    let table = &ens.set.header().influence;
+    let mut d2_min = f32::INFINITY;
+    for (s, _, n) in sub {
+        let inv_n = 1.0 / f32::from((*n).max(1));
+        let mut pose = [0.0f32; N_DOF];
+        for ((p, s), r) in pose.iter_mut().zip(s).zip(&ens.reference) {
+            *p = r + s * inv_n;
+        }
+        let d2 = table.distance2(&pose);
+        if d2 < d2_min {
+            d2_min = d2;
+        }
+    }
+    table.scale(d2_min)
+}
+
 /// The influence test with nothing excluded, on its own (the re-admission check): evaluates
 /// the 28 stage-2 models (cached within a step).
 pub(crate) fn influence_alone(ens: &mut Ensemble<'_, '_>, sig: &Signatures) -> Test {
-    let mut sub = [([0.0f32; N_DOF], 1.0f32); N_SENSORS];
+    let mut sub: Stage2 = [([0.0f32; N_DOF], [0.0f32; N_DOF], 0u8); N_SENSORS];
     let mut all = [0.0f32; N_DOF];
     for (g, slot) in sub.iter_mut().enumerate() {
-        let (s, _, n) = ens.sums(1 << g);
-        add6(&mut all, &s);
-        *slot = (s, f32::from(n.max(1)));
+        *slot = ens.sums(1 << g);
+        add6(&mut all, &slot.0);
     }
     let table = &ens.set.header().influence;
-    influence::test(
-        table,
-        sig,
-        &influence::normalised(table, sig, &influences(&sub, &all)),
-    )
+    let k = 1.0 / libm::sqrtf(extrapolation(ens, &sub));
+    let rho = influence::normalised(table, sig, &influences(&sub, &all)).map(|r| r * k);
+    influence::test(table, sig, &rho)
 }

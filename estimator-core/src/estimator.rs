@@ -664,10 +664,11 @@ impl<'s, 'a> Estimator<'s, 'a> {
         let rest = latched & !bit;
         let ratio = self.config.readmit_ratio;
         let consistent = if rest == 0 {
-            // ... and the influence test, which reads every sensor, must be quiet with the
-            // same hysteresis: a bias the variances cannot see keeps the sensor out. (It needs
-            // every other reading; with one invalid or saturated the variances decide alone.)
-            (bad_now & !bit != 0 || influence_alone(ens, self.tracker.signatures()).score <= ratio)
+            // ... and the influence test, which reads every sensor, must not detect a fault on
+            // this unsmoothed sample (the re-admission time is its hysteresis): a bias the
+            // variances cannot see keeps the sensor out. (It needs every other reading; with
+            // one invalid or saturated the variances decide alone.)
+            (bad_now & !bit != 0 || influence_alone(ens, self.tracker.signatures()).score < 1.0)
                 && (0..N_SENSORS as u8)
                     .filter(|&i| i != candidate)
                     .any(|i| ens.evaluate(1 << i).score <= ratio)

@@ -38,6 +38,18 @@ pub struct Influence {
     pub signature: [[f32; N_SENSORS]; N_SENSORS],
     /// Detection threshold `K²` on the explained part `E_f` (dimensionless, > 0).
     pub threshold: f32,
+    /// Centre of the calibration poses (mm, deg).
+    pub centre: [f32; N_DOF],
+    /// Whitening of the calibration poses, lower-triangular (entries above the diagonal are
+    /// not read): a pose `q` lies at the squared Mahalanobis distance
+    /// `d² = |whiten·(q − centre)|²` from them.
+    pub whiten: [[f32; N_DOF]; N_DOF],
+    /// Reach of the calibration (`d²`, > 0): the median distance of a calibration pose from
+    /// the others. Within it the test is as calibrated; beyond it the models extrapolate and
+    /// their disagreement grows, and the spread `σ` is taken to grow as `d²/reach`.
+    pub reach: f32,
+    /// Largest factor (≥ 1) by which that spread (squared) may grow.
+    pub max_scale: f32,
 }
 
 impl Influence {
@@ -49,6 +61,10 @@ impl Influence {
             sigma: [1.0; N_SENSORS],
             signature: [[0.0; N_SENSORS]; N_SENSORS],
             threshold: f32::MAX,
+            centre: [0.0; N_DOF],
+            whiten: [[0.0; N_DOF]; N_DOF],
+            reach: 1.0,
+            max_scale: 1.0,
         }
     }
 
@@ -64,6 +80,50 @@ impl Influence {
                 .all(|s| s.is_finite() && *s > 0.0 && (1.0 / s).is_finite())
             && self.threshold.is_finite()
             && self.threshold > 0.0
+            && self.centre.iter().all(finite)
+            && self.whiten.iter().flatten().all(finite)
+            && self.reach.is_finite()
+            && self.reach > 0.0
+            && (1.0 / self.reach).is_finite()
+            && self.max_scale.is_finite()
+            && self.max_scale >= 1.0
+    }
+
+    /// Squared Mahalanobis distance of a pose from the calibration poses (NaN for a NaN pose).
+    pub(crate) fn distance2(&self, q: &[f32; N_DOF]) -> f32 {
+        let mut v = [0.0f32; N_DOF];
+        for ((v, q), c) in v.iter_mut().zip(q).zip(&self.centre) {
+            *v = q - c;
+        }
+        let mut d2 = 0.0f32;
+        // Lower-triangular: row `i` has `i + 1` terms.
+        for (i, row) in self.whiten.iter().enumerate() {
+            let mut acc = 0.0f32;
+            for (w, v) in row.iter().zip(&v).take(i + 1) {
+                acc += w * v;
+            }
+            d2 += acc * acc;
+        }
+        d2
+    }
+
+    /// How far the models extrapolate, as the factor `s ≥ 1` by which the influences' spread
+    /// (squared) grows at squared distance `d2` from the calibration poses: `d2/reach`,
+    /// between 1 and `max_scale`. The detector gives the least distant of the 8 stage-2
+    /// sub-ensembles' poses: a fault moves the poses of the sub-ensembles that read it, not
+    /// that of the one that does not, so a fault cannot raise `s` by pushing the pose
+    /// outwards. NaN or infinity reads as 1 (the test as calibrated: fails closed).
+    pub(crate) fn scale(&self, d2: f32) -> f32 {
+        let s = d2 / self.reach;
+        if !s.is_finite() {
+            1.0
+        } else if s > self.max_scale {
+            self.max_scale
+        } else if s > 1.0 {
+            s
+        } else {
+            1.0
+        }
     }
 }
 
@@ -406,6 +466,28 @@ mod tests {
         assert!(w[3] > 0.99, "{w:?}");
         let sum: f32 = w.iter().sum();
         assert!((sum - 1.0).abs() < 1e-5);
+    }
+
+    #[test]
+    fn the_extrapolation_scale_grows_with_distance_is_bounded_and_fails_closed() {
+        let mut t = table();
+        t.centre = [10.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        for (i, row) in t.whiten.iter_mut().enumerate() {
+            row[i] = 0.5; // σ = 2 per component
+        }
+        t.reach = 4.0;
+        t.max_scale = 3.0;
+        let at = |t: &Influence, x: f32| t.scale(t.distance2(&[x, 0.0, 0.0, 0.0, 0.0, 0.0]));
+        assert_eq!(t.distance2(&[14.0, 0.0, 0.0, 0.0, 0.0, 2.0]), 5.0);
+        assert_eq!(at(&t, 10.0), 1.0, "at the centre: as calibrated");
+        assert_eq!(at(&t, 13.0), 1.0, "within the reach (d² = 2.25)");
+        assert_eq!(at(&t, 16.0), 2.25, "d² = 9: 9/4");
+        assert_eq!(at(&t, 40.0), 3.0, "bounded by max_scale");
+        assert_eq!(t.scale(f32::NAN), 1.0, "NaN: the test as calibrated");
+        assert_eq!(t.scale(f32::INFINITY), 1.0);
+        // Entries above the diagonal are not read.
+        t.whiten[0][5] = 1e30;
+        assert_eq!(at(&t, 16.0), 2.25);
     }
 
     #[test]

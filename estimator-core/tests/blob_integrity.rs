@@ -288,7 +288,7 @@ fn forged(edit: impl FnOnce(&mut Header, &mut Vec<f32>)) -> Vec<u8> {
     let mut h = set.header().clone();
     let mut coef: Vec<f32> = set.coefficients().iter().flatten().copied().collect();
     edit(&mut h, &mut coef);
-    let mut header = vec![0u8; 1024];
+    let mut header = vec![0u8; estimator_core::blob::MAX_HEADER_LEN];
     let hl = postcard::to_slice(&h, &mut header).unwrap().len();
     let start = (PREFIX_LEN + hl + 3) & !3;
     let total = start + 4 * coef.len() + 4;

@@ -49,13 +49,16 @@ fn dot(a: &[f64; N_DOF], b: &[f64; N_DOF]) -> f64 {
 ///   observe poorly count little.
 /// - `w[g]`: the weighted projection of `Δ_g` on `D[g][g]`, scaled to estimate a fault on `g`
 ///   in its own units; `sigma[g]`: RMS of that estimate over the leave-one-out rows.
-/// - `threshold = k²`.
+/// - `threshold = k²`;
+/// - the reach of the calibration ([`reach`]), with at most `max_scale` of growth.
 pub fn calibrate(
     set: &ModelSet<'_>,
     readings: &[[f64; N_SENSORS]],
+    poses: &[[f64; N_DOF]],
     rows: &[usize],
     loo: &[DMatrix<f64>],
     k: f64,
+    max_scale: f64,
 ) -> Influence {
     let n = rows.len().max(1);
     let scale = set.header().scale;
@@ -112,5 +115,97 @@ pub fn calibrate(
         }
     }
     t.threshold = (k * k) as f32;
+    let picked: Vec<[f64; N_DOF]> = rows.iter().map(|&r| poses[r]).collect();
+    let reach = Reach::of(&picked);
+    t.centre = reach.centre.map(|v| v as f32);
+    t.whiten = reach.whiten.map(|r| r.map(|v| v as f32));
+    t.reach = reach.median_d2 as f32;
+    t.max_scale = max_scale.max(1.0) as f32;
     t
+}
+
+/// Share of the identity mixed into the calibration poses' correlation matrix before it is
+/// inverted: pose components that move together on the calibration poses (height and tilt
+/// on a continuum neck) would otherwise make a small estimation error across that relation
+/// look like a far extrapolation.
+pub const REACH_RIDGE: f64 = 0.1;
+
+/// Where the calibration poses lie: a Mahalanobis distance `d² = |whiten·(q − centre)|²`
+/// from them, and the median distance of a calibration pose from the others (each left out
+/// in turn), the reach within which the leave-one-out spreads hold.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Reach {
+    /// Mean pose.
+    pub centre: [f64; N_DOF],
+    /// Lower-triangular whitening.
+    pub whiten: [[f64; N_DOF]; N_DOF],
+    /// Median leave-one-out `d²` (> 0).
+    pub median_d2: f64,
+}
+
+impl Reach {
+    /// From the calibration poses (at least 2; fewer give the identity around the one pose).
+    pub fn of(poses: &[[f64; N_DOF]]) -> Reach {
+        let (centre, whiten) = whitening(poses);
+        let mut d2: Vec<f64> = (0..poses.len())
+            .map(|i| {
+                let rest: Vec<[f64; N_DOF]> = poses
+                    .iter()
+                    .enumerate()
+                    .filter(|&(j, _)| j != i)
+                    .map(|(_, p)| *p)
+                    .collect();
+                let (c, w) = whitening(&rest);
+                distance2(&c, &w, &poses[i])
+            })
+            .filter(|d| d.is_finite())
+            .collect();
+        d2.sort_by(f64::total_cmp);
+        let median_d2 = d2.get(d2.len() / 2).copied().unwrap_or(1.0).max(1e-6);
+        Reach {
+            centre,
+            whiten,
+            median_d2,
+        }
+    }
+
+    /// `d²` of a pose.
+    pub fn distance2(&self, q: &[f64; N_DOF]) -> f64 {
+        distance2(&self.centre, &self.whiten, q)
+    }
+}
+
+fn distance2(c: &[f64; N_DOF], w: &[[f64; N_DOF]; N_DOF], q: &[f64; N_DOF]) -> f64 {
+    let v: [f64; N_DOF] = std::array::from_fn(|d| q[d] - c[d]);
+    w.iter().map(|row| dot(row, &v).powi(2)).sum()
+}
+
+/// Mean and lower-triangular whitening `L⁻¹·D^(-1/2)` of poses, `L·Lᵀ` the ridged correlation.
+fn whitening(poses: &[[f64; N_DOF]]) -> ([f64; N_DOF], [[f64; N_DOF]; N_DOF]) {
+    let n = poses.len().max(1) as f64;
+    let centre: [f64; N_DOF] = std::array::from_fn(|d| poses.iter().map(|p| p[d]).sum::<f64>() / n);
+    let dof = (poses.len().max(2) - 1) as f64;
+    let mut cov = DMatrix::<f64>::zeros(N_DOF, N_DOF);
+    for p in poses {
+        for a in 0..N_DOF {
+            for b in 0..N_DOF {
+                cov[(a, b)] += (p[a] - centre[a]) * (p[b] - centre[b]) / dof;
+            }
+        }
+    }
+    let sd_max = (0..N_DOF).map(|d| cov[(d, d)].sqrt()).fold(0.0, f64::max);
+    let sd: [f64; N_DOF] = std::array::from_fn(|d| cov[(d, d)].sqrt().max(1e-3 * sd_max).max(1e-9));
+    let corr = DMatrix::from_fn(N_DOF, N_DOF, |a, b| {
+        let c = cov[(a, b)] / (sd[a] * sd[b]);
+        (1.0 - REACH_RIDGE) * c + if a == b { REACH_RIDGE } else { 0.0 }
+    });
+    let identity = [[0.0; N_DOF]; N_DOF];
+    let Some(chol) = corr.cholesky() else {
+        return (centre, identity);
+    };
+    let Some(l_inv) = chol.l().try_inverse() else {
+        return (centre, identity);
+    };
+    let whiten = std::array::from_fn(|a| std::array::from_fn(|b| l_inv[(a, b)] / sd[b]));
+    (centre, whiten)
 }

@@ -68,6 +68,10 @@ enum Command {
         /// (docs/detection.md): lower detects smaller faults and flags clean data more often.
         #[arg(long, default_value_t = host_trainer::train::INFLUENCE_K)]
         influence_k: f64,
+        /// Largest growth (squared) of the influence test's spread where the models
+        /// extrapolate beyond the calibration poses (≥ 1; 1 = the same level everywhere).
+        #[arg(long, default_value_t = host_trainer::train::MAX_EXTRAPOLATION)]
+        max_extrapolation: f64,
     },
     /// Static accuracy of a blob on test poses, nominal and with each sensor failed.
     Eval {
@@ -97,6 +101,7 @@ fn main() -> ExitCode {
             threshold_scale,
             false_alarm_rate,
             influence_k,
+            max_extrapolation,
         } => fit(
             &data,
             &out,
@@ -107,6 +112,7 @@ fn main() -> ExitCode {
             threshold_scale,
             false_alarm_rate,
             influence_k,
+            max_extrapolation,
         ),
         Command::Eval { models, data } => eval(&models, &data),
         Command::Inspect { models } => inspect(&models),
@@ -131,9 +137,15 @@ fn fit(
     threshold_scale: f64,
     false_alarm_rate: f64,
     influence_k: f64,
+    max_extrapolation: f64,
 ) -> Result<(), String> {
     if !(influence_k.is_finite() && influence_k > 0.0) {
         return Err(format!("--influence-k must be positive, got {influence_k}"));
+    }
+    if !(max_extrapolation.is_finite() && max_extrapolation >= 1.0) {
+        return Err(format!(
+            "--max-extrapolation must be at least 1, got {max_extrapolation}"
+        ));
     }
     if !(threshold_scale.is_finite() && threshold_scale > 0.0) {
         return Err(format!(
@@ -176,6 +188,7 @@ fn fit(
         threshold_scale,
         seed,
         influence_k,
+        max_extrapolation,
     };
     let t0 = std::time::Instant::now();
     let trained = train(&calib, &opts).map_err(|e| e.to_string())?;
@@ -328,6 +341,10 @@ fn inspect(models: &Path) -> Result<(), String> {
             .map(|(s, v)| format!("l{} {v:.3}", s + 1))
             .collect::<Vec<_>>()
             .join(", ")
+    );
+    println!(
+        "  extrapolation: reach d² = {:.1} (median over the calibration poses, each left out); spread grows as d²/reach, at most {:.2}x",
+        inf.reach, inf.max_scale
     );
     Ok(())
 }

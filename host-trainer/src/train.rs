@@ -14,7 +14,11 @@ use estimator_core::influence::Influence;
 
 /// Default detection level of the influence test, in leave-one-out standard deviations of
 /// the influences (see docs/detection.md for how it was chosen).
-pub const INFLUENCE_K: f64 = 20.0;
+pub const INFLUENCE_K: f64 = 10.0;
+
+/// Default largest growth of the influences' spread (squared) where the models extrapolate
+/// beyond the calibration poses (see [`crate::influence::Reach`]).
+pub const MAX_EXTRAPOLATION: f64 = 4.0;
 
 /// Options of a fit.
 #[derive(Debug, Clone)]
@@ -31,6 +35,8 @@ pub struct TrainOptions {
     pub seed: u64,
     /// Detection level of the influence test, in leave-one-out standard deviations.
     pub influence_k: f64,
+    /// Largest growth of the influences' spread (squared) where the models extrapolate.
+    pub max_extrapolation: f64,
 }
 
 impl Default for TrainOptions {
@@ -42,6 +48,7 @@ impl Default for TrainOptions {
             threshold_scale: 1.0,
             seed: 0,
             influence_k: INFLUENCE_K,
+            max_extrapolation: MAX_EXTRAPOLATION,
         }
     }
 }
@@ -450,8 +457,15 @@ pub fn train(calib: &Calibration, opts: &TrainOptions) -> Result<Trained, TrainE
     if rows.len() < MIN_RAIL_FREE_ROWS {
         rows = (0..n).collect();
     }
-    trained.header.influence =
-        calibrate(&set, &calib.readings, &rows, &trained.loo, opts.influence_k);
+    trained.header.influence = calibrate(
+        &set,
+        &calib.readings,
+        &calib.poses,
+        &rows,
+        &trained.loo,
+        opts.influence_k,
+        opts.max_extrapolation,
+    );
     Ok(trained)
 }
 

@@ -8,7 +8,9 @@
 //!
 //! The floors below are what the detector reaches on each design, less a margin: they guard
 //! against regressions. Where they are below the goals of issue 9, docs/detection.md says so
-//! and why.
+//! and why. (These two onsets per seed lie nearer the workspace's edge than the full sweep's,
+//! where the influence test is the least sensitive: `variant` reaches 72 % here against
+//! 99.9 % in the full sweep.)
 
 use firmware_sim::design::Design;
 use firmware_sim::replay::config_at;
@@ -41,14 +43,14 @@ fn isolated(s: &Sweep, min_mm: f64, samples: usize) -> f64 {
 /// (design, rate, floor of steps ≥ 2 mm isolated within 10 samples, largest number of cases
 /// that may flag another sensor)
 const FLOORS: [(Design, f64, f64, usize); 8] = [
-    (Design::Default, 300.0, 0.85, 0),
-    (Design::Variant, 300.0, 0.80, 0),
+    (Design::Default, 300.0, 0.80, 0),
+    (Design::Variant, 300.0, 0.65, 0),
     (Design::IncrementalAdc, 300.0, 0.60, 4),
     (Design::WeakTorsion, 300.0, 0.65, 30),
-    (Design::Default, 10.0, 0.75, 0),
-    (Design::Variant, 10.0, 0.80, 0),
+    (Design::Default, 10.0, 0.80, 0),
+    (Design::Variant, 10.0, 0.75, 0),
     (Design::IncrementalAdc, 10.0, 0.70, 4),
-    (Design::WeakTorsion, 10.0, 0.55, 10),
+    (Design::WeakTorsion, 10.0, 0.70, 10),
 ];
 
 #[test]

@@ -101,9 +101,9 @@ pub const SCENARIOS: [Scenario; 8] = [
     },
     Scenario {
         name: "worst",
-        what: "nominal.csv row 1001, first step after power-up, sensors offset by 0.04 × (-0.72, -0.49, -0.97, -1.00, -0.72, -0.13, -0.20, 1.00) of their calibrated range: the most models of any offset tried (154)",
+        what: "nominal.csv row 1001, first step after power-up, sensors offset by 0.06 × (-0.72, -0.49, -0.97, -1.00, -0.72, -0.13, -0.20, 1.00) of their calibrated range: the most models of any offset tried (154)",
         prefix: &[
         ],
-        step: [116.55055, 119.63221, 80.246544, 76.08033, 120.189095, 97.423515, 83.28313, 103.57184],
+        step: [116.16412, 119.27335, 79.74563, 75.33665, 119.87041, 97.37546, 83.191475, 103.94268],
     },
 ];

@@ -1,0 +1,68 @@
+//! Traces one sweep case sample by sample: status, flagged sensors, the influence and step
+//! scores, the stage-2 hypothesis scores and the position error, from 50 ms before the onset
+//! to 1 s after it.
+//!
+//! `cargo run --release -p firmware-sim --example trace_case -- DESIGN RATE SEED SENSOR KIND SIZE ONSET`
+//! with SENSOR 0-based, KIND `step`, `drift` or `zero`, SIZE in mm (or mm/s), ONSET in s, e.g.
+//! `-- default 300 1 4 step 8 7.2233` (the rows of `sweep.csv`).
+use estimator_core::Estimator;
+use firmware_sim::design::Design;
+use firmware_sim::faults::{Fault, FaultKind};
+use firmware_sim::matrix::bench_at;
+use firmware_sim::replay::config_at;
+use firmware_sim::stream::Stream;
+
+fn main() {
+    let a: Vec<String> = std::env::args().collect();
+    if a.len() != 8 {
+        eprintln!("usage: trace_case DESIGN RATE SEED SENSOR KIND SIZE ONSET");
+        std::process::exit(2);
+    }
+    let design = Design::from_name(&a[1]).unwrap();
+    let rate: f64 = a[2].parse().unwrap();
+    let seed: u64 = a[3].parse().unwrap();
+    let sensor: usize = a[4].parse().unwrap();
+    let size: f64 = a[6].parse().unwrap();
+    let onset: f64 = a[7].parse().unwrap();
+    let kind = match a[5].as_str() {
+        "step" => FaultKind::Bias(size),
+        "drift" => FaultKind::Drift(size),
+        _ => FaultKind::Zero,
+    };
+    let b = bench_at(design.params(), seed, 20, rate, 12.0);
+    let set = b.blob.models(std::path::Path::new("m")).unwrap();
+    let faults = [Fault {
+        sensor,
+        kind,
+        start: onset,
+        end: None,
+    }];
+    let st = Stream::from_samples(&b.trajectory, &faults, &b.neck.units(), seed);
+    let mut est = Estimator::with_config(&set, config_at(rate).unwrap());
+    for (i, row) in st.readings.iter().enumerate() {
+        let r: [f32; 8] = row.map(|v| v as f32);
+        let e = est.step(&r);
+        let t = st.t[i];
+        if t >= onset - 0.05 && t <= onset + 1.0 {
+            let tr = &st.truth[i];
+            let pe = ((e.pose[0] as f64 - tr[0]).powi(2)
+                + (e.pose[1] as f64 - tr[1]).powi(2)
+                + (e.pose[2] as f64 - tr[2]).powi(2))
+            .sqrt();
+            println!(
+                "{:7.4} st {:?} f {:08b} infl {:7.2} step {:6.2} hyp [{}] pos_err {:.2}",
+                t,
+                e.status,
+                e.faulty,
+                e.influence_score,
+                e.step_score,
+                e.hypothesis_score
+                    .iter()
+                    .map(|v| format!("{:.2}", v))
+                    .collect::<Vec<_>>()
+                    .join(" "),
+                pe
+            );
+        }
+    }
+}
