@@ -13,10 +13,11 @@ use rand::SeedableRng;
 
 use crate::neck::Neck;
 use crate::plot::{fault_figure, EstimatePoint};
-use crate::replay::{replay, sim_config, write_row, ESTIMATE_HEADER};
+use crate::replay::{replay, sim_config};
 use crate::scenario::{demo_scenarios, evaluate, Grace, Scenario, ScenarioResult};
 use crate::stream::Stream;
 use crate::trajectory::{calibration_poses, trajectory, Sample};
+use neck_io::EstimateWriter;
 
 /// Sample rate of the simulated streams (Hz), as on the real neck.
 pub const RATE_HZ: f64 = 300.0;
@@ -102,13 +103,14 @@ pub fn fit_blob(calib: &Calibration, kind: ModelKind, seed: u64) -> Result<Vec<u
 
 /// Writes estimates as the estimate CSV.
 pub fn write_estimates(path: &Path, t: &[f64], est: &[Estimate]) -> Result<(), DataError> {
-    let mut out = Vec::with_capacity(est.len() * 160);
-    out.extend_from_slice(ESTIMATE_HEADER.as_bytes());
-    out.push(b'\n');
+    let mut out = neck_io::Output::create(path, &[])?;
+    let mut w = EstimateWriter::new(&mut out).map_err(|e| DataError::io(path, "write", &e))?;
     for (t, e) in t.iter().zip(est) {
-        write_row(&mut out, *t, e).map_err(|e| DataError::file(path, e.to_string()))?;
+        w.row(*t, e).map_err(|e| DataError::io(path, "write", &e))?;
     }
-    write_file(path, &out)
+    w.into_inner()
+        .map_err(|e| DataError::io(path, "write", &e))?;
+    out.commit()
 }
 
 /// The demo's results.

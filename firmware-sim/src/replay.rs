@@ -1,10 +1,11 @@
 //! Replay of a sensor stream through the core, sample by sample, as the firmware loop runs it.
 
-use std::io::{BufRead, BufReader, BufWriter, Write};
+use std::io::Write;
 use std::path::Path;
 
-use estimator_core::{Config, Estimate, Estimator, ModelSet, Status};
-use host_trainer::csv::{header_names, DataError, Header, SENSOR_COLUMNS};
+use estimator_core::{Config, Estimate, Estimator, ModelSet};
+use neck_io::read::ReadOptions;
+use neck_io::{DataError, EstimateWriter, StreamReader};
 
 use crate::stream::Stream;
 
@@ -21,33 +22,15 @@ pub fn sim_config() -> Config {
     config_at(crate::pipeline::RATE_HZ).unwrap_or_default()
 }
 
-/// Header of the estimate CSV: the stable columns of DESIGN.md, then extensions.
-pub const ESTIMATE_HEADER: &str = "t,x_mm,y_mm,z_mm,rx_deg,ry_deg,rz_deg,faulty_mask,stage,status,\
-std_x_mm,std_y_mm,std_z_mm,std_rx_deg,std_ry_deg,std_rz_deg,test_ratio,invalid_mask,stale_mask,reset_count,\
-saturated_mask,influence_score,step_score";
+pub use neck_io::estimate::{status_word, ESTIMATE_COLUMNS, ESTIMATE_HEADER};
 
-/// The `status` word of the estimate CSV.
-pub fn status_word(s: Status) -> &'static str {
-    match s {
-        Status::Nominal => "nominal",
-        Status::Degraded => "degraded",
-        Status::Unreliable => "unreliable",
-    }
-}
-
-/// Writes one estimate row.
+/// Writes one estimate row (the estimate CSV's one writer: [`neck_io::EstimateWriter`]).
 pub fn write_row(w: &mut impl Write, t: f64, e: &Estimate) -> std::io::Result<()> {
-    let p = &e.pose;
-    let s = &e.std;
-    let ratio = e.test_ratio.iter().fold(0.0f32, |a, &b| a.max(b));
-    writeln!(
-        w,
-        "{t:.6},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{},{},{:.4},{:.4}",
-        p[0], p[1], p[2], p[3], p[4], p[5],
-        e.faulty, e.stage, status_word(e.status),
-        s[0], s[1], s[2], s[3], s[4], s[5],
-        ratio, e.invalid, e.stale, e.reset_count, e.saturated, e.influence_score, e.step_score
-    )
+    let mut rec = neck_io::Record::new();
+    neck_io::estimate::estimate_record(&mut rec, t, e);
+    let mut csv = neck_io::CsvWriter::new(w);
+    csv.row(&rec)?;
+    csv.into_inner().map(|_| ())
 }
 
 /// What a file replay did.
@@ -66,148 +49,12 @@ pub struct ReplaySummary {
 /// Rows of `t` whose first differences give the rate of a stream ([`stream_rate`]).
 pub const RATE_ROWS: usize = 64;
 
-/// A stream CSV read row by row, reusing one line buffer, as firmware would.
-struct StreamReader<'p> {
-    input: &'p Path,
-    reader: BufReader<std::fs::File>,
-    buf: Vec<u8>,
-    line_no: usize,
-    /// Column → sensor index, for the sensor columns.
-    slot: Vec<Option<usize>>,
-    t_col: Option<usize>,
-}
-
-impl<'p> StreamReader<'p> {
-    /// Opens `input` and reads its header (`l1..l8` required, `t` optional).
-    fn open(input: &'p Path) -> Result<Self, DataError> {
-        if input.is_dir() {
-            return Err(DataError::file(
-                input,
-                "is a directory, expected a CSV file",
-            ));
-        }
-        let file = std::fs::File::open(input)
-            .map_err(|e| DataError::file(input, format!("cannot read: {e}")))?;
-        let mut r = StreamReader {
-            input,
-            reader: BufReader::new(file),
-            buf: Vec::with_capacity(256),
-            line_no: 0,
-            slot: Vec::new(),
-            t_col: None,
-        };
-        let header = loop {
-            if !r.read_line()? {
-                return Err(DataError::file(
-                    input,
-                    "empty file: expected a header row with l1..l8",
-                ));
-            }
-            let s = r.text()?;
-            if !s.trim().is_empty() {
-                break s.to_string();
-            }
-        };
-        let names = header_names(&header);
-        let head = Header {
-            file: input,
-            line: r.line_no,
-            names: &names,
-        };
-        r.slot = vec![None; names.len()];
-        for (k, want) in SENSOR_COLUMNS.iter().enumerate() {
-            if let Some(s) = r.slot.get_mut(head.require(want)?) {
-                *s = Some(k);
-            }
-        }
-        r.t_col = head.find("t")?;
-        Ok(r)
-    }
-
-    fn read_line(&mut self) -> Result<bool, DataError> {
-        self.buf.clear();
-        let n = self
-            .reader
-            .read_until(b'\n', &mut self.buf)
-            .map_err(|e| DataError::file(self.input, format!("cannot read: {e}")))?;
-        self.line_no += 1;
-        Ok(n > 0)
-    }
-
-    /// The current line without its line ending.
-    fn text(&self) -> Result<&str, DataError> {
-        std::str::from_utf8(&self.buf)
-            .map(|s| s.trim_end_matches(['\r', '\n']))
-            .map_err(|_| DataError::at(self.input, self.line_no, None, "not UTF-8 text"))
-    }
-
-    /// Reads the next data row into `readings`; `Ok(None)` at the end, else the row's `t`
-    /// (`None` without a `t` column).
-    fn next_row(&mut self, readings: &mut [f32; 8]) -> Result<Option<Option<f64>>, DataError> {
-        loop {
-            if !self.read_line()? {
-                return Ok(None);
-            }
-            if !self.text()?.trim().is_empty() {
-                break;
-            }
-        }
-        let (input, line_no) = (self.input, self.line_no);
-        let s = self.text()?;
-        let not_a_number = |column: &str, cell: &str| {
-            DataError::at(
-                input,
-                line_no,
-                Some(column),
-                format!(
-                    "not a number: {:?}",
-                    cell.chars().take(40).collect::<String>()
-                ),
-            )
-        };
-        let mut cells = 0usize;
-        let mut t = None;
-        for (ci, cell) in s.split(',').enumerate() {
-            cells += 1;
-            let cell = cell.trim().trim_matches('"');
-            if let Some(Some(k)) = self.slot.get(ci) {
-                readings[*k] = cell
-                    .parse()
-                    .map_err(|_| not_a_number(SENSOR_COLUMNS[*k], cell))?;
-            } else if Some(ci) == self.t_col {
-                let v: f64 = cell.parse().map_err(|_| not_a_number("t", cell))?;
-                if !v.is_finite() {
-                    return Err(DataError::at(
-                        input,
-                        line_no,
-                        Some("t"),
-                        "time must be a finite number",
-                    ));
-                }
-                t = Some(v);
-            }
-        }
-        if cells != self.slot.len() {
-            return Err(DataError::at(
-                input,
-                line_no,
-                None,
-                format!("has {cells} cells, the header has {}", self.slot.len()),
-            ));
-        }
-        Ok(Some(t))
-    }
-}
-
 /// The sample rate of a stream file (Hz): one over the median of the first differences of
 /// its `t` column over the first [`RATE_ROWS`] rows (refined as the mean of the differences
 /// within 10 % of that median, gaps and repeats left out); `None` when it has no `t` column,
 /// fewer than two rows, or times that do not increase.
 pub fn stream_rate(input: &Path) -> Result<Option<f64>, DataError> {
-    let mut r = StreamReader::open(input)?;
-    if r.t_col.is_none() {
-        return Ok(None);
-    }
+    let mut r = StreamReader::open(input, &ReadOptions::default())?;
     let mut readings = [0f32; 8];
     let mut t = Vec::with_capacity(RATE_ROWS);
     while t.len() < RATE_ROWS {
@@ -216,15 +63,20 @@ pub fn stream_rate(input: &Path) -> Result<Option<f64>, DataError> {
             _ => break,
         }
     }
+    Ok(rate_of(&t))
+}
+
+/// The rate [`stream_rate`] infers from the first times `t` of a stream.
+pub fn rate_of(t: &[f64]) -> Option<f64> {
     let mut dt: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
     dt.sort_by(f64::total_cmp);
     let median = match dt.len() {
-        0 => return Ok(None),
+        0 => return None,
         n if n % 2 == 1 => dt[n / 2],
         n => 0.5 * (dt[n / 2 - 1] + dt[n / 2]),
     };
     if median <= 0.0 {
-        return Ok(None);
+        return None;
     }
     // Refined as the mean of the differences near the median: times written to the
     // microsecond make single differences of a 300 Hz stream 3.333 or 3.334 ms.
@@ -233,7 +85,20 @@ pub fn stream_rate(input: &Path) -> Result<Option<f64>, DataError> {
         .filter(|d| (d - median).abs() <= 0.1 * median)
         .collect();
     let period = near.iter().sum::<f64>() / near.len() as f64;
-    Ok((1.0 / period).is_finite().then(|| 1.0 / period))
+    (1.0 / period).is_finite().then(|| 1.0 / period)
+}
+
+/// The files of a replay.
+#[derive(Clone, Copy, Debug)]
+pub struct ReplayFiles<'a> {
+    /// Stream CSV (`-`: standard input).
+    pub input: &'a Path,
+    /// Estimate CSV (`-`: standard output), written all or nothing ([`neck_io::Output`]).
+    pub output: &'a Path,
+    /// Other inputs the output must not be (e.g. the blob).
+    pub other_inputs: &'a [&'a Path],
+    /// How to read the stream.
+    pub read: ReadOptions,
 }
 
 /// Replays `input` (CSV with `l1..l8`, optional `t`, other columns ignored) into `output`.
@@ -249,41 +114,85 @@ pub fn replay_file(
     rate_hz: Option<f64>,
     input: &Path,
     output: &Path,
+    observe: impl FnMut(f64, &Estimate),
+) -> Result<ReplaySummary, DataError> {
+    let files = ReplayFiles {
+        input,
+        output,
+        other_inputs: &[],
+        read: ReadOptions::default(),
+    };
+    replay_files(models, config, rate_hz, &files, observe)
+}
+
+/// [`replay_file`] with the files of `files`. The stream is read once (it may be standard
+/// input): its first [`RATE_ROWS`] rows give the rate, then every row is replayed. On an
+/// error the output is left as it was (no partial file).
+pub fn replay_files(
+    models: &ModelSet<'_>,
+    config: Config,
+    rate_hz: Option<f64>,
+    files: &ReplayFiles<'_>,
     mut observe: impl FnMut(f64, &Estimate),
 ) -> Result<ReplaySummary, DataError> {
-    let mut reader = StreamReader::open(input)?;
-    let out = std::fs::File::create(output)
-        .map_err(|e| DataError::file(output, format!("cannot write: {e}")))?;
-    let mut w = BufWriter::new(out);
-    let werr = |e: std::io::Error| DataError::file(output, format!("cannot write: {e}"));
+    let mut inputs = vec![files.input];
+    inputs.extend_from_slice(files.other_inputs);
+    let mut out = neck_io::Output::create(files.output, &inputs)?;
+    let mut reader = StreamReader::open(files.input, &files.read)?;
+    let input = reader.file().to_path_buf();
+    let mut head: Vec<([f32; 8], Option<f64>)> = Vec::with_capacity(RATE_ROWS);
+    let mut readings = [0f32; 8];
+    while head.len() < RATE_ROWS {
+        match reader.next_row(&mut readings)? {
+            Some(t) => head.push((readings, t)),
+            None => break,
+        }
+    }
     let rate = match rate_hz {
         Some(hz) => hz,
-        None => stream_rate(input)?.unwrap_or(DEFAULT_RATE_HZ),
+        None => {
+            let t: Vec<f64> = head.iter().map_while(|(_, t)| *t).collect();
+            rate_of(&t).unwrap_or(DEFAULT_RATE_HZ)
+        }
     };
     let config = config
         .with_sample_period_s((1.0 / rate) as f32)
-        .map_err(|e| DataError::file(input, format!("sample rate {rate} Hz: {e}")))?;
-    writeln!(w, "{ESTIMATE_HEADER}").map_err(werr)?;
+        .map_err(|e| DataError::file(&input, format!("sample rate {rate} Hz: {e}")))?;
+    let mut w =
+        EstimateWriter::new(&mut out).map_err(|e| DataError::io(files.output, "write", &e))?;
+    let werr = |e: std::io::Error| DataError::io(files.output, "write", &e);
 
     let mut estimator = Estimator::with_config(models, config);
     let mut summary = ReplaySummary {
         rate_hz: rate,
         ..ReplaySummary::default()
     };
-    let mut readings = [0f32; 8];
-    while let Some(t) = reader.next_row(&mut readings)? {
+    let mut step = |readings: &[f32; 8], t: Option<f64>, w: &mut EstimateWriter<_>| {
         let t = t.unwrap_or(summary.rows as f64 / rate);
-        let e = estimator.step(&readings);
-        write_row(&mut w, t, &e).map_err(werr)?;
+        let e = estimator.step(readings);
+        w.row(t, &e).map_err(werr)?;
         observe(t, &e);
         summary.rows += 1;
         summary.status[e.status as usize] += 1;
         summary.last_faulty = e.faulty;
+        Ok::<(), DataError>(())
+    };
+    for (r, t) in &head {
+        step(r, *t, &mut w)?;
     }
-    w.flush().map_err(werr)?;
+    while let Some(t) = reader.next_row(&mut readings)? {
+        step(&readings, t, &mut w)?;
+    }
     if summary.rows == 0 {
-        return Err(DataError::file(input, "no data rows after the header"));
+        return Err(DataError::new(
+            &input,
+            None,
+            None,
+            neck_io::ErrorKind::NoRows,
+        ));
     }
+    w.into_inner().map_err(werr)?;
+    out.commit()?;
     Ok(summary)
 }
 

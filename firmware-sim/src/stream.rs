@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use host_trainer::csv::{write_file, DataError, POSE_COLUMNS};
+use neck_io::{DataError, Record, POSE_COLUMNS, SENSOR_COLUMNS};
 
 use crate::faults::{inject, Fault};
 use crate::neck::{Pose, Units};
@@ -51,32 +51,38 @@ impl Stream {
         self.t.is_empty()
     }
 
-    /// CSV text: `t,l1..l8,x_mm,y_mm,z_mm,rx_deg,ry_deg,rz_deg,fault_mask`.
+    /// CSV text: `t,l1..l8,x_mm,y_mm,z_mm,rx_deg,ry_deg,rz_deg,fault_mask` (a missing reading
+    /// as `NaN`).
     pub fn to_csv(&self) -> String {
-        let mut s = String::with_capacity(self.len() * 160);
-        s.push_str("t,l1,l2,l3,l4,l5,l6,l7,l8,");
-        s.push_str(&POSE_COLUMNS.join(","));
-        s.push_str(",fault_mask\n");
-        for i in 0..self.len() {
-            use std::fmt::Write;
-            let _ = write!(s, "{:.6}", self.t[i]);
-            for v in &self.readings[i] {
-                if v.is_nan() {
-                    s.push_str(",NaN");
-                } else {
-                    let _ = write!(s, ",{v:.5}");
+        neck_io::write::to_string(|w| {
+            w.header(
+                std::iter::once("t")
+                    .chain(SENSOR_COLUMNS)
+                    .chain(POSE_COLUMNS)
+                    .chain(["fault_mask"]),
+            )?;
+            let mut rec = Record::new();
+            for i in 0..self.len() {
+                rec.clear().fixed(self.t[i], 6);
+                for v in &self.readings[i] {
+                    if v.is_nan() {
+                        rec.cell("NaN");
+                    } else {
+                        rec.fixed(v, 5);
+                    }
                 }
+                for v in &self.truth[i] {
+                    rec.fixed(v, 5);
+                }
+                rec.cell(self.fault_mask[i]);
+                w.row(&rec)?;
             }
-            for v in &self.truth[i] {
-                let _ = write!(s, ",{v:.5}");
-            }
-            let _ = writeln!(s, ",{}", self.fault_mask[i]);
-        }
-        s
+            Ok(())
+        })
     }
 
-    /// Writes the CSV.
+    /// Writes the CSV (all or nothing).
     pub fn write(&self, path: &Path) -> Result<(), DataError> {
-        write_file(path, self.to_csv().as_bytes())
+        neck_io::write_file(path, self.to_csv().as_bytes(), &[])
     }
 }

@@ -271,17 +271,14 @@ fn a_single_line_of_tens_of_megabytes() {
         msg.contains("row 3, column l1: not a number: \"7777"),
         "{msg}"
     );
-    // A 32 MB line without separators: its first cell is the time column.
+    // A 32 MB line without separators: one cell where the header has 16.
     let msg = replay_fails("huge_line", header() + &"1".repeat(32 << 20) + "\n");
     assert!(
-        msg.contains("row 2, column t: time must be a finite number"),
+        msg.contains("row 2: has 1 cells, the header has 16"),
         "{msg}"
     );
     let msg = replay_fails("huge_text", header() + &"z".repeat(32 << 20) + "\n");
-    assert!(
-        msg.contains("row 2, column t: not a number: \"zzzz"),
-        "{msg}"
-    );
+    assert!(msg.contains("row 2: has 1 cells"), "{msg}");
 }
 
 #[test]
@@ -340,7 +337,10 @@ fn a_directory_instead_of_a_file() {
         &d,
     ]);
     assert!(
-        msg.contains(&format!("{}: cannot write", d.display())),
+        msg.contains(&format!(
+            "{}: is a directory, expected an output file",
+            d.display()
+        )),
         "{msg}"
     );
 }

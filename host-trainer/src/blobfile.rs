@@ -24,17 +24,9 @@ impl BlobBuf {
         }
     }
 
-    /// Reads a blob file.
+    /// Reads a blob file (`-`: standard input).
     pub fn read(path: &Path) -> Result<Self, DataError> {
-        if path.is_dir() {
-            return Err(DataError::file(
-                path,
-                "is a directory, expected a model blob",
-            ));
-        }
-        let bytes =
-            std::fs::read(path).map_err(|e| DataError::file(path, format!("cannot read: {e}")))?;
-        Ok(Self::new(&bytes))
+        Ok(Self::new(&neck_io::read::read_bytes(path, "a model blob")?))
     }
 
     /// The bytes.

@@ -1,23 +1,34 @@
 //! `host-trainer`: fit, evaluate and inspect model blobs. See DESIGN.md for the contracts.
+//!
+//! Exit codes: 0 success (also when standard output is a closed pipe), 1 runtime failure
+//! (a fit that fails, standard output failing), 2 bad input or usage.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use estimator_core::{ModelKind, N_MODELS};
-use host_trainer::csv::{write_file, Calibration, DataError};
+use host_trainer::csv::{Calibration, DataError, ReadOptions};
 use host_trainer::eval::static_accuracy;
 use host_trainer::fit::FitMethod;
-use host_trainer::train::{mask_names, train, TrainOptions};
+use host_trainer::train::{mask_names, train, TrainError, TrainOptions};
 use host_trainer::BlobBuf;
+use neck_io::Output;
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
+
+const AFTER_HELP: &str = "Files: `-` reads a CSV from standard input. Existing outputs are \
+replaced (written to a temporary file beside them and renamed into place when complete, so an \
+error leaves the old file as it was); an output that is one of the inputs is refused.
+Exit codes: 0 success, 1 runtime failure, 2 bad input or usage.";
 
 #[derive(Parser)]
 #[command(
     name = "host-trainer",
     version,
-    about = "Fit, evaluate and inspect neck-pose model blobs"
+    about = "Fit, evaluate and inspect neck-pose model blobs",
+    after_help = AFTER_HELP
 )]
 struct Cli {
     #[command(subcommand)]
@@ -26,7 +37,9 @@ struct Cli {
 
 #[derive(Clone, Copy, ValueEnum)]
 enum Model {
+    /// Second-order polynomial in the readings (the paper's best).
     Quadratic,
+    /// Linear in the readings.
     Linear,
 }
 
@@ -41,13 +54,15 @@ enum Method {
 #[derive(Subcommand)]
 enum Command {
     /// Fit the 210 models from a calibration CSV and write the blob.
+    #[command(after_help = AFTER_HELP)]
     Fit {
-        /// Calibration CSV: l1..l8,x_mm,y_mm,z_mm,rx_deg,ry_deg,rz_deg (any order).
+        /// Calibration CSV: l1..l8,x_mm,y_mm,z_mm,rx_deg,ry_deg,rz_deg (any order; `-`: stdin).
         #[arg(long)]
         data: PathBuf,
-        /// Output blob.
+        /// Output blob (`-`: stdout); an existing file is replaced.
         #[arg(long)]
         out: PathBuf,
+        /// Model of each ensemble member.
         #[arg(long, value_enum, default_value = "quadratic")]
         model: Model,
         /// Seed of the row selection (with --rows).
@@ -56,32 +71,79 @@ enum Command {
         /// Fit on this many rows drawn at random (default: all rows).
         #[arg(long)]
         rows: Option<usize>,
+        /// Least-squares method.
         #[arg(long = "fit", value_enum, default_value = "ridge")]
         method: Method,
-        /// Multiplier of the calibrated detection thresholds.
-        #[arg(long, default_value_t = 1.0)]
+        /// Multiplier of the calibrated detection thresholds (> 0).
+        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
         threshold_scale: f64,
-        /// Per-test false-alarm rate the thresholds are calibrated for.
-        #[arg(long, default_value_t = 1e-6)]
+        /// Per-test false-alarm rate the thresholds are calibrated for, in (0, 0.5).
+        #[arg(long, default_value_t = 1e-6, allow_negative_numbers = true)]
         false_alarm_rate: f64,
         /// Detection level of the influence test, in leave-one-out standard deviations
         /// (docs/detection.md): lower detects smaller faults and flags clean data more often.
-        #[arg(long, default_value_t = host_trainer::train::INFLUENCE_K)]
+        #[arg(long, default_value_t = host_trainer::train::INFLUENCE_K, allow_negative_numbers = true)]
         influence_k: f64,
+        /// Cell separator of the CSV: one character (e.g. ';'), or `tab`.
+        #[arg(long, default_value = ",", value_parser = neck_io::read::parse_delimiter)]
+        delimiter: u8,
     },
     /// Static accuracy of a blob on test poses, nominal and with each sensor failed.
     Eval {
+        /// Model blob written by `fit`.
         #[arg(long)]
         models: PathBuf,
-        /// Test CSV in the calibration format.
+        /// Test CSV in the calibration format (`-`: stdin).
         #[arg(long)]
         data: PathBuf,
+        /// Cell separator of the CSV: one character (e.g. ';'), or `tab`.
+        #[arg(long, default_value = ",", value_parser = neck_io::read::parse_delimiter)]
+        delimiter: u8,
     },
     /// What a blob holds.
     Inspect {
+        /// Model blob written by `fit`.
         #[arg(long)]
         models: PathBuf,
     },
+}
+
+/// Why a command failed, and its exit code.
+enum Failure {
+    /// Bad input or usage: exit 2.
+    Input(String),
+    /// Runtime failure: exit 1.
+    Runtime(String),
+    /// Standard output was closed (e.g. `| head`): exit 0, quietly.
+    ClosedPipe,
+}
+
+impl From<DataError> for Failure {
+    fn from(e: DataError) -> Self {
+        if e.is_broken_pipe() {
+            Failure::ClosedPipe
+        } else {
+            Failure::Input(e.to_string())
+        }
+    }
+}
+
+impl From<std::io::Error> for Failure {
+    fn from(e: std::io::Error) -> Self {
+        match e.kind() {
+            std::io::ErrorKind::BrokenPipe => Failure::ClosedPipe,
+            _ => Failure::Runtime(format!("cannot write to standard output: {e}")),
+        }
+    }
+}
+
+impl From<TrainError> for Failure {
+    fn from(e: TrainError) -> Self {
+        match e {
+            TrainError::Data(e) => e.into(),
+            e => Failure::Runtime(e.to_string()),
+        }
+    }
 }
 
 fn main() -> ExitCode {
@@ -97,6 +159,7 @@ fn main() -> ExitCode {
             threshold_scale,
             false_alarm_rate,
             influence_k,
+            delimiter,
         } => fit(
             &data,
             &out,
@@ -104,18 +167,25 @@ fn main() -> ExitCode {
             seed,
             rows,
             method,
-            threshold_scale,
-            false_alarm_rate,
-            influence_k,
+            (threshold_scale, false_alarm_rate, influence_k),
+            &ReadOptions { delimiter },
         ),
-        Command::Eval { models, data } => eval(&models, &data),
+        Command::Eval {
+            models,
+            data,
+            delimiter,
+        } => eval(&models, &data, &ReadOptions { delimiter }),
         Command::Inspect { models } => inspect(&models),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(msg) => {
+        Ok(()) | Err(Failure::ClosedPipe) => ExitCode::SUCCESS,
+        Err(Failure::Input(msg)) => {
             eprintln!("host-trainer: error: {msg}");
             ExitCode::from(2)
+        }
+        Err(Failure::Runtime(msg)) => {
+            eprintln!("host-trainer: error: {msg}");
+            ExitCode::from(1)
         }
     }
 }
@@ -128,31 +198,33 @@ fn fit(
     seed: u64,
     rows: Option<usize>,
     method: Method,
-    threshold_scale: f64,
-    false_alarm_rate: f64,
-    influence_k: f64,
-) -> Result<(), String> {
+    (threshold_scale, false_alarm_rate, influence_k): (f64, f64, f64),
+    read: &ReadOptions,
+) -> Result<(), Failure> {
     if !(influence_k.is_finite() && influence_k > 0.0) {
-        return Err(format!("--influence-k must be positive, got {influence_k}"));
+        return Err(Failure::Input(format!(
+            "--influence-k must be a finite number > 0, got {influence_k}"
+        )));
     }
     if !(threshold_scale.is_finite() && threshold_scale > 0.0) {
-        return Err(format!(
-            "--threshold-scale must be positive, got {threshold_scale}"
-        ));
+        return Err(Failure::Input(format!(
+            "--threshold-scale must be a finite number > 0, got {threshold_scale}"
+        )));
     }
     if !(false_alarm_rate > 0.0 && false_alarm_rate < 0.5) {
-        return Err(format!(
+        return Err(Failure::Input(format!(
             "--false-alarm-rate must be in (0, 0.5), got {false_alarm_rate}"
-        ));
+        )));
     }
-    let all = Calibration::read(data).map_err(|e| e.to_string())?;
+    let mut output = Output::create(out, &[data])?;
+    let all = Calibration::read_with(data, read)?;
     let calib = match rows {
         Some(n) if n > all.len() => {
             return Err(DataError::file(
                 data,
                 format!("--rows {n} asked, the file has {} rows", all.len()),
             )
-            .to_string())
+            .into())
         }
         Some(n) => {
             let mut idx: Vec<usize> = (0..all.len()).collect();
@@ -178,14 +250,29 @@ fn fit(
         influence_k,
     };
     let t0 = std::time::Instant::now();
-    let trained = train(&calib, &opts).map_err(|e| e.to_string())?;
+    let sanity = host_trainer::sanity::check(&calib)?;
+    let trained = train(&calib, &opts)?;
     let fit_time = t0.elapsed();
-    for w in &trained.warnings {
+    let blob = trained.to_blob()?;
+    output.write_all(&blob).map_err(|e| output.error(&e))?;
+    output.commit()?;
+    for w in sanity
+        .warnings
+        .iter()
+        .map(|w| w as &dyn std::fmt::Display)
+        .chain(trained.warnings.iter().map(|w| w as &dyn std::fmt::Display))
+    {
         eprintln!("host-trainer: warning: {w}");
     }
-    let blob = trained.to_blob().map_err(|e| e.to_string())?;
-    write_file(out, &blob).map_err(|e| e.to_string())?;
-    println!(
+    eprintln!("host-trainer: {}", sanity.summary);
+    // Standard output carries the report unless the blob went there.
+    let mut so: Box<dyn Write> = if neck_io::read::is_dash(out) {
+        Box::new(std::io::sink())
+    } else {
+        Box::new(std::io::stdout().lock())
+    };
+    writeln!(
+        so,
         "fitted {N_MODELS} {:?} models ({}) on {} rows of {} in {:.0} ms",
         opts.kind,
         match method {
@@ -195,11 +282,12 @@ fn fit(
         calib.len(),
         data.display(),
         fit_time.as_secs_f64() * 1e3
-    );
-    println!("stage  train RMSE (mm|deg)  LOO RMSE (mm|deg)  ensemble LOO (mm|deg)  var threshold (mm²|deg²)  λ_lin range  λ_quad range");
+    )?;
+    writeln!(so, "stage  train RMSE (mm|deg)  LOO RMSE (mm|deg)  ensemble LOO (mm|deg)  var threshold (mm²|deg²)  λ_lin range  λ_quad range")?;
     for s in &trained.stages {
         let avg = |v: &[f64; 6], a: usize| (v[a] + v[a + 1] + v[a + 2]) / 3.0;
-        println!(
+        writeln!(
+            so,
             "  {}    {:.3} | {:.3}        {:.3} | {:.3}      {:.3} | {:.3}          {:.2e} | {:.2e}      {:.0e}..{:.0e}  {:.0e}..{:.0e}",
             s.stage,
             avg(&s.train_rmse, 0),
@@ -214,35 +302,40 @@ fn fit(
             s.lambda_lin.1,
             s.lambda_quad.0,
             s.lambda_quad.1,
-        );
+        )?;
     }
-    println!(
+    writeln!(
+        so,
         "thresholds: log-normal fit of leave-one-out sub-ensemble variances, false-alarm rate {false_alarm_rate:e} per test, scale {threshold_scale}"
-    );
-    println!(
+    )?;
+    writeln!(
+        so,
         "wrote {} ({} bytes, {} coefficients)",
         out.display(),
         blob.len(),
         trained.coefficients.len()
-    );
+    )?;
     Ok(())
 }
 
-fn eval(models: &Path, data: &Path) -> Result<(), String> {
-    let buf = BlobBuf::read(models).map_err(|e| e.to_string())?;
-    let set = buf.models(models).map_err(|e| e.to_string())?;
-    let test = Calibration::read(data).map_err(|e| e.to_string())?;
-    println!(
+fn eval(models: &Path, data: &Path, read: &ReadOptions) -> Result<(), Failure> {
+    let buf = BlobBuf::read(models)?;
+    let set = buf.models(models)?;
+    let test = Calibration::read_with(data, read)?;
+    let mut so = std::io::stdout().lock();
+    writeln!(
+        so,
         "static accuracy of {} on {} poses of {}",
         models.display(),
         test.len(),
         data.display()
-    );
-    println!("| failed sensor | position error (mm) | orientation error (deg) | nominal / degraded / unreliable | faulty mask right |");
-    println!("|---|---|---|---|---|");
+    )?;
+    writeln!(so, "| failed sensor | position error (mm) | orientation error (deg) | nominal / degraded / unreliable | faulty mask right |")?;
+    writeln!(so, "|---|---|---|---|---|")?;
     for masked in std::iter::once(0u8).chain((0..8).map(|i| 1u8 << i)) {
         let a = static_accuracy(&set, &test, masked);
-        println!(
+        writeln!(
+            so,
             "| {} | {:.3} | {:.3} | {} / {} / {} | {} / {} |",
             if masked == 0 {
                 "none".to_string()
@@ -256,31 +349,42 @@ fn eval(models: &Path, data: &Path) -> Result<(), String> {
             a.status[2],
             a.mask_correct,
             test.len()
-        );
+        )?;
     }
     Ok(())
 }
 
-fn inspect(models: &Path) -> Result<(), String> {
-    let buf = BlobBuf::read(models).map_err(|e| e.to_string())?;
-    let set = buf.models(models).map_err(|e| e.to_string())?;
+fn inspect(models: &Path) -> Result<(), Failure> {
+    let buf = BlobBuf::read(models)?;
+    let set = buf.models(models)?;
+    let mut so = std::io::stdout().lock();
     let h = set.header();
-    println!(
+    writeln!(
+        so,
         "{}: neck-pose model blob, format version {}",
         models.display(),
         estimator_core::FORMAT_VERSION
-    );
-    println!(
+    )?;
+    writeln!(
+        so,
         "  size            {} bytes ({} coefficients as f32, CRC-32 ok)",
         buf.bytes().len(),
         h.n_coefficients
-    );
-    println!(
+    )?;
+    writeln!(
+        so,
         "  models          {} {:?}, mask stages {}..={}, {} sensors",
         h.n_models, h.kind, h.first_stage, h.last_stage, h.n_sensors
-    );
-    println!("  trained on      {} rows (seed {})", h.train_rows, h.seed);
-    println!("  sensor  offset     scale    calibrated range        rails");
+    )?;
+    writeln!(
+        so,
+        "  trained on      {} rows (seed {})",
+        h.train_rows, h.seed
+    )?;
+    writeln!(
+        so,
+        "  sensor  offset     scale    calibrated range        rails"
+    )?;
     for s in 0..8 {
         let rail = |v: f32| {
             if v.is_finite() {
@@ -289,7 +393,8 @@ fn inspect(models: &Path) -> Result<(), String> {
                 "-".to_string()
             }
         };
-        println!(
+        writeln!(
+            so,
             "  l{}     {:9.3}  {:7.3}  [{:.3}, {:.3}]  {} / {}",
             s + 1,
             h.offset[s],
@@ -298,12 +403,13 @@ fn inspect(models: &Path) -> Result<(), String> {
             h.range_hi[s],
             rail(h.rail_lo[s]),
             rail(h.rail_hi[s])
-        );
+        )?;
     }
-    println!(
+    writeln!(
+        so,
         "  thresholds (variance, per x y z mm² | θx θy θz deg²), false-alarm rate {:e}, scale {}",
         h.false_alarm_rate, h.threshold_scale
-    );
+    )?;
     for (s, (t, a)) in h.threshold.iter().zip(&h.accuracy).enumerate() {
         let f = |v: &[f32]| {
             v.iter()
@@ -311,15 +417,17 @@ fn inspect(models: &Path) -> Result<(), String> {
                 .collect::<Vec<_>>()
                 .join(" ")
         };
-        println!(
+        writeln!(
+            so,
             "  stage {}  threshold {}   LOO accuracy {}",
             s + 2,
             f(t),
             f(a)
-        );
+        )?;
     }
     let inf = &h.influence;
-    println!(
+    writeln!(
+        so,
         "  influence test: K = {:.1}; leave-one-out spread of each sensor's influence (reading units): {}",
         inf.threshold.sqrt(),
         inf.sigma
@@ -328,6 +436,6 @@ fn inspect(models: &Path) -> Result<(), String> {
             .map(|(s, v)| format!("l{} {v:.3}", s + 1))
             .collect::<Vec<_>>()
             .join(", ")
-    );
+    )?;
     Ok(())
 }
