@@ -1,5 +1,9 @@
 //! `firmware-sim`: simulate the neck and its faults, replay streams through the core, demo.
+//!
+//! Exit codes: 0 success (also when standard output is a closed pipe), 1 runtime failure
+//! (writing standard output or drawing a plot failed), 2 bad input or usage.
 
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -7,7 +11,56 @@ use clap::{Parser, Subcommand};
 use estimator_core::Config;
 use firmware_sim::pipeline::{demo, simulate, write_simulation, DemoReport, STREAM_SECONDS};
 use firmware_sim::plot::{fault_figure, stream_truth, EstimatePoint};
-use firmware_sim::replay::replay_file;
+use firmware_sim::replay::{replay_files, ReplayFiles};
+use indicatif::{ProgressBar, ProgressStyle};
+use neck_io::read::{is_dash, ReadOptions};
+
+const AFTER_HELP: &str = "Files: `-` reads the stream from standard input or writes the \
+estimates to standard output. Existing outputs are replaced (written to a temporary file beside \
+them and renamed into place when complete, so an error leaves the old file as it was); an \
+output that is one of the inputs is refused.
+Exit codes: 0 success, 1 runtime failure, 2 bad input or usage.";
+
+/// Prints to standard output; a closed pipe (`| head`) ends the program quietly (exit 0),
+/// another write error with exit 1.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        let mut so = std::io::stdout().lock();
+        if let Err(e) = writeln!(so, $($arg)*).and_then(|()| so.flush()) {
+            closed_stdout(&e)
+        }
+    }};
+}
+
+fn closed_stdout(e: &std::io::Error) -> ! {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        std::process::exit(0)
+    }
+    eprintln!("firmware-sim: error: cannot write to standard output: {e}");
+    std::process::exit(1)
+}
+
+/// A progress bar on stderr when it is a terminal and not `--quiet`; hidden otherwise.
+fn progress(len: Option<u64>, quiet: bool, what: &str) -> ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let (bar, template) = match len {
+        Some(n) => (
+            ProgressBar::new(n),
+            "{msg} [{bar:40}] {pos}/{len} {elapsed}",
+        ),
+        None => (
+            ProgressBar::new_spinner(),
+            "{spinner} {msg}: {pos} rows {elapsed}",
+        ),
+    };
+    if let Ok(style) = ProgressStyle::with_template(template) {
+        bar.set_style(style);
+    }
+    bar.set_message(what.to_string());
+    bar
+}
 use host_trainer::train::mask_names;
 use host_trainer::BlobBuf;
 
@@ -15,7 +68,8 @@ use host_trainer::BlobBuf;
 #[command(
     name = "firmware-sim",
     version,
-    about = "Neck simulator, fault injection and firmware-style replay of the estimator core"
+    about = "Neck simulator, fault injection and firmware-style replay of the estimator core",
+    after_help = AFTER_HELP
 )]
 struct Cli {
     #[command(subcommand)]
@@ -26,8 +80,10 @@ struct Cli {
 enum Command {
     /// Write a calibration set (calib.csv, 200 static poses) and fault streams at 300 Hz.
     Simulate {
+        /// Output directory (created; existing files in it are replaced).
         #[arg(long)]
         out: PathBuf,
+        /// Seed of the simulated neck, poses and noise.
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Static calibration poses.
@@ -38,26 +94,36 @@ enum Command {
         duration: f64,
     },
     /// Run the estimator core on a sensor stream, sample by sample, as the firmware does.
+    #[command(after_help = AFTER_HELP)]
     Replay {
+        /// Model blob written by `host-trainer fit`.
         #[arg(long)]
         models: PathBuf,
-        /// Stream CSV with l1..l8 (NaN allowed) and optional t; other columns are ignored.
+        /// Stream CSV with l1..l8 (NaN, empty or NA: a missing reading) and optional t; other
+        /// columns are ignored. `-`: standard input.
         #[arg(long)]
         input: PathBuf,
-        /// Estimate CSV to write.
+        /// Estimate CSV to write (`-`: standard output); an existing file is replaced.
         #[arg(long)]
         output: PathBuf,
-        /// Multiplier of the blob's detection thresholds.
-        #[arg(long, default_value_t = 1.0)]
+        /// Multiplier of the blob's detection thresholds (a finite number > 0).
+        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
         threshold_scale: f32,
+        /// Cell separator of the stream CSV: one character (e.g. ';'), or `tab`.
+        #[arg(long, default_value = ",", value_parser = neck_io::read::parse_delimiter)]
+        delimiter: u8,
+        /// No progress display.
+        #[arg(long)]
+        quiet: bool,
         /// Sample rate of the stream (Hz). Default: from the stream's `t` column (median
         /// of its first differences over the first rows), else 300 Hz. Sets the estimator's
         /// sample period (stale and re-admission times) and the output `t` without `t`.
         #[arg(long)]
         rate: Option<f64>,
         /// Also draw estimate vs truth, test ratio and fault flags (as the paper's Figures 8
-        /// and 9) into this PNG; truth and injected faults are taken from the input when it
-        /// has the simulator's columns.
+        /// and 9) into this PNG or SVG (by extension; replaced if it exists); truth and
+        /// injected faults are taken from the input when it has the simulator's columns, so
+        /// the input must be a file, not `-`.
         #[arg(long)]
         plot: Option<PathBuf>,
     },
@@ -77,9 +143,12 @@ enum Command {
         /// nothing was tuned on.
         #[arg(long)]
         variant: bool,
-        /// Also write the table to this file.
+        /// Also write the table to this file (replaced if it exists).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// No progress display.
+        #[arg(long)]
+        quiet: bool,
     },
     /// The paper's Tables 1 and 2, Figure 6 and eqs. 9–10 on the simulator (see docs/report.md).
     Report {
@@ -122,8 +191,10 @@ enum Command {
     },
     /// The whole pipeline: simulate, fit on 20 poses, blob, core, replay fault scenarios.
     Demo {
+        /// Output directory (created; existing files in it are replaced).
         #[arg(long, default_value = "demo-out")]
         out: PathBuf,
+        /// Seed of the simulated neck.
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Calibration poses used for fitting (the rest are test poses).
@@ -148,9 +219,9 @@ fn main() -> ExitCode {
             } else {
                 let sim = simulate(seed, poses, duration);
                 write_simulation(&sim, &out).map_err(|e| e.to_string()).map(|()| {
-                    println!("wrote {}/calib.csv ({poses} static poses) and {} streams of {duration} s at 300 Hz:", out.display(), sim.streams.len());
+                    say!("wrote {}/calib.csv ({poses} static poses) and {} streams of {duration} s at 300 Hz:", out.display(), sim.streams.len());
                     for (sc, _) in &sim.streams {
-                        println!("  {}/{}.csv", out.display(), sc.name);
+                        say!("  {}/{}.csv", out.display(), sc.name);
                     }
                 })
             }
@@ -160,14 +231,19 @@ fn main() -> ExitCode {
             input,
             output,
             threshold_scale,
+            delimiter,
+            quiet,
             rate,
             plot,
         } => replay_cmd(
             &models,
-            &input,
-            &output,
-            threshold_scale,
-            rate,
+            &ReplayFiles {
+                input: &input,
+                output: &output,
+                other_inputs: &[&models],
+                read: ReadOptions { delimiter },
+            },
+            (threshold_scale, rate, quiet),
             plot.as_deref(),
         ),
         Command::Matrix {
@@ -176,7 +252,15 @@ fn main() -> ExitCode {
             train_rows,
             variant,
             out,
-        } => matrix_cmd(&seeds, clean_seconds, train_rows, variant, out.as_deref()),
+            quiet,
+        } => matrix_cmd(
+            &seeds,
+            clean_seconds,
+            train_rows,
+            variant,
+            out.as_deref(),
+            quiet,
+        ),
         Command::Report {
             out,
             seeds,
@@ -208,10 +292,8 @@ fn main() -> ExitCode {
 
 fn replay_cmd(
     models: &Path,
-    input: &Path,
-    output: &Path,
-    threshold_scale: f32,
-    rate: Option<f64>,
+    files: &ReplayFiles<'_>,
+    (threshold_scale, rate, quiet): (f32, Option<f64>, bool),
     plot: Option<&Path>,
 ) -> Result<(), String> {
     if let Some(hz) = rate {
@@ -221,35 +303,61 @@ fn replay_cmd(
             ));
         }
     }
+    if !(threshold_scale.is_finite() && threshold_scale > 0.0) {
+        return Err(format!(
+            "--threshold-scale must be a finite number > 0, got {threshold_scale}"
+        ));
+    }
+    if let Some(p) = plot {
+        if is_dash(files.input) {
+            return Err("--plot needs the input as a file (it reads the stream's truth columns again), not `-`".into());
+        }
+        firmware_sim::plot::Format::of(p)?;
+        neck_io::check_not_input(p, &[files.input, models]).map_err(|e| e.to_string())?;
+    }
     let buf = BlobBuf::read(models).map_err(|e| e.to_string())?;
     let set = buf.models(models).map_err(|e| e.to_string())?;
     let config = Config::default()
         .with_threshold_scale(threshold_scale)
-        .map_err(|_| format!("--threshold-scale must be positive, got {threshold_scale}"))?;
+        .map_err(|_| {
+            format!("--threshold-scale must be a finite number > 0, got {threshold_scale}")
+        })?;
     let mut points = Vec::new();
-    let s = replay_file(&set, config, rate, input, output, |t, e| {
+    let bar = progress(None, quiet, "replay");
+    let s = match replay_files(&set, config, rate, files, |t, e| {
+        bar.inc(1);
         if plot.is_some() {
             points.push(EstimatePoint::new(t, e));
         }
-    })
-    .map_err(|e| e.to_string())?;
-    if let Some(png) = plot {
-        let (truth, injected) = stream_truth(input);
-        let title = format!("{}", input.display());
-        fault_figure(png, &title, &points, truth.as_deref(), injected.as_deref())?;
-        println!("plotted {}", png.display());
+    }) {
+        Ok(s) => s,
+        // `--output -` into a pipe closed by its reader (`| head`): a quiet end.
+        Err(e) if e.is_broken_pipe() => return Ok(()),
+        Err(e) => return Err(e.to_string()),
+    };
+    bar.finish_and_clear();
+    if let Some(fig) = plot {
+        let (truth, injected) = stream_truth(files.input, &files.read);
+        let title = format!("{}", files.input.display());
+        fault_figure(fig, &title, &points, truth.as_deref(), injected.as_deref())?;
+        eprintln!("plotted {}", fig.display());
     }
-    println!(
+    let line = format!(
         "replayed {} rows of {} at {} Hz -> {}: {} nominal, {} degraded, {} unreliable; faulty at the end: {}",
         s.rows,
-        input.display(),
+        files.input.display(),
         s.rate_hz,
-        output.display(),
+        files.output.display(),
         s.status[0],
         s.status[1],
         s.status[2],
         mask_names(s.last_faulty)
     );
+    if is_dash(files.output) {
+        eprintln!("{line}");
+    } else {
+        say!("{line}");
+    }
     Ok(())
 }
 
@@ -259,6 +367,7 @@ fn matrix_cmd(
     train_rows: usize,
     variant: bool,
     out: Option<&Path>,
+    quiet: bool,
 ) -> Result<(), String> {
     if !(3..=200).contains(&train_rows) {
         return Err(format!("--train-rows must be in 3..=200, got {train_rows}"));
@@ -272,11 +381,13 @@ fn matrix_cmd(
     };
     let mut results = Vec::new();
     let mut text = String::new();
+    let bar = progress(Some(2 * seeds.len() as u64), quiet, "matrix");
     for &seed in seeds {
         results.extend(run_bench(
             &bench_with(params.clone(), seed, train_rows),
             seed,
         ));
+        bar.inc(1);
     }
     for (_, sc, r) in &results {
         if r.agreement() < 0.99 || r.latency.iter().any(|(_, l)| l.is_none()) {
@@ -302,9 +413,11 @@ fn matrix_cmd(
         );
         samples += n;
         flagged += f;
+        bar.inc(1);
     }
+    bar.finish_and_clear();
     text.push_str(&format!("\nClean streams: {samples} samples ({clean_seconds} s of motion per seed), {flagged} samples with a flag.\n"));
-    print!("{text}");
+    say!("{}", text.trim_end());
     if let Some(p) = out {
         host_trainer::csv::write_file(p, text.as_bytes()).map_err(|e| e.to_string())?;
     }
@@ -349,7 +462,7 @@ fn sweep_cmd(
         firmware_sim::replay::config_at(rate).map_err(|e| format!("--rate {rate}: {e}"))?;
     let sweep = run(&opts, config);
     let md = sweep.markdown();
-    print!("{md}");
+    say!("{}", md.trim_end());
     if let Some(dir) = out {
         std::fs::create_dir_all(dir)
             .map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
@@ -362,22 +475,23 @@ fn sweep_cmd(
 }
 
 fn print_demo(r: &DemoReport, out: &Path) {
-    println!("neck-pose demo: simulated neck, quadratic ridge ensemble fitted on {} poses, blob {} bytes", r.rows.0, r.blob_len);
-    println!();
-    println!(
+    say!("neck-pose demo: simulated neck, quadratic ridge ensemble fitted on {} poses, blob {} bytes", r.rows.0, r.blob_len);
+    say!("");
+    say!(
         "Static accuracy on the other {} poses (as Table 1):",
         r.rows.1
     );
-    println!("| position error (mm) | orientation error (deg) |");
-    println!("|---|---|");
-    println!(
+    say!("| position error (mm) | orientation error (deg) |");
+    say!("|---|---|");
+    say!(
         "| {:.3} | {:.3} |",
-        r.static_nominal.position, r.static_nominal.orientation
+        r.static_nominal.position,
+        r.static_nominal.orientation
     );
-    println!();
-    println!("Fault scenarios ({STREAM_SECONDS} s at 300 Hz; latency in samples from onset to flag; mask agreement from 0.5 s after each change):");
-    println!("| scenario | injected (onset s) | latency (samples) | isolated at end | mask agreement | false-flag samples | unreliable samples | pose error while isolated (mm / deg) |");
-    println!("|---|---|---|---|---|---|---|---|");
+    say!("");
+    say!("Fault scenarios ({STREAM_SECONDS} s at 300 Hz; latency in samples from onset to flag; mask agreement from 0.5 s after each change):");
+    say!("| scenario | injected (onset s) | latency (samples) | isolated at end | mask agreement | false-flag samples | unreliable samples | pose error while isolated (mm / deg) |");
+    say!("|---|---|---|---|---|---|---|---|");
     for (sc, res) in &r.scenarios {
         let injected = if sc.faults.is_empty() {
             "-".to_string()
@@ -414,7 +528,7 @@ fn print_demo(r: &DemoReport, out: &Path) {
                 res.pos_isolated.mean, res.ang_isolated.mean
             )
         };
-        println!(
+        say!(
             "| {} | {} | {} | {} | {:.1}% | {} | {} | {} |",
             sc.name,
             injected,
@@ -426,8 +540,8 @@ fn print_demo(r: &DemoReport, out: &Path) {
             iso
         );
     }
-    println!();
-    println!(
+    say!("");
+    say!(
         "files in {}: calib.csv, models.bin, <scenario>.csv (streams), <scenario>.estimates.csv",
         out.display()
     );
@@ -453,10 +567,10 @@ fn report_cmd(out: PathBuf, seeds: u64, dynamic_seconds: f64, variant: bool) -> 
         ..ReportOptions::default()
     };
     let r = run(&opts)?;
-    println!("{}", r.markdown);
-    println!("wrote:");
+    say!("{}", r.markdown);
+    say!("wrote:");
     for f in &r.files {
-        println!("  {}", f.display());
+        say!("  {}", f.display());
     }
     Ok(())
 }

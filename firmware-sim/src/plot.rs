@@ -37,8 +37,44 @@ pub struct EstimatePoint {
     pub unreliable: bool,
 }
 
-/// Draws what Figures 8 and 9 of the paper show: estimate vs truth for x and the three
-/// angles, the test ratio, and per sensor the flags (estimated: thick, injected: thin).
+/// Image format of a plot, by its file extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// `.png`
+    Png,
+    /// `.svg`
+    Svg,
+}
+
+impl Format {
+    /// The format of `path` (`.png` or `.svg`, any case); an error in words otherwise.
+    pub fn of(path: &Path) -> Result<Format, String> {
+        let ext = path
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase());
+        match ext.as_deref() {
+            Some("png") => Ok(Format::Png),
+            Some("svg") => Ok(Format::Svg),
+            other => Err(format!(
+                "{}: cannot draw a plot in {}: the plot's file name must end in .png or .svg",
+                path.display(),
+                other.map_or("a file without extension".to_string(), |e| format!(
+                    "format .{e}"
+                ))
+            )),
+        }
+    }
+}
+
+/// Size of the fault figure (pixels).
+const SIZE: (u32, u32) = (1300, 2000);
+/// Width of the legend column right of each panel (pixels), so legends never cover curves.
+const LEGEND_W: u32 = 170;
+
+/// Draws what Figures 8 and 9 of the paper show: estimate vs truth for x, y, z and the three
+/// angles, the test ratio, and per sensor `l1`..`l8` the flags (estimated: large red dots,
+/// injected: small black dots), each panel with its legend in a column beside it. PNG or SVG
+/// by the extension of `path` ([`Format::of`]); the file is written all or nothing.
 pub fn fault_figure(
     path: &Path,
     title: &str,
@@ -47,129 +83,215 @@ pub fn fault_figure(
     injected: Option<&[u8]>,
 ) -> Result<(), String> {
     init_font();
+    let format = Format::of(path)?;
+    if !matches!((est.first(), est.last()), (Some(a), Some(b)) if b.t > a.t) {
+        return Err(format!(
+            "{}: nothing to plot (fewer than two samples)",
+            path.display()
+        ));
+    }
+    let pending = neck_io::PendingPath::new(path, &[]).map_err(|e| e.to_string())?;
     let err = |e: &dyn std::fmt::Display| format!("{}: cannot draw plot: {e}", path.display());
-    let (t0, t1) = match (est.first(), est.last()) {
-        (Some(a), Some(b)) if b.t > a.t => (a.t, b.t),
-        _ => {
-            return Err(format!(
-                "{}: nothing to plot (fewer than two samples)",
-                path.display()
-            ))
-        }
+    let fig = Figure {
+        title,
+        est,
+        truth,
+        injected,
     };
-    let root = BitMapBackend::new(path, (1200, 1500)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(&e))?;
-    let root = root.titled(title, (FONT, 22)).map_err(|e| err(&e))?;
-    let panels = root.split_evenly((6, 1));
-    let dofs = [
-        (0usize, "x (mm)"),
-        (3, "θx (deg)"),
-        (4, "θy (deg)"),
-        (5, "θz (deg)"),
-    ];
-    for (panel, (d, label)) in panels.iter().zip(dofs) {
-        let values = est
-            .iter()
-            .map(|e| e.pose[d])
-            .chain(truth.into_iter().flatten().map(|q| q[d]));
-        let (lo, hi) = values.fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
-        let pad = ((hi - lo) * 0.05).max(0.1);
-        let mut chart = ChartBuilder::on(panel)
+    match format {
+        Format::Png => fig
+            .draw(BitMapBackend::new(pending.path(), SIZE).into_drawing_area())
+            .map_err(|e| err(&e))?,
+        Format::Svg => fig
+            .draw(SVGBackend::new(pending.path(), SIZE).into_drawing_area())
+            .map_err(|e| err(&e))?,
+    }
+    pending.commit().map_err(|e| e.to_string())
+}
+
+struct Figure<'a> {
+    title: &'a str,
+    est: &'a [EstimatePoint],
+    truth: Option<&'a [Pose]>,
+    injected: Option<&'a [u8]>,
+}
+
+type Failed = Box<dyn std::error::Error>;
+
+fn boxed<E: std::error::Error + Send + Sync + 'static>(e: DrawingAreaErrorKind<E>) -> Failed {
+    Box::new(e)
+}
+
+/// A legend in `area`: one line per entry, a short stroke or a dot in its colour.
+fn legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    entries: &[(&str, RGBColor, bool)],
+) -> Result<(), Failed>
+where
+    DB::ErrorType: 'static,
+{
+    for (i, (label, color, dot)) in entries.iter().enumerate() {
+        let y = 14 + 20 * i as i32;
+        if *dot {
+            area.draw(&Circle::new((14, y), 3, color.filled()))
+                .map_err(boxed)?;
+        } else {
+            area.draw(&PathElement::new(
+                vec![(4, y), (24, y)],
+                color.stroke_width(2),
+            ))
+            .map_err(boxed)?;
+        }
+        area.draw(&Text::new(label.to_string(), (30, y - 7), (FONT, 14)))
+            .map_err(boxed)?;
+    }
+    Ok(())
+}
+
+impl Figure<'_> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), Failed>
+    where
+        DB::ErrorType: 'static,
+    {
+        let est = self.est;
+        let (t0, t1) = (est[0].t, est[est.len() - 1].t);
+        root.fill(&WHITE).map_err(boxed)?;
+        let root = root.titled(self.title, (FONT, 22)).map_err(boxed)?;
+        let rows = root.split_evenly((8, 1));
+        let dofs = [
+            (0usize, "x (mm)"),
+            (1, "y (mm)"),
+            (2, "z (mm)"),
+            (3, "θx (deg)"),
+            (4, "θy (deg)"),
+            (5, "θz (deg)"),
+        ];
+        for (row, (d, label)) in rows.iter().zip(dofs) {
+            let (panel, side) = row.split_horizontally(SIZE.0 - LEGEND_W);
+            let values = est
+                .iter()
+                .map(|e| e.pose[d])
+                .chain(self.truth.into_iter().flatten().map(|q| q[d]))
+                .filter(|v| v.is_finite());
+            let (lo, hi) = values.fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
+            let (lo, hi) = if lo <= hi { (lo, hi) } else { (-1.0, 1.0) };
+            let pad = ((hi - lo) * 0.05).max(0.1);
+            let mut chart = ChartBuilder::on(&panel)
+                .margin(6)
+                .x_label_area_size(22)
+                .y_label_area_size(60)
+                .build_cartesian_2d(t0..t1, (lo - pad)..(hi + pad))
+                .map_err(boxed)?;
+            chart
+                .configure_mesh()
+                .y_desc(label)
+                .label_style((FONT, 13))
+                .light_line_style(WHITE.mix(0.0))
+                .draw()
+                .map_err(boxed)?;
+            let mut entries = Vec::new();
+            if let Some(truth) = self.truth {
+                chart
+                    .draw_series(LineSeries::new(
+                        est.iter().zip(truth).map(|(e, q)| (e.t, q[d])),
+                        BLACK.stroke_width(2),
+                    ))
+                    .map_err(boxed)?;
+                entries.push(("truth", BLACK, false));
+            }
+            chart
+                .draw_series(LineSeries::new(est.iter().map(|e| (e.t, e.pose[d])), BLUE))
+                .map_err(boxed)?;
+            entries.push(("estimate", BLUE, false));
+            legend(&side, &entries)?;
+        }
+        // Test ratio of the sub-ensemble in use (log scale; > 1 rejects).
+        let (panel, side) = rows[6].split_horizontally(SIZE.0 - LEGEND_W);
+        let mut chart = ChartBuilder::on(&panel)
             .margin(6)
             .x_label_area_size(22)
             .y_label_area_size(60)
-            .build_cartesian_2d(t0..t1, (lo - pad)..(hi + pad))
-            .map_err(|e| err(&e))?;
+            .build_cartesian_2d(t0..t1, (1e-4f64..1e4f64).log_scale())
+            .map_err(boxed)?;
         chart
             .configure_mesh()
-            .y_desc(label)
+            .y_desc("test ratio")
             .label_style((FONT, 13))
-            .light_line_style(WHITE.mix(0.0))
             .draw()
-            .map_err(|e| err(&e))?;
-        if let Some(truth) = truth {
-            chart
-                .draw_series(LineSeries::new(
-                    est.iter().zip(truth).map(|(e, q)| (e.t, q[d])),
-                    BLACK.stroke_width(2),
-                ))
-                .map_err(|e| err(&e))?
-                .label("truth")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
-        }
+            .map_err(boxed)?;
         chart
-            .draw_series(LineSeries::new(est.iter().map(|e| (e.t, e.pose[d])), BLUE))
-            .map_err(|e| err(&e))?
-            .label("estimate")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
+            .draw_series(LineSeries::new(
+                est.iter().map(|e| (e.t, e.ratio.clamp(1e-4, 1e4))),
+                RED,
+            ))
+            .map_err(boxed)?;
         chart
-            .configure_series_labels()
-            .label_font((FONT, 13))
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
+            .draw_series(LineSeries::new([(t0, 1.0), (t1, 1.0)], BLACK.mix(0.5)))
+            .map_err(boxed)?;
+        legend(
+            &side,
+            &[
+                ("test ratio", RED, false),
+                ("rejects above", RGBColor(128, 128, 128), false),
+            ],
+        )?;
+        // Fault flags per sensor, l1 (bottom) to l8.
+        let (panel, side) = rows[7].split_horizontally(SIZE.0 - LEGEND_W);
+        let mut chart = ChartBuilder::on(&panel)
+            .margin(6)
+            .x_label_area_size(30)
+            .y_label_area_size(60)
+            .build_cartesian_2d(t0..t1, 0.5f64..8.6f64)
+            .map_err(boxed)?;
+        chart
+            .configure_mesh()
+            .x_desc("t (s)")
+            .y_desc("sensor")
+            .y_labels(9)
+            .y_label_formatter(&|v: &f64| {
+                let k = v.round();
+                if (v - k).abs() < 1e-6 && (1.0..=8.0).contains(&k) {
+                    format!("l{k}")
+                } else {
+                    String::new()
+                }
+            })
+            .label_style((FONT, 13))
             .draw()
-            .map_err(|e| err(&e))?;
-    }
-    // Test ratio of the sub-ensemble in use (log scale; > 1 rejects).
-    let mut chart = ChartBuilder::on(&panels[4])
-        .margin(6)
-        .x_label_area_size(22)
-        .y_label_area_size(60)
-        .build_cartesian_2d(t0..t1, (1e-4f64..1e4f64).log_scale())
-        .map_err(|e| err(&e))?;
-    chart
-        .configure_mesh()
-        .y_desc("test ratio")
-        .label_style((FONT, 13))
-        .draw()
-        .map_err(|e| err(&e))?;
-    chart
-        .draw_series(LineSeries::new(
-            est.iter().map(|e| (e.t, e.ratio.clamp(1e-4, 1e4))),
-            RED,
-        ))
-        .map_err(|e| err(&e))?;
-    chart
-        .draw_series(LineSeries::new([(t0, 1.0), (t1, 1.0)], BLACK.mix(0.5)))
-        .map_err(|e| err(&e))?;
-    // Fault flags per sensor.
-    let mut chart = ChartBuilder::on(&panels[5])
-        .margin(6)
-        .x_label_area_size(30)
-        .y_label_area_size(60)
-        .build_cartesian_2d(t0..t1, 0.5f64..8.5f64)
-        .map_err(|e| err(&e))?;
-    chart
-        .configure_mesh()
-        .x_desc("t (s)")
-        .y_desc("sensor")
-        .y_labels(8)
-        .label_style((FONT, 13))
-        .draw()
-        .map_err(|e| err(&e))?;
-    for s in 0..8u8 {
-        let y = f64::from(s) + 1.0;
-        if let Some(inj) = injected {
+            .map_err(boxed)?;
+        for s in 0..8u8 {
+            let y = f64::from(s) + 1.0;
+            if let Some(inj) = self.injected {
+                let pts = est
+                    .iter()
+                    .zip(inj)
+                    .filter(|(_, m)| *m & (1 << s) != 0)
+                    .map(|(e, _)| Circle::new((e.t, y - 0.2), 1, BLACK.filled()));
+                chart.draw_series(pts).map_err(boxed)?;
+            }
             let pts = est
                 .iter()
-                .zip(inj)
-                .filter(|(_, m)| *m & (1 << s) != 0)
-                .map(|(e, _)| Circle::new((e.t, y - 0.2), 1, BLACK.filled()));
-            chart.draw_series(pts).map_err(|e| err(&e))?;
+                .filter(|e| e.faulty & (1 << s) != 0)
+                .map(|e| Circle::new((e.t, y), 2, RED.filled()));
+            chart.draw_series(pts).map_err(boxed)?;
         }
-        let pts = est
+        let unreliable = est
             .iter()
-            .filter(|e| e.faulty & (1 << s) != 0)
-            .map(|e| Circle::new((e.t, y), 2, RED.filled()));
-        chart.draw_series(pts).map_err(|e| err(&e))?;
+            .filter(|e| e.unreliable)
+            .map(|e| Circle::new((e.t, 8.45), 2, MAGENTA.filled()));
+        chart.draw_series(unreliable).map_err(boxed)?;
+        let mut entries = vec![("estimated faulty", RED, true)];
+        if self.injected.is_some() {
+            entries.push(("injected fault", BLACK, true));
+        }
+        entries.push(("unreliable", MAGENTA, true));
+        legend(&side, &entries)?;
+        root.present().map_err(boxed)?;
+        Ok(())
     }
-    let unreliable = est
-        .iter()
-        .filter(|e| e.unreliable)
-        .map(|e| Circle::new((e.t, 8.4), 2, MAGENTA.filled()));
-    chart.draw_series(unreliable).map_err(|e| err(&e))?;
-    root.present().map_err(|e| err(&e))?;
-    Ok(())
 }
 
 impl EstimatePoint {
@@ -187,10 +309,13 @@ impl EstimatePoint {
 
 /// Truth columns of a stream file, when it has them: the pose (`x_mm..rz_deg`) and the
 /// injected `fault_mask`.
-pub fn stream_truth(path: &Path) -> (Option<Vec<Pose>>, Option<Vec<u8>>) {
-    let mut cols: Vec<&str> = host_trainer::csv::POSE_COLUMNS.to_vec();
+pub fn stream_truth(
+    path: &Path,
+    read: &neck_io::ReadOptions,
+) -> (Option<Vec<Pose>>, Option<Vec<u8>>) {
+    let mut cols: Vec<&str> = neck_io::POSE_COLUMNS.to_vec();
     cols.push("fault_mask");
-    let Ok(c) = host_trainer::csv::read_columns(path, &[], &cols, &[]) else {
+    let Ok(c) = neck_io::read_columns(path, &[], &cols, &cols, read) else {
         return (None, None);
     };
     let pose = if c.values[..6].iter().all(Option::is_some) {

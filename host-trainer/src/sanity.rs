@@ -8,6 +8,7 @@
 //! - a value far outside the rest of its column (beyond median ± [`FENCE_K`] robust
 //!   standard deviations, [`fence`]) is reported by row and column: for a sensor, through the
 //!   range screen ([`crate::screens::range_screen`]), which never lets it widen the range;
+//!   for a pose, beyond twice that fence;
 //! - a sensor that barely varies across the rows (standard deviation below
 //!   [`MIN_RELATIVE_SPREAD`] of its magnitude) is reported.
 
@@ -79,13 +80,21 @@ pub fn check(calib: &Calibration) -> Result<Sanity, DataError> {
     let mut outliers = screen.outliers.len();
     for (c, name) in names.iter().enumerate().skip(8) {
         let col: Vec<f64> = (0..n).map(|r| value(r, c)).collect();
-        let (lo, hi) = fence(&col);
+        // Poses are spread less evenly than readings: only the gross outliers (a wrong unit,
+        // a tracking glitch) are reported, beyond twice the sensors' fence.
+        let (a, b) = fence(&col);
+        if !(a.is_finite() && b.is_finite()) {
+            continue; // MAD 0: not fenced
+        }
+        let m = 0.5 * (a + b);
+        let (lo, hi) = (m - 2.0 * (m - a), m + 2.0 * (b - m));
         for (r, v) in col.iter().enumerate() {
             if !(lo..=hi).contains(v) {
                 outliers += 1;
                 warnings.push(format!(
-                    "{file}: row {}, column {name}: {v} is far outside the rest of the column (median ± {FENCE_K} robust standard deviations: [{lo:.3}, {hi:.3}])",
-                    calib.lines[r]
+                    "{file}: row {}, column {name}: {v} is far outside the rest of the column (median ± {} robust standard deviations: [{lo:.3}, {hi:.3}])",
+                    calib.lines[r],
+                    2.0 * FENCE_K
                 ));
             }
         }

@@ -15,7 +15,7 @@ pub mod write;
 pub use calibration::{Calibration, POSE_COLUMNS, SENSOR_COLUMNS};
 pub use error::{DataError, ErrorKind};
 pub use estimate::{status_word, EstimateWriter, ESTIMATE_COLUMNS, ESTIMATE_HEADER};
-pub use output::{check_not_input, write_file, Output};
+pub use output::{check_not_input, write_file, Output, PendingPath};
 pub use read::{read_columns, CsvReader, Missing, ReadOptions};
 pub use stream::StreamReader;
 pub use write::{CsvWriter, Record};

@@ -203,3 +203,45 @@ pub fn write_file(path: &Path, bytes: &[u8], inputs: &[&Path]) -> Result<(), Dat
     out.write_all(bytes).map_err(|e| out.error(&e))?;
     out.commit()
 }
+
+/// A temporary path beside `dest` (same extension) for a writer that wants a path (e.g. a
+/// plotting backend); [`PendingPath::commit`] renames it over `dest`, dropping it removes it.
+#[derive(Debug)]
+pub struct PendingPath {
+    tmp: tempfile::TempPath,
+    dest: PathBuf,
+}
+
+impl PendingPath {
+    /// A temporary path for `dest`, after checking `dest` is none of `inputs`.
+    pub fn new(dest: &Path, inputs: &[&Path]) -> Result<PendingPath, DataError> {
+        match Output::create(dest, inputs)?.target {
+            Target::Atomic { file, dest } => {
+                let tmp = file
+                    .into_inner()
+                    .map_err(|e| DataError::io(&dest, "write", e.error()))?;
+                Ok(PendingPath {
+                    tmp: tmp.into_temp_path(),
+                    dest,
+                })
+            }
+            _ => Err(DataError::file(
+                dest,
+                "expected a regular file path (not `-` or a special file)",
+            )),
+        }
+    }
+
+    /// The temporary path to write.
+    pub fn path(&self) -> &Path {
+        &self.tmp
+    }
+
+    /// Renames the written file into place.
+    pub fn commit(self) -> Result<(), DataError> {
+        let dest = self.dest;
+        self.tmp
+            .persist(&dest)
+            .map_err(|e| DataError::io(&dest, "write", &e.error))
+    }
+}
