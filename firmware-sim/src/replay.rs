@@ -158,9 +158,9 @@ pub fn replay_files(
     let config = config
         .with_sample_period_s((1.0 / rate) as f32)
         .map_err(|e| DataError::file(&input, format!("sample rate {rate} Hz: {e}")))?;
-    let mut w =
-        EstimateWriter::new(&mut out).map_err(|e| DataError::io(files.output, "write", &e))?;
-    let werr = |e: std::io::Error| DataError::io(files.output, "write", &e);
+    let out_name = out.name().to_path_buf();
+    let werr = |e: std::io::Error| DataError::io(&out_name, "write", &e);
+    let mut w = EstimateWriter::new(&mut out).map_err(werr)?;
 
     let mut estimator = Estimator::with_config(models, config);
     let mut summary = ReplaySummary {

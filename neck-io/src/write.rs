@@ -5,6 +5,14 @@
 use std::fmt::{Display, Write as _};
 use std::io::Write;
 
+/// The I/O error inside a csv error, its kind kept (a closed pipe stays a closed pipe).
+fn io_error(e: csv::Error) -> std::io::Error {
+    match e.into_kind() {
+        csv::ErrorKind::Io(e) => e,
+        other => std::io::Error::other(format!("{other:?}")),
+    }
+}
+
 /// One row being built, its buffers reused from row to row.
 #[derive(Debug, Default, Clone)]
 pub struct Record {
@@ -80,14 +88,12 @@ impl<W: Write> CsvWriter<W> {
         I: IntoIterator<Item = T>,
         T: AsRef<[u8]>,
     {
-        self.inner.write_record(names).map_err(std::io::Error::from)
+        self.inner.write_record(names).map_err(io_error)
     }
 
     /// Writes a row.
     pub fn row(&mut self, r: &Record) -> std::io::Result<()> {
-        self.inner
-            .write_byte_record(&r.rec)
-            .map_err(std::io::Error::from)
+        self.inner.write_byte_record(&r.rec).map_err(io_error)
     }
 
     /// Flushes and returns the destination.
