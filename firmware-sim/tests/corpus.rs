@@ -335,7 +335,7 @@ fn stdin_stdout_pipes_and_plots() {
     assert!(!d.join("-").exists(), "no file named -");
     // The reader of stdout goes away: a quiet end.
     let input = d.join("s.csv");
-    std::fs::write(&input, base().1.repeat(1).as_bytes()).unwrap();
+    std::fs::write(&input, base().1.as_bytes()).unwrap();
     let mut child = Command::new(BIN)
         .args(["replay", "--models"])
         .arg(&base().0)
