@@ -50,10 +50,11 @@ fn main() {
                 + (e.pose[2] as f64 - tr[2]).powi(2))
             .sqrt();
             println!(
-                "{:7.4} st {:?} f {:08b} infl {:7.2} step {:6.2} hyp [{}] pos_err {:.2}",
+                "{:7.4} st {:?} f {:08b} sat {:08b} infl {:7.2} step {:6.2} hyp [{}] pos_err {:.2}",
                 t,
                 e.status,
                 e.faulty,
+                e.saturated,
                 e.influence_score,
                 e.step_score,
                 e.hypothesis_score
