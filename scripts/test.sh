@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The project's test command (README): sets up what it needs on a new machine, then runs
-# formatting, lints, the host tests, the no_std thumbv7em build of the core, and the
-# microcontroller checks.
+# formatting and lints of every crate (the host workspace, the MCU image and its host checker,
+# the fuzz targets), the docs with warnings denied, the host tests, the commands that produce
+# the README's figures (demo, a one-seed report), the no_std thumbv7em build of the core, and
+# the microcontroller checks.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -10,11 +12,23 @@ step() { printf '\n==> %s\n' "$*"; }
 step "toolchain: thumbv7em-none-eabihf target"
 rustup target list --installed | grep -q thumbv7em-none-eabihf || rustup target add thumbv7em-none-eabihf
 
-step "cargo fmt --check"
+step "cargo fmt --check (workspace, MCU image, host-check, fuzz)"
 cargo fmt --all --check
+for manifest in firmware-sim/qemu/Cargo.toml firmware-sim/qemu/host-check/Cargo.toml fuzz/Cargo.toml; do
+  cargo fmt --check --manifest-path "$manifest"
+done
 
 step "cargo clippy --workspace --all-targets -D warnings"
 cargo clippy --workspace --all-targets -- -D warnings
+
+step "clippy of the MCU image, its host checker and the fuzz targets (-D warnings)"
+# Their own workspaces, with their own target directories (as scripts/mcu-check.sh builds them).
+(cd firmware-sim/qemu && env -u CARGO_TARGET_DIR cargo clippy --release -q --target-dir target/main -p neck-pose-qemu -- -D warnings)
+env -u CARGO_TARGET_DIR cargo clippy --release -q --manifest-path firmware-sim/qemu/Cargo.toml -p host-check -- -D warnings
+env -u CARGO_TARGET_DIR cargo clippy -q --manifest-path fuzz/Cargo.toml --all-targets -- -D warnings
+
+step "cargo doc --workspace --no-deps, warnings denied"
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps -q
 
 step "estimator-core lint set (no unwrap/expect/panic/indexing) for the MCU target"
 cargo clippy -p estimator-core --target thumbv7em-none-eabihf -- -D warnings
@@ -22,6 +36,15 @@ cargo clippy -p estimator-core --target thumbv7em-none-eabihf --features defmt -
 
 step "cargo test --workspace (release: the simulator-driven tests are long in debug)"
 cargo test --workspace --release
+
+step "the commands behind the README's figures: demo, and report on one seed"
+figures="$(mktemp -d)"
+trap 'rm -rf "$figures"' EXIT
+cargo run --release -q -p firmware-sim -- demo --out "$figures/demo" >/dev/null
+cargo run --release -q -p firmware-sim -- report --seeds 1 --dynamic-seconds 5 --out "$figures/report" >/dev/null
+for f in demo/models.bin demo/slack_l3.estimates.csv report/report.md report/table1.csv; do
+  [ -s "$figures/$f" ] || { echo "missing or empty: $f"; exit 1; }
+done
 
 step "estimator-core builds for thumbv7em-none-eabihf without std or alloc"
 cargo build -p estimator-core --target thumbv7em-none-eabihf --release

@@ -50,7 +50,7 @@ fn dot(a: &[f64; N_DOF], b: &[f64; N_DOF]) -> f64 {
 /// - `w[g]`: the weighted projection of `Δ_g` on `D[g][g]`, scaled to estimate a fault on `g`
 ///   in its own units; `sigma[g]`: RMS of that estimate over the leave-one-out rows.
 /// - `threshold = k²`;
-/// - the reach of the calibration ([`reach`]), with at most `max_scale` of growth.
+/// - the reach of the calibration ([`Reach`]), with at most `max_scale` of growth.
 pub fn calibrate(
     set: &ModelSet<'_>,
     readings: &[[f64; N_SENSORS]],
