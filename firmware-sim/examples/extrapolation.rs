@@ -32,7 +32,10 @@ fn main() {
     println!("design {design} at {rate} Hz, {secs} s per seed; max influence score per d² bin (K = 20, no scale)");
     for seed in 1..=4u64 {
         let mut neck = Neck::with_params(design.params(), seed);
-        let calib = to_calibration(&calibration_poses(&mut neck, 200, seed), "calib.csv".as_ref());
+        let calib = to_calibration(
+            &calibration_poses(&mut neck, 200, seed),
+            "calib.csv".as_ref(),
+        );
         let (train_set, _) = split(&calib, 20, seed);
         let opts = TrainOptions {
             kind: ModelKind::Quadratic,
@@ -41,7 +44,11 @@ fn main() {
             max_extrapolation: 1.0,
             ..TrainOptions::default()
         };
-        let blob = BlobBuf::new(&train(&train_set, &opts).and_then(|t| t.to_blob()).expect("fits"));
+        let blob = BlobBuf::new(
+            &train(&train_set, &opts)
+                .and_then(|t| t.to_blob())
+                .expect("fits"),
+        );
         let set = blob.models("models.bin".as_ref()).expect("valid blob");
         let reach = Reach::of(&train_set.poses);
         neck.reset_warm_start();
@@ -57,9 +64,15 @@ fn main() {
             n[k] += 1;
             max[k] = max[k].max(e.influence_score);
         }
-        println!("seed {seed}: reach (median leave-one-out d²) {:.1}", reach.median_d2);
+        println!(
+            "seed {seed}: reach (median leave-one-out d²) {:.1}",
+            reach.median_d2
+        );
         for (k, b) in BINS.iter().enumerate() {
-            println!("  d² ≥ {b:>4}: {:>7} samples, max score {:.3}", n[k], max[k]);
+            println!(
+                "  d² ≥ {b:>4}: {:>7} samples, max score {:.3}",
+                n[k], max[k]
+            );
         }
     }
 }

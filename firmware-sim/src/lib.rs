@@ -1,12 +1,13 @@
-//! firmware-sim: a simulated tendon-driven neck with sensor faults, and the host side of the
-//! firmware: replay of the no_std estimator core sample by sample, scenarios and reports.
+//! firmware-sim: the host side of the firmware: replay of the no_std estimator core sample by
+//! sample, the fault scenarios, the fault matrix and the fault-size sweep, plots and reports, on
+//! data from the simulated neck of [`neck_sim`] (re-exported here as `design`, `faults`, `neck`
+//! and `trajectory`).
 #![deny(missing_docs)]
 
+pub use neck_sim::{design, faults, neck, trajectory};
+
 pub mod baseline;
-pub mod design;
-pub mod faults;
 pub mod matrix;
-pub mod neck;
 pub mod pipeline;
 pub mod plot;
 pub mod replay;
@@ -14,4 +15,3 @@ pub mod report;
 pub mod scenario;
 pub mod stream;
 pub mod sweep;
-pub mod trajectory;
