@@ -475,6 +475,14 @@ fn option_values_are_validated() {
             "{v}: {err}"
         );
     }
+    for v in ["0.5", "-2", "NaN"] {
+        let (code, _, err) = fit(&[&"--data", &data, &"--out", &out, &"--max-extrapolation", &v]);
+        assert_eq!(code, Some(2), "{v}: {err}");
+        assert!(
+            err.contains("--max-extrapolation must be a finite number >= 1"),
+            "{v}: {err}"
+        );
+    }
     let (code, _, err) = fit(&[&"--data", &data, &"--out", &out, &"--delimiter", &"ab"]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("one ASCII character"), "{err}");
