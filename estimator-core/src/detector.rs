@@ -4,9 +4,11 @@
 //! Given the set `F` of sensors excluded before the search (latched, invalid, stale or
 //! saturated):
 //! - `F = ∅`: at stage 2, the 8 sub-ensembles `H = {i}` give the influence test
-//!   ([`crate::influence`]), which decides first: it isolates a sensor when its fault explains
-//!   the models' disagreement and the sub-ensembles' variances agree, and makes the estimate
-//!   unreliable when a large disagreement cannot be pinned on one sensor. Otherwise the
+//!   ([`crate::influence`]), with its spread grown by how far the models extrapolate, which
+//!   decides first: it isolates a sensor when its fault explains the models' disagreement and
+//!   the sub-ensembles' variances agree (among look-alike sensors, the one whose sub-ensemble
+//!   stands out by [`SEPARATION`]); a large disagreement it cannot pin on one sensor makes the
+//!   estimate unreliable unless the paper's rule singles out one sensor. Otherwise the
 //!   paper's test of the 8 sub-ensembles: all consistent, or none standing out (or the one
 //!   standing out contradicted by the influence test): nominal, the pose the
 //!   hypothesis-weighted mean of the 8 ([`crate::influence`]'s weights).

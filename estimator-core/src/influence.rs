@@ -18,9 +18,13 @@
 //! A single fault of size `δ` on `f` makes `ρ = (r_g/σ_g)` ≈ `δ·a_f`, `a_f[g] =
 //! signature[f][g]/σ_g`. The test explains `ρ` by each hypothesis in turn: `E_f = (a_f·ρ)² /
 //! (a_f·a_f)` is the part of `|ρ|²` a fault on `f` explains. A fault is detected when the best
-//! `E_f` exceeds the blob's threshold `K²`, and isolated when it also explains more than the
-//! runner-up by `K²`: two sensors whose signatures look alike are not told apart on a guess.
-//! Everything is a fixed number of multiply-adds (8 × 6 + 8 × 8 × 2).
+//! `E_f` exceeds the blob's threshold `K²` (plus [`RESIDUAL_WEIGHT`] times what it leaves
+//! unexplained), and isolable when it also explains more than the runner-up by
+//! [`ISOLATION_GAP`]` · K²`: two sensors whose signatures look alike are not told apart on a
+//! guess. Where the models extrapolate beyond the calibration poses, `ρ` is divided by the
+//! square root of the extrapolation scale first (`d²/reach` of [`Influence`], 1 to
+//! `max_scale`). Everything is a fixed number of multiply-adds (8 × 6 + 8 × 8 × 2, and 8 × 27
+//! for the distance).
 
 use serde::{Deserialize, Serialize};
 
