@@ -42,10 +42,7 @@ fn main() {
         let rec: Vec<Sample> = rec
             .iter()
             .zip(&delivered.readings)
-            .map(|(s, r)| Sample {
-                readings: *r,
-                ..s.clone()
-            })
+            .map(|(s, r)| Sample { readings: *r, ..*s })
             .collect();
         let calib = to_calibration(&rec, "calib.csv".as_ref());
         neck.reset_warm_start();
