@@ -36,14 +36,8 @@ fn main() {
             rate,
             seed.wrapping_add(500),
         );
+        // The neck delivers its readings as the sensors would (quantised, clipped at rails).
         let rec: Vec<Sample> = rec.into_iter().take(rows).collect();
-        // Deliver the recorded readings as the sensors would (quantised, clipped at rails).
-        let delivered = Stream::from_samples(&rec, &[], &units, seed);
-        let rec: Vec<Sample> = rec
-            .iter()
-            .zip(&delivered.readings)
-            .map(|(s, r)| Sample { readings: *r, ..*s })
-            .collect();
         let calib = to_calibration(&rec, "calib.csv".as_ref());
         neck.reset_warm_start();
         let traj = trajectory(&mut neck, secs, rate, seed.wrapping_add(1000));
