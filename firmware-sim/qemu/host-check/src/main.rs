@@ -18,6 +18,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode, Stdio};
 
 use estimator_core::{Estimate, Estimator, ModelSet, Status};
+use neck_io::{ReadOptions, StreamReader};
 
 #[path = "../../src/scenarios.rs"]
 mod scenarios;
@@ -113,12 +114,9 @@ fn run_scenario(
     (last, est.step(step))
 }
 
+/// The status word of the estimate CSV (`nominal`, `degraded`, `unreliable`).
 fn status_name(s: Status) -> &'static str {
-    match s {
-        Status::Nominal => "nominal",
-        Status::Degraded => "degraded",
-        Status::Unreliable => "unreliable",
-    }
+    neck_io::status_word(s)
 }
 
 /// What makes each scenario what its name says; checked on the host run.
@@ -158,34 +156,21 @@ fn property(name: &str, before: Option<&Estimate>, e: &Estimate) -> Res<()> {
 
 // ---------------------------------------------------------------------------------------- gen
 
-/// A simulated stream: the readings of each row.
+/// A simulated stream: the readings of each row, read by neck-io's sensor stream reader (the
+/// one CSV reader of the data contracts: BOM, quoting, comments; empty or `NA` is NaN).
 fn read_stream(p: &Path) -> Res<Vec<[f32; 8]>> {
-    let text = read(p)?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines
-        .next()
-        .ok_or_else(|| format!("{}: empty", p.display()))?
-        .split(',')
-        .collect();
-    let cols: Vec<usize> = (1..=8)
-        .map(|i| {
-            header
-                .iter()
-                .position(|h| h.trim() == format!("l{i}"))
-                .ok_or_else(|| format!("{}: no column l{i}", p.display()))
-        })
-        .collect::<Res<_>>()?;
+    let mut r = StreamReader::open(p, &ReadOptions::default()).map_err(|e| e.to_string())?;
     let mut rows = Vec::new();
-    for (n, line) in lines.enumerate() {
-        let f: Vec<&str> = line.split(',').collect();
-        let mut r = [0f32; 8];
-        for (k, &c) in cols.iter().enumerate() {
-            r[k] = f
-                .get(c)
-                .and_then(|s| s.trim().parse::<f32>().ok())
-                .ok_or_else(|| format!("{}: row {}: bad l{}", p.display(), n + 2, k + 1))?;
-        }
-        rows.push(r);
+    let mut readings = [0f32; 8];
+    while r
+        .next_row(&mut readings)
+        .map_err(|e| e.to_string())?
+        .is_some()
+    {
+        rows.push(readings);
+    }
+    if rows.is_empty() {
+        return Err(format!("{}: no data rows after the header", p.display()));
     }
     Ok(rows)
 }
@@ -365,7 +350,7 @@ fn gen(o: &Opts) -> Res<()> {
         ));
     }
     s.push_str("];\n");
-    std::fs::write(&out, s).map_err(|e| format!("{}: {e}", out.display()))?;
+    neck_io::write_file(&out, s.as_bytes(), &[&models]).map_err(|e| e.to_string())?;
     println!("wrote {} ({} scenarios)", out.display(), g.len());
     Ok(())
 }
@@ -615,7 +600,8 @@ fn print_profile(
     if let Ok(path) = std::env::var("HOST_CHECK_PCS") {
         // Per-address counts, for annotating a disassembly.
         let text: String = diff.iter().map(|(pc, n)| format!("{pc:x} {n}\n")).collect();
-        std::fs::write(&path, text).map_err(|e| format!("{path}: {e}"))?;
+        neck_io::write_file(Path::new(&path), text.as_bytes(), &[elf])
+            .map_err(|e| e.to_string())?;
     }
     let mut child = Command::new("arm-none-eabi-addr2line")
         .args(["-f", "-C", "-i", "-a", "-e"])
@@ -837,4 +823,53 @@ fn core_text(nm: &str) -> u64 {
             CORE.iter().any(|c| name.contains(c)).then_some(size)
         })
         .sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn temp_csv(name: &str, text: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("host-check-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    #[test]
+    fn stream_with_bom_quotes_comments_and_missing_cells() {
+        let p = temp_csv(
+            "spreadsheet.csv",
+            "\u{feff}t,note,l1,l2,l3,l4,l5,l6,l7,l8\r\n\
+             # exported from a spreadsheet\r\n\
+             0.0,\"a, quoted note\",1,2,3,4,5,6,7,8\r\n\
+             \r\n\
+             0.01,x, 1.5 ,NA,,4,5,6,7,NaN\r\n",
+        );
+        let rows = read_stream(&p).unwrap();
+        assert_eq!(rows.len(), 2);
+        assert_eq!(rows[0], [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]);
+        assert_eq!(rows[1][0], 1.5);
+        assert!(rows[1][1].is_nan() && rows[1][2].is_nan() && rows[1][7].is_nan());
+        assert_eq!(rows[1][3..7], [4.0, 5.0, 6.0, 7.0]);
+    }
+
+    #[test]
+    fn stream_errors_name_file_row_and_column() {
+        let p = temp_csv(
+            "bad.csv",
+            "l1,l2,l3,l4,l5,l6,l7,l8\n1,2,3,4,5,6,7,8\n1,2,x,4,5,6,7,8\n",
+        );
+        let e = read_stream(&p).unwrap_err();
+        assert!(
+            e.contains("bad.csv") && e.contains("row 3") && e.contains("column l3"),
+            "{e}"
+        );
+        let p = temp_csv("no_l8.csv", "l1,l2,l3,l4,l5,l6,l7\n1,2,3,4,5,6,7\n");
+        let e = read_stream(&p).unwrap_err();
+        assert!(e.contains("no_l8.csv") && e.contains("l8"), "{e}");
+        let p = temp_csv("header_only.csv", "l1,l2,l3,l4,l5,l6,l7,l8\n");
+        assert!(read_stream(&p).unwrap_err().contains("no data rows"));
+    }
 }
