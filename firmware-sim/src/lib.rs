@@ -4,13 +4,16 @@
 
 pub mod baseline;
 pub mod design;
+pub mod error;
 pub mod faults;
 pub mod matrix;
 pub mod neck;
 pub mod pipeline;
 pub mod plot;
+pub mod progress;
 pub mod replay;
 pub mod report;
+mod report_files;
 pub mod scenario;
 pub mod stream;
 pub mod sweep;

@@ -9,6 +9,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use estimator_core::Config;
+use firmware_sim::error::SimError;
 use firmware_sim::pipeline::{demo, simulate, write_simulation, DemoReport, STREAM_SECONDS};
 use firmware_sim::plot::{fault_figure, stream_truth, EstimatePoint};
 use firmware_sim::replay::{replay_files, ReplayFiles};
@@ -164,6 +165,9 @@ enum Command {
         /// Use the variant neck design (taller, wider, less skew, heavier head, noisier).
         #[arg(long)]
         variant: bool,
+        /// No progress display.
+        #[arg(long)]
+        quiet: bool,
     },
     /// The fault-size sweep (how detection is judged): per sensor, step biases of 0.25 … 8 mm
     /// of both signs, drifts, freezes and zeros, onsets during holds and moves; isolation,
@@ -188,6 +192,9 @@ enum Command {
         /// Output directory: sweep.md (summary and goals) and sweep.csv (every case).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// No progress display.
+        #[arg(long)]
+        quiet: bool,
     },
     /// The whole pipeline: simulate, fit on 20 poses, blob, core, replay fault scenarios.
     Demo {
@@ -213,12 +220,12 @@ fn main() -> ExitCode {
             duration,
         } => {
             if poses < 3 || !(duration > 0.0 && duration <= 3600.0) {
-                Err(format!(
+                Err(usage(format!(
                     "--poses must be ≥ 3 and --duration in (0, 3600] s, got {poses} and {duration}"
-                ))
+                )))
             } else {
                 let sim = simulate(seed, poses, duration);
-                write_simulation(&sim, &out).map_err(|e| e.to_string()).map(|()| {
+                write_simulation(&sim, &out).map_err(SimError::from).map(|()| {
                     say!("wrote {}/calib.csv ({poses} static poses) and {} streams of {duration} s at 300 Hz:", out.display(), sim.streams.len());
                     for (sc, _) in &sim.streams {
                         say!("  {}/{}.csv", out.display(), sc.name);
@@ -266,7 +273,8 @@ fn main() -> ExitCode {
             seeds,
             dynamic_seconds,
             variant,
-        } => report_cmd(out, seeds, dynamic_seconds, variant),
+            quiet,
+        } => report_cmd(out, seeds, dynamic_seconds, variant, quiet),
         Command::Sweep {
             design,
             rate,
@@ -274,7 +282,14 @@ fn main() -> ExitCode {
             onsets,
             clean_seconds,
             out,
-        } => sweep_cmd(&design, rate, seeds, onsets, clean_seconds, out.as_deref()),
+            quiet,
+        } => sweep_cmd(
+            &design,
+            rate,
+            (seeds, onsets, clean_seconds),
+            out.as_deref(),
+            quiet,
+        ),
         Command::Demo {
             out,
             seed,
@@ -283,10 +298,25 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(msg) => {
-            eprintln!("firmware-sim: error: {msg}");
-            ExitCode::from(2)
+        // An output into a pipe closed by its reader (`| head`): a quiet end.
+        Err(e) if e.is_broken_pipe() => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("firmware-sim: error: {e}");
+            ExitCode::from(e.exit_code())
         }
+    }
+}
+
+/// A bad option value (exit code 2).
+fn usage(msg: impl Into<String>) -> SimError {
+    SimError::Usage(msg.into())
+}
+
+/// A progress bar fed by a library run's `(done, total)` reports.
+fn bar_callback(bar: &ProgressBar) -> impl Fn(u64, u64) + Sync + '_ {
+    move |done, total| {
+        bar.set_length(total);
+        bar.set_position(done);
     }
 }
 
@@ -295,32 +325,34 @@ fn replay_cmd(
     files: &ReplayFiles<'_>,
     (threshold_scale, rate, quiet): (f32, Option<f64>, bool),
     plot: Option<&Path>,
-) -> Result<(), String> {
+) -> Result<(), SimError> {
     if let Some(hz) = rate {
         if !(hz.is_finite() && hz > 0.0 && (1.0 / hz as f32).is_finite()) {
-            return Err(format!(
+            return Err(usage(format!(
                 "--rate must be a positive sample rate in Hz, got {hz}"
-            ));
+            )));
         }
     }
     if !(threshold_scale.is_finite() && threshold_scale > 0.0) {
-        return Err(format!(
+        return Err(usage(format!(
             "--threshold-scale must be a finite number > 0, got {threshold_scale}"
-        ));
+        )));
     }
     if let Some(p) = plot {
         if is_dash(files.input) {
-            return Err("--plot needs the input as a file (it reads the stream's truth columns again), not `-`".into());
+            return Err(usage("--plot needs the input as a file (it reads the stream's truth columns again), not `-`"));
         }
         firmware_sim::plot::Format::of(p)?;
-        neck_io::check_not_input(p, &[files.input, models]).map_err(|e| e.to_string())?;
+        neck_io::check_not_input(p, &[files.input, models])?;
     }
-    let buf = BlobBuf::read(models).map_err(|e| e.to_string())?;
-    let set = buf.models(models).map_err(|e| e.to_string())?;
+    let buf = BlobBuf::read(models)?;
+    let set = buf.models(models)?;
     let config = Config::default()
         .with_threshold_scale(threshold_scale)
         .map_err(|_| {
-            format!("--threshold-scale must be a finite number > 0, got {threshold_scale}")
+            usage(format!(
+                "--threshold-scale must be a finite number > 0, got {threshold_scale}"
+            ))
         })?;
     let mut points = Vec::new();
     let bar = progress(None, quiet, "replay");
@@ -333,7 +365,7 @@ fn replay_cmd(
         Ok(s) => s,
         // `--output -` into a pipe closed by its reader (`| head`): a quiet end.
         Err(e) if e.is_broken_pipe() => return Ok(()),
-        Err(e) => return Err(e.to_string()),
+        Err(e) => return Err(e.into()),
     };
     bar.finish_and_clear();
     if let Some(fig) = plot {
@@ -368,9 +400,11 @@ fn matrix_cmd(
     variant: bool,
     out: Option<&Path>,
     quiet: bool,
-) -> Result<(), String> {
+) -> Result<(), SimError> {
     if !(3..=200).contains(&train_rows) {
-        return Err(format!("--train-rows must be in 3..=200, got {train_rows}"));
+        return Err(usage(format!(
+            "--train-rows must be in 3..=200, got {train_rows}"
+        )));
     }
     use firmware_sim::matrix::{bench_with, clean_run_on, markdown, run_bench, summarize};
     use firmware_sim::neck::NeckParams;
@@ -419,7 +453,7 @@ fn matrix_cmd(
     text.push_str(&format!("\nClean streams: {samples} samples ({clean_seconds} s of motion per seed), {flagged} samples with a flag.\n"));
     say!("{}", text.trim_end());
     if let Some(p) = out {
-        host_trainer::csv::write_file(p, text.as_bytes()).map_err(|e| e.to_string())?;
+        host_trainer::csv::write_file(p, text.as_bytes())?;
     }
     Ok(())
 }
@@ -427,30 +461,31 @@ fn matrix_cmd(
 fn sweep_cmd(
     design: &str,
     rate: f64,
-    seeds: Vec<u64>,
-    onsets: usize,
-    clean_seconds: f64,
+    (seeds, onsets, clean_seconds): (Vec<u64>, usize, f64),
     out: Option<&Path>,
-) -> Result<(), String> {
+    quiet: bool,
+) -> Result<(), SimError> {
     use firmware_sim::design::Design;
-    use firmware_sim::sweep::{run, SweepOptions};
+    use firmware_sim::sweep::{run_with_progress, SweepOptions};
     let design = Design::from_name(design).ok_or_else(|| {
         let names: Vec<&str> = Design::ALL.iter().map(|d| d.name()).collect();
-        format!(
+        usage(format!(
             "--design must be one of {}, got {design:?}",
             names.join(", ")
-        )
+        ))
     })?;
     if !(rate.is_finite() && (1.0..=10_000.0).contains(&rate)) {
-        return Err(format!("--rate must be in [1, 10000] Hz, got {rate}"));
+        return Err(usage(format!(
+            "--rate must be in [1, 10000] Hz, got {rate}"
+        )));
     }
     if seeds.is_empty() || onsets == 0 {
-        return Err("--seeds and --onsets must not be empty or zero".into());
+        return Err(usage("--seeds and --onsets must not be empty or zero"));
     }
     if !(clean_seconds.is_finite() && (0.0..=36_000.0).contains(&clean_seconds)) {
-        return Err(format!(
+        return Err(usage(format!(
             "--clean-seconds must be in [0, 36000], got {clean_seconds}"
-        ));
+        )));
     }
     let opts = SweepOptions {
         seeds,
@@ -459,17 +494,17 @@ fn sweep_cmd(
         ..SweepOptions::full(design, rate)
     };
     let config =
-        firmware_sim::replay::config_at(rate).map_err(|e| format!("--rate {rate}: {e}"))?;
-    let sweep = run(&opts, config);
+        firmware_sim::replay::config_at(rate).map_err(|e| usage(format!("--rate {rate}: {e}")))?;
+    let bar = progress(Some(opts.work()), quiet, "sweep");
+    let sweep = run_with_progress(&opts, config, Some(&bar_callback(&bar)));
+    bar.finish_and_clear();
     let md = sweep.markdown();
     say!("{}", md.trim_end());
     if let Some(dir) = out {
         std::fs::create_dir_all(dir)
-            .map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
-        host_trainer::csv::write_file(&dir.join("sweep.md"), md.as_bytes())
-            .map_err(|e| e.to_string())?;
-        host_trainer::csv::write_file(&dir.join("sweep.csv"), sweep.csv().as_bytes())
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| neck_io::DataError::io(dir, "create directory", &e))?;
+        host_trainer::csv::write_file(&dir.join("sweep.md"), md.as_bytes())?;
+        host_trainer::csv::write_file(&dir.join("sweep.csv"), sweep.csv().as_bytes())?;
     }
     Ok(())
 }
@@ -547,13 +582,19 @@ fn print_demo(r: &DemoReport, out: &Path) {
     );
 }
 
-fn report_cmd(out: PathBuf, seeds: u64, dynamic_seconds: f64, variant: bool) -> Result<(), String> {
+fn report_cmd(
+    out: PathBuf,
+    seeds: u64,
+    dynamic_seconds: f64,
+    variant: bool,
+    quiet: bool,
+) -> Result<(), SimError> {
     use firmware_sim::neck::NeckParams;
-    use firmware_sim::report::{run, ReportOptions};
+    use firmware_sim::report::{run_with_progress, work, ReportOptions};
     if !((1..=100).contains(&seeds) && dynamic_seconds > 0.0 && dynamic_seconds <= 600.0) {
-        return Err(format!(
+        return Err(usage(format!(
             "--seeds must be in 1..=100 and --dynamic-seconds in (0, 600], got {seeds} and {dynamic_seconds}"
-        ));
+        )));
     }
     let opts = ReportOptions {
         seeds,
@@ -566,7 +607,10 @@ fn report_cmd(out: PathBuf, seeds: u64, dynamic_seconds: f64, variant: bool) -> 
         },
         ..ReportOptions::default()
     };
-    let r = run(&opts)?;
+    let bar = progress(Some(work(&opts)), quiet, "report");
+    let r = run_with_progress(&opts, Some(&bar_callback(&bar)));
+    bar.finish_and_clear();
+    let r = r?;
     say!("{}", r.markdown);
     say!("wrote:");
     for f in &r.files {

@@ -11,6 +11,7 @@ use host_trainer::{BlobBuf, TrainError};
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 
+use crate::error::SimError;
 use crate::neck::Neck;
 use crate::plot::{fault_figure, EstimatePoint};
 use crate::replay::{replay, sim_config};
@@ -126,22 +127,21 @@ pub struct DemoReport {
 }
 
 /// Runs the whole pipeline; writes every file into `dir`.
-pub fn demo(dir: &Path, seed: u64, train_rows: usize) -> Result<DemoReport, String> {
+pub fn demo(dir: &Path, seed: u64, train_rows: usize) -> Result<DemoReport, SimError> {
     let sim = simulate(seed, 200, STREAM_SECONDS);
-    write_simulation(&sim, dir).map_err(|e| e.to_string())?;
-    let calib = Calibration::read(&dir.join("calib.csv")).map_err(|e| e.to_string())?;
+    write_simulation(&sim, dir)?;
+    let calib = Calibration::read(&dir.join("calib.csv"))?;
     let (train_set, test_set) = split(&calib, train_rows, seed);
-    let blob = fit_blob(&train_set, ModelKind::Quadratic, seed).map_err(|e| e.to_string())?;
+    let blob = fit_blob(&train_set, ModelKind::Quadratic, seed)?;
     let blob_path = dir.join("models.bin");
-    write_file(&blob_path, &blob).map_err(|e| e.to_string())?;
-    let buf = BlobBuf::read(&blob_path).map_err(|e| e.to_string())?;
-    let set = buf.models(&blob_path).map_err(|e| e.to_string())?;
+    write_file(&blob_path, &blob)?;
+    let buf = BlobBuf::read(&blob_path)?;
+    let set = buf.models(&blob_path)?;
     let static_nominal = static_accuracy(&set, &test_set, 0);
     let mut scenarios = Vec::new();
     for (sc, st) in &sim.streams {
         let est = replay(&set, sim_config(), st);
-        write_estimates(&dir.join(format!("{}.estimates.csv", sc.name)), &st.t, &est)
-            .map_err(|e| e.to_string())?;
+        write_estimates(&dir.join(format!("{}.estimates.csv", sc.name)), &st.t, &est)?;
         let points: Vec<EstimatePoint> =
             st.t.iter()
                 .zip(&est)

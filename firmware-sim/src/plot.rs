@@ -20,6 +20,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
+use crate::error::SimError;
 use crate::neck::Pose;
 
 /// One estimate as the plots need it.
@@ -47,21 +48,18 @@ pub enum Format {
 }
 
 impl Format {
-    /// The format of `path` (`.png` or `.svg`, any case); an error in words otherwise.
-    pub fn of(path: &Path) -> Result<Format, String> {
+    /// The format of `path` (`.png` or `.svg`, any case); [`SimError::PlotFormat`] otherwise.
+    pub fn of(path: &Path) -> Result<Format, SimError> {
         let ext = path
             .extension()
             .map(|e| e.to_string_lossy().to_ascii_lowercase());
         match ext.as_deref() {
             Some("png") => Ok(Format::Png),
             Some("svg") => Ok(Format::Svg),
-            other => Err(format!(
-                "{}: cannot draw a plot in {}: the plot's file name must end in .png or .svg",
-                path.display(),
-                other.map_or("a file without extension".to_string(), |e| format!(
-                    "format .{e}"
-                ))
-            )),
+            _ => Err(SimError::PlotFormat {
+                path: path.to_path_buf(),
+                extension: ext,
+            }),
         }
     }
 }
@@ -81,17 +79,16 @@ pub fn fault_figure(
     est: &[EstimatePoint],
     truth: Option<&[Pose]>,
     injected: Option<&[u8]>,
-) -> Result<(), String> {
+) -> Result<(), SimError> {
     init_font();
     let format = Format::of(path)?;
     if !matches!((est.first(), est.last()), (Some(a), Some(b)) if b.t > a.t) {
-        return Err(format!(
-            "{}: nothing to plot (fewer than two samples)",
-            path.display()
-        ));
+        return Err(SimError::NothingToPlot {
+            path: path.to_path_buf(),
+        });
     }
-    let pending = neck_io::PendingPath::new(path, &[]).map_err(|e| e.to_string())?;
-    let err = |e: &dyn std::fmt::Display| format!("{}: cannot draw plot: {e}", path.display());
+    let pending = neck_io::PendingPath::new(path, &[])?;
+    let err = |e: &dyn std::fmt::Display| SimError::plot(path, e);
     let fig = Figure {
         title,
         est,
@@ -106,7 +103,7 @@ pub fn fault_figure(
             .draw(SVGBackend::new(pending.path(), SIZE).into_drawing_area())
             .map_err(|e| err(&e))?,
     }
-    pending.commit().map_err(|e| e.to_string())
+    Ok(pending.commit()?)
 }
 
 struct Figure<'a> {

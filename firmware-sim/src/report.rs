@@ -31,16 +31,18 @@ use host_trainer::metrics::{pose_error, MeanSd};
 use host_trainer::train::{mask_names, train, TrainOptions};
 use host_trainer::BlobBuf;
 use nalgebra::{DMatrix, SMatrix};
-use plotters::prelude::*;
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::baseline::ModelBased;
+use crate::error::SimError;
 use crate::neck::{Neck, NeckParams, Pose};
 use crate::pipeline::{to_calibration, RATE_HZ};
-use crate::plot::{init_font, FONT};
+use crate::progress::{OnProgress, Progress};
+use crate::report_files::{error_figure, Staged};
 use crate::trajectory::{calibration_poses, trajectory, Sample};
+use neck_io::DataError;
 
 /// Static test poses per seed (as in the paper: 200 poses, 20 for training, 180 for testing).
 pub const TEST_POSES: usize = 180;
@@ -222,18 +224,23 @@ fn fit_blob(
     cfg: &Cfg,
     pool: &[Sample],
     seed: u64,
-) -> Result<(BlobBuf, host_trainer::Trained), String> {
+) -> Result<(BlobBuf, host_trainer::Trained), SimError> {
     let calib = to_calibration(&pool[..cfg.n], Path::new("simulated calibration"));
-    let trained = train(&calib, &cfg.options(seed)).map_err(|e| e.to_string())?;
-    let blob = trained.to_blob().map_err(|e| e.to_string())?;
+    let trained = train(&calib, &cfg.options(seed))?;
+    let blob = trained.to_blob()?;
     Ok((BlobBuf::new(&blob), trained))
 }
 
-fn model_set<'a>(buf: &'a BlobBuf) -> Result<ModelSet<'a>, String> {
-    ModelSet::from_bytes(buf.bytes()).map_err(|e| format!("invalid blob: {e}"))
+fn model_set<'a>(buf: &'a BlobBuf) -> Result<ModelSet<'a>, SimError> {
+    ModelSet::from_bytes(buf.bytes()).map_err(SimError::Blob)
 }
 
-fn run_seed(params: &NeckParams, seed: u64, seconds: f64) -> Result<SeedResult, String> {
+fn run_seed(
+    params: &NeckParams,
+    seed: u64,
+    seconds: f64,
+    progress: &Progress<'_>,
+) -> Result<SeedResult, SimError> {
     let d = simulate_seed(params, seed, seconds);
     let mut res = SeedResult::default();
     for cfg in configs() {
@@ -247,6 +254,7 @@ fn run_seed(params: &NeckParams, seed: u64, seconds: f64) -> Result<SeedResult, 
             status[e.status as usize] += 1;
         }
         res.static8.push((cfg, errs, status));
+        progress.add(1);
         if cfg.n != BASE_TRAIN || cfg.fit == Fit::Shared {
             continue;
         }
@@ -336,7 +344,7 @@ fn time_batches(n: usize, mut f: impl FnMut(usize)) -> (MeanSd, f64) {
     (m, median)
 }
 
-fn timing(params: &NeckParams, seconds: f64) -> Result<Timing, String> {
+fn timing(params: &NeckParams, seconds: f64) -> Result<Timing, SimError> {
     let d = simulate_seed(params, 1, seconds.min(10.0));
     let readings: Vec<[f32; 8]> = d.traj.iter().map(|s| f32s(&s.readings)).collect();
     let mut t = Timing::default();
@@ -382,7 +390,7 @@ struct Coefficients {
     manifold: SMatrix<f64, 6, 4>,
 }
 
-fn coefficients(params: &NeckParams) -> Result<Coefficients, String> {
+fn coefficients(params: &NeckParams) -> Result<Coefficients, SimError> {
     let d = simulate_seed(params, 1, 1.0);
     let cfg = Cfg {
         kind: ModelKind::Linear,
@@ -394,12 +402,14 @@ fn coefficients(params: &NeckParams) -> Result<Coefficients, String> {
     let model = MASKS
         .iter()
         .position(|&m| m == 0xf0)
-        .ok_or("no model masks l5..l8")?;
+        .ok_or_else(|| SimError::Numeric("no model masks l5..l8".into()))?;
     let c = set.model_coefficients(model);
     let scale = set.header().scale;
     let mut learned = SMatrix::<f64, 6, 4>::zeros();
     for s in 0..4 {
-        let row = c.get(1 + s).ok_or("short model")?;
+        let row = c
+            .get(1 + s)
+            .ok_or_else(|| SimError::Numeric("short model".into()))?;
         for dof in 0..6 {
             learned[(dof, s)] = f64::from(row[dof]) / f64::from(scale[s]);
         }
@@ -421,13 +431,15 @@ fn coefficients(params: &NeckParams) -> Result<Coefficients, String> {
     }
     let pinv = j
         .pseudo_inverse(1e-12)
-        .map_err(|e| format!("pseudo-inverse: {e}"))?;
+        .map_err(|e| SimError::Numeric(format!("pseudo-inverse: {e}")))?;
     let pinv_nominal = SMatrix::<f64, 6, 4>::from_fn(|r, c| pinv[(r, c)]);
     // Along the equilibrium manifold (the poses the neck can reach under tendon tension):
     // dq/dl = (dq/dT)(dl/dT)^-1 at equal mid-range tensions, on the true neck.
     let (dq, dl) = tension_jacobians(&d.neck);
     let dl4 = SMatrix::<f64, 4, 4>::from_fn(|r, c| dl[(r, c)]);
-    let inv = dl4.try_inverse().ok_or("tendon Jacobian is singular")?;
+    let inv = dl4
+        .try_inverse()
+        .ok_or_else(|| SimError::Numeric("tendon Jacobian is singular".into()))?;
     let manifold = dq * inv;
     Ok(Coefficients {
         learned,
@@ -548,28 +560,46 @@ fn sensors_label(mask: u8) -> String {
 }
 
 /// Runs the report: simulate, fit, evaluate, write `report.md`, CSV files and the figure.
-pub fn run(opts: &ReportOptions) -> Result<Report, String> {
+/// The files are written together at the end (each to a temporary file renamed into place):
+/// a report that fails leaves the old files as they were and no partial file.
+pub fn run(opts: &ReportOptions) -> Result<Report, SimError> {
+    run_with_progress(opts, None)
+}
+
+/// Units of work of [`run`] as its progress counts them: every fitted configuration of every
+/// seed, the timing and the coefficients.
+pub fn work(opts: &ReportOptions) -> u64 {
+    opts.seeds * configs().len() as u64 + 2
+}
+
+/// [`run`], telling `progress` (if any) the units of work done ([`work`]).
+pub fn run_with_progress(
+    opts: &ReportOptions,
+    progress: Option<OnProgress<'_>>,
+) -> Result<Report, SimError> {
     let start = Instant::now();
     if opts.seeds == 0 {
-        return Err("--seeds must be at least 1".into());
+        return Err(SimError::Usage("--seeds must be at least 1".into()));
     }
     std::fs::create_dir_all(&opts.out)
-        .map_err(|e| format!("{}: cannot create directory: {e}", opts.out.display()))?;
+        .map_err(|e| DataError::io(&opts.out, "create directory", &e))?;
+    let progress = Progress::new(work(opts), progress);
     let seeds: Vec<u64> = (1..=opts.seeds).collect();
     let threads = opts.threads.clamp(1, 16);
-    let mut results: Vec<(u64, Result<SeedResult, String>)> = Vec::new();
+    let mut results: Vec<(u64, Result<SeedResult, SimError>)> = Vec::new();
     std::thread::scope(|sc| {
         let handles: Vec<_> = (0..threads)
             .map(|w| {
                 let seeds = &seeds;
                 let secs = opts.dynamic_seconds;
                 let params = &opts.params;
+                let progress = &progress;
                 sc.spawn(move || {
                     seeds
                         .iter()
                         .skip(w)
                         .step_by(threads)
-                        .map(|&s| (s, run_seed(params, s, secs)))
+                        .map(|&s| (s, run_seed(params, s, secs, progress)))
                         .collect::<Vec<_>>()
                 })
             })
@@ -577,34 +607,33 @@ pub fn run(opts: &ReportOptions) -> Result<Report, String> {
         for h in handles {
             match h.join() {
                 Ok(v) => results.extend(v),
-                Err(_) => results.push((0, Err("a worker thread panicked".into()))),
+                Err(_) => results.push((0, Err(SimError::WorkerPanicked))),
             }
         }
     });
     results.sort_by_key(|(s, _)| *s);
     let mut per_seed = Vec::new();
-    for (s, r) in results {
-        per_seed.push(r.map_err(|e| format!("seed {s}: {e}"))?);
+    for (seed, r) in results {
+        per_seed.push(r.map_err(|e| SimError::Seed {
+            seed,
+            source: Box::new(e),
+        })?);
     }
     let timing = timing(&opts.params, opts.dynamic_seconds)?;
+    progress.add(1);
     let coef = coefficients(&opts.params)?;
-    let mut files = Vec::new();
+    progress.add(1);
+    let mut files = Staged::default();
     let md = render(opts, &per_seed, &timing, &coef, &mut files, start)?;
-    let md_path = opts.out.join("report.md");
-    std::fs::write(&md_path, &md)
-        .map_err(|e| format!("{}: cannot write: {e}", md_path.display()))?;
-    files.insert(0, md_path);
+    files.text(&opts.out.join("report.md"), &md)?;
+    let mut files = files.commit()?;
+    // report.md first.
+    files.rotate_right(1);
     Ok(Report {
         markdown: md,
         files,
         seconds: start.elapsed().as_secs_f64(),
     })
-}
-
-fn write(path: &Path, text: &str, files: &mut Vec<PathBuf>) -> Result<(), String> {
-    std::fs::write(path, text).map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
-    files.push(path.to_path_buf());
-    Ok(())
 }
 
 fn static_of(r: &[SeedResult], cfg: Cfg) -> Vec<&Errors> {
@@ -707,9 +736,9 @@ fn render(
     r: &[SeedResult],
     t: &Timing,
     coef: &Coefficients,
-    files: &mut Vec<PathBuf>,
+    files: &mut Staged,
     start: Instant,
-) -> Result<String, String> {
+) -> Result<String, SimError> {
     let ns = r.len();
     let lin = Cfg {
         kind: ModelKind::Linear,
@@ -1147,8 +1176,7 @@ fn render(
             collect(&poly_s, |e| &e.ori),
         ),
     ];
-    error_figure(&fig, &series)?;
-    files.push(fig.clone());
+    files.figure(&fig, |tmp| error_figure(tmp, &fig, &series))?;
     let _ = writeln!(
         md,
         "## Figure 6: error distributions\n\n`{}`: histograms of the static position and orientation errors of the \
@@ -1203,10 +1231,10 @@ fn render(
             }
         }
     }
-    write(&opts.out.join("table1.csv"), &csv1, files)?;
-    write(&opts.out.join("table2.csv"), &csv2, files)?;
-    write(&opts.out.join("subsets.csv"), &csv_sub, files)?;
-    write(&opts.out.join("static_errors.csv"), &csv_err, files)?;
+    files.text(&opts.out.join("table1.csv"), &csv1)?;
+    files.text(&opts.out.join("table2.csv"), &csv2)?;
+    files.text(&opts.out.join("subsets.csv"), &csv_sub)?;
+    files.text(&opts.out.join("static_errors.csv"), &csv_err)?;
     let _ = writeln!(
         md,
         "Files: report.md, table1.csv, table2.csv, subsets.csv (every triple and quadruple), static_errors.csv \
@@ -1275,93 +1303,4 @@ fn spearman(pairs: &[(f64, f64)]) -> f64 {
     let va: f64 = a.iter().map(|x| (x - ma).powi(2)).sum();
     let vb: f64 = b.iter().map(|y| (y - mb).powi(2)).sum();
     cov / (va * vb).sqrt().max(1e-300)
-}
-
-/// Figure 6: histograms of position and orientation errors, one colour per method.
-fn error_figure(path: &Path, series: &[(&str, Vec<f64>, Vec<f64>)]) -> Result<(), String> {
-    init_font();
-    let err = |e: &dyn std::fmt::Display| format!("{}: cannot draw plot: {e}", path.display());
-    let root = BitMapBackend::new(path, (1400, 560)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(&e))?;
-    let root = root
-        .titled(
-            "Static error distributions (Figure 6), all seeds",
-            (FONT, 22),
-        )
-        .map_err(|e| err(&e))?;
-    let panels = root.split_evenly((1, 2));
-    let colours = [
-        RGBColor(200, 60, 40),
-        RGBColor(60, 120, 200),
-        RGBColor(30, 150, 60),
-    ];
-    for (panel, (which, label)) in panels.iter().zip([
-        (0usize, "position error (mm)"),
-        (1, "orientation error (deg)"),
-    ]) {
-        let data: Vec<&Vec<f64>> = series
-            .iter()
-            .map(|s| if which == 0 { &s.1 } else { &s.2 })
-            .collect();
-        // Range: the 99th percentile of the largest series.
-        let hi = data
-            .iter()
-            .map(|v| {
-                let mut s: Vec<f64> = (*v).clone();
-                s.sort_by(f64::total_cmp);
-                s.get((s.len() as f64 * 0.99) as usize)
-                    .copied()
-                    .unwrap_or(1.0)
-            })
-            .fold(0.0, f64::max)
-            .max(1e-3);
-        let bins = 40usize;
-        let w = hi / bins as f64;
-        let hist: Vec<Vec<f64>> = data
-            .iter()
-            .map(|v| {
-                let mut h = vec![0.0; bins];
-                for &x in v.iter() {
-                    let b = ((x / w) as usize).min(bins - 1);
-                    h[b] += 100.0 / v.len().max(1) as f64;
-                }
-                h
-            })
-            .collect();
-        let top = hist.iter().flatten().copied().fold(0.0, f64::max) * 1.05;
-        let mut chart = ChartBuilder::on(panel)
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(0.0..hi, 0.0..top.max(1.0))
-            .map_err(|e| err(&e))?;
-        chart
-            .configure_mesh()
-            .x_desc(label)
-            .y_desc("share of poses (%)")
-            .label_style((FONT, 14))
-            .draw()
-            .map_err(|e| err(&e))?;
-        for ((name, h), c) in series.iter().map(|s| s.0).zip(&hist).zip(colours) {
-            chart
-                .draw_series(h.iter().enumerate().map(|(b, &v)| {
-                    Rectangle::new(
-                        [(b as f64 * w, 0.0), ((b + 1) as f64 * w, v)],
-                        c.mix(0.45).filled(),
-                    )
-                }))
-                .map_err(|e| err(&e))?
-                .label(name.to_string())
-                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], c.filled()));
-        }
-        chart
-            .configure_series_labels()
-            .label_font((FONT, 15))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| err(&e))?;
-    }
-    root.present().map_err(|e| err(&e))?;
-    Ok(())
 }

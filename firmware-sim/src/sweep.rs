@@ -16,6 +16,7 @@ use crate::design::Design;
 use crate::faults::{inject, Fault, FaultKind};
 use crate::matrix::{bench_at, Bench};
 use crate::neck::Pose;
+use crate::progress::{OnProgress, Progress};
 use crate::trajectory::trajectory;
 
 /// Seconds scored after an onset for steps (the "following second").
@@ -107,6 +108,27 @@ impl SweepOptions {
             sensors: (0..8).collect(),
             clean_seconds: 0.0,
         }
+    }
+
+    /// The fault kinds of every sensor and onset: steps and drifts of both signs, freeze, zero.
+    pub fn kinds(&self) -> Vec<Kind> {
+        let mut kinds = Vec::new();
+        for &s in &self.steps_mm {
+            kinds.extend([Kind::Step(s), Kind::Step(-s)]);
+        }
+        for &d in &self.drifts_mm_s {
+            kinds.extend([Kind::Drift(d), Kind::Drift(-d)]);
+        }
+        kinds.extend([Kind::Freeze, Kind::Zero]);
+        kinds
+    }
+
+    /// Units of work of the sweep, as its progress counts them: per seed, the clean pass,
+    /// every case, and the extra clean motion if any.
+    pub fn work(&self) -> u64 {
+        let cases = 2 * self.onsets * self.sensors.len() * self.kinds().len();
+        let per_seed = 1 + cases + usize::from(self.clean_seconds > 0.0);
+        (self.seeds.len() * per_seed) as u64
     }
 }
 
@@ -262,7 +284,7 @@ impl CleanStats {
 }
 
 /// Runs one seed: its clean streams and every case.
-fn run_seed(opts: &SweepOptions, seed: u64, config: Config) -> SeedResult {
+fn run_seed(opts: &SweepOptions, seed: u64, config: Config, progress: &Progress<'_>) -> SeedResult {
     let mut b: Bench = bench_at(
         opts.design.params(),
         seed,
@@ -295,15 +317,12 @@ fn run_seed(opts: &SweepOptions, seed: u64, config: Config) -> SeedResult {
         }
         stats.observe(&e);
     }
+    progress.add(1);
 
-    let mut kinds = Vec::new();
-    for &s in &opts.steps_mm {
-        kinds.extend([Kind::Step(s), Kind::Step(-s)]);
-    }
-    for &d in &opts.drifts_mm_s {
-        kinds.extend([Kind::Drift(d), Kind::Drift(-d)]);
-    }
-    kinds.extend([Kind::Freeze, Kind::Zero]);
+    let kinds = opts.kinds();
+    // Onsets that fell on the same sample run once: count the ones skipped as done.
+    let missing = (2 * opts.onsets).saturating_sub(snaps.len()) * opts.sensors.len() * kinds.len();
+    progress.add(missing as u64);
 
     let mut out = Vec::new();
     for (onset, snap) in &snaps {
@@ -370,6 +389,7 @@ fn run_seed(opts: &SweepOptions, seed: u64, config: Config) -> SeedResult {
                     }
                 }
                 out.push(r);
+                progress.add(1);
             }
         }
     }
@@ -385,6 +405,7 @@ fn run_seed(opts: &SweepOptions, seed: u64, config: Config) -> SeedResult {
         for s in &long {
             stats.observe(&est.step(&s.readings.map(|v| v as f32)));
         }
+        progress.add(1);
     }
     SeedResult {
         cases: out,
@@ -395,11 +416,22 @@ fn run_seed(opts: &SweepOptions, seed: u64, config: Config) -> SeedResult {
 
 /// Runs the sweep (seeds in parallel).
 pub fn run(opts: &SweepOptions, config: Config) -> Sweep {
+    run_with_progress(opts, config, None)
+}
+
+/// [`run`], telling `progress` (if any) the units of work done ([`SweepOptions::work`]).
+pub fn run_with_progress(
+    opts: &SweepOptions,
+    config: Config,
+    progress: Option<OnProgress<'_>>,
+) -> Sweep {
+    let progress = Progress::new(opts.work(), progress);
+    let progress = &progress;
     let results: Vec<_> = std::thread::scope(|scope| {
         let handles: Vec<_> = opts
             .seeds
             .iter()
-            .map(|&seed| scope.spawn(move || (seed, run_seed(opts, seed, config))))
+            .map(|&seed| scope.spawn(move || (seed, run_seed(opts, seed, config, progress))))
             .collect();
         handles
             .into_iter()
@@ -690,40 +722,61 @@ impl Sweep {
         s
     }
 
-    /// Every case as CSV.
+    /// Every case as CSV ([`SWEEP_COLUMNS`]; neck-io's CSV writer).
     pub fn csv(&self) -> String {
-        use std::fmt::Write;
-        let mut s = String::from("seed,sensor,case,size,onset_s,moving,latency_samples,due_samples,trusted_max_mm,trusted_max_deg,trusted_late_mm,trusted_late_deg,unreliable_samples,samples,other_flagged_samples\n");
-        for c in &self.cases {
-            let size = match c.kind {
-                Kind::Step(v) | Kind::Drift(v) => v,
-                _ => 0.0,
-            };
-            let opt = |v: Option<usize>| v.map_or(String::new(), |v| v.to_string());
-            let name = match c.kind {
-                Kind::Step(_) => "step",
-                Kind::Drift(_) => "drift",
-                Kind::Freeze => "freeze",
-                Kind::Zero => "zero",
-            };
-            let _ = writeln!(
-                s,
-                "{},l{},{name},{size},{:.4},{},{},{},{:.4},{:.4},{:.4},{:.4},{},{},{}",
-                c.seed,
-                c.sensor + 1,
-                c.onset_s,
-                c.moving,
-                opt(c.latency),
-                opt(c.due),
-                c.trusted_max.0,
-                c.trusted_max.1,
-                c.trusted_late.0,
-                c.trusted_late.1,
-                c.unreliable,
-                c.samples,
-                c.other_flagged
-            );
-        }
-        s
+        neck_io::write::to_string(|w| {
+            w.header(SWEEP_COLUMNS)?;
+            let mut r = neck_io::Record::new();
+            for c in &self.cases {
+                let size = match c.kind {
+                    Kind::Step(v) | Kind::Drift(v) => v,
+                    _ => 0.0,
+                };
+                let opt = |v: Option<usize>| v.map_or(String::new(), |v| v.to_string());
+                let name = match c.kind {
+                    Kind::Step(_) => "step",
+                    Kind::Drift(_) => "drift",
+                    Kind::Freeze => "freeze",
+                    Kind::Zero => "zero",
+                };
+                r.clear()
+                    .cell(c.seed)
+                    .cell(format_args!("l{}", c.sensor + 1))
+                    .cell(name)
+                    .cell(size)
+                    .fixed(c.onset_s, 4)
+                    .cell(c.moving)
+                    .cell(opt(c.latency))
+                    .cell(opt(c.due))
+                    .fixed(c.trusted_max.0, 4)
+                    .fixed(c.trusted_max.1, 4)
+                    .fixed(c.trusted_late.0, 4)
+                    .fixed(c.trusted_late.1, 4)
+                    .cell(c.unreliable)
+                    .cell(c.samples)
+                    .cell(c.other_flagged);
+                w.row(&r)?;
+            }
+            Ok(())
+        })
     }
 }
+
+/// The columns of `sweep.csv`, in order.
+pub const SWEEP_COLUMNS: [&str; 15] = [
+    "seed",
+    "sensor",
+    "case",
+    "size",
+    "onset_s",
+    "moving",
+    "latency_samples",
+    "due_samples",
+    "trusted_max_mm",
+    "trusted_max_deg",
+    "trusted_late_mm",
+    "trusted_late_deg",
+    "unreliable_samples",
+    "samples",
+    "other_flagged_samples",
+];

@@ -36,16 +36,20 @@ impl Default for ReadOptions {
     }
 }
 
+/// A `--delimiter` value that is not one ASCII character (nor `tab`).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("expected one ASCII character such as ';' or '|', or `tab`, got {0:?}")]
+#[non_exhaustive]
+pub struct BadDelimiter(pub String);
+
 /// Parses a `--delimiter` value: one ASCII character (`;`, `|`, ...), or `tab` (also `\t`).
-pub fn parse_delimiter(s: &str) -> Result<u8, String> {
+pub fn parse_delimiter(s: &str) -> Result<u8, BadDelimiter> {
     match s {
         "tab" | "\\t" | "\t" => Ok(b'\t'),
         _ if s.len() == 1 && s.is_ascii() && !matches!(s, "\"" | "#" | "\n" | "\r" | " ") => {
             Ok(s.as_bytes()[0])
         }
-        _ => Err(format!(
-            "expected one ASCII character such as ';' or '|', or `tab`, got {s:?}"
-        )),
+        _ => Err(BadDelimiter(s.to_string())),
     }
 }
 

@@ -109,3 +109,18 @@ fn streams_read_f32_and_time_must_be_finite() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn delimiter_option_values() {
+    use neck_io::read::parse_delimiter;
+    assert_eq!(parse_delimiter(";"), Ok(b';'));
+    assert_eq!(parse_delimiter("tab"), Ok(b'\t'));
+    assert_eq!(parse_delimiter("\\t"), Ok(b'\t'));
+    for bad in ["", ";;", "\"", "#", " ", "é"] {
+        let e = parse_delimiter(bad).unwrap_err();
+        assert!(
+            e.to_string().contains("one ASCII character"),
+            "{bad:?}: {e}"
+        );
+    }
+}

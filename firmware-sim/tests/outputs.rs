@@ -1,0 +1,197 @@
+//! The outputs of `sweep` and `report` (issue 11): sweep.csv through neck-io's writer with the
+//! same bytes as before, progress reported to a callback, a failed report leaving the old
+//! files and no partial one, and the typed errors' exit codes.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::Mutex;
+
+use firmware_sim::design::Design;
+use firmware_sim::replay::config_at;
+use firmware_sim::sweep::{run_with_progress, CaseResult, CleanStats, Kind, Sweep, SweepOptions};
+
+const BIN: &str = env!("CARGO_BIN_EXE_firmware-sim");
+
+fn scratch(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("fs-o-{name}"));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn names(d: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+fn case(kind: Kind, latency: Option<usize>, due: Option<usize>) -> CaseResult {
+    CaseResult {
+        seed: 3,
+        sensor: 6,
+        kind,
+        onset_s: 2.123_456,
+        moving: latency.is_some(),
+        latency,
+        due,
+        trusted_max: (0.123_456_7, 10.0),
+        trusted_late: (0.0, -0.000_04),
+        unreliable: 12,
+        samples: 300,
+        other_flagged: 0,
+        out_of_range: false,
+    }
+}
+
+/// sweep.csv as it was written before neck-io's writer (by `format!`): the bytes must not
+/// change, users' scripts read it.
+fn csv_by_format(s: &Sweep) -> String {
+    let mut out = String::from("seed,sensor,case,size,onset_s,moving,latency_samples,due_samples,trusted_max_mm,trusted_max_deg,trusted_late_mm,trusted_late_deg,unreliable_samples,samples,other_flagged_samples\n");
+    for c in &s.cases {
+        let size = match c.kind {
+            Kind::Step(v) | Kind::Drift(v) => v,
+            _ => 0.0,
+        };
+        let opt = |v: Option<usize>| v.map_or(String::new(), |v| v.to_string());
+        let name = match c.kind {
+            Kind::Step(_) => "step",
+            Kind::Drift(_) => "drift",
+            Kind::Freeze => "freeze",
+            Kind::Zero => "zero",
+        };
+        let _ = writeln!(
+            out,
+            "{},l{},{name},{size},{:.4},{},{},{},{:.4},{:.4},{:.4},{:.4},{},{},{}",
+            c.seed,
+            c.sensor + 1,
+            c.onset_s,
+            c.moving,
+            opt(c.latency),
+            opt(c.due),
+            c.trusted_max.0,
+            c.trusted_max.1,
+            c.trusted_late.0,
+            c.trusted_late.1,
+            c.unreliable,
+            c.samples,
+            c.other_flagged
+        );
+    }
+    out
+}
+
+#[test]
+fn sweep_csv_bytes_are_unchanged() {
+    let sweep = Sweep {
+        options: SweepOptions::full(Design::Default, 300.0),
+        clean_max: vec![],
+        clean: CleanStats::default(),
+        cases: vec![
+            case(Kind::Step(0.25), Some(3), Some(0)),
+            case(Kind::Step(-8.0), None, Some(0)),
+            case(Kind::Drift(-1.0), Some(40), Some(0)),
+            case(Kind::Freeze, None, None),
+            case(Kind::Zero, Some(0), Some(0)),
+        ],
+    };
+    let csv = sweep.csv();
+    assert_eq!(csv, csv_by_format(&sweep));
+    assert!(csv.contains("\n3,l7,step,-8,2.1235,false,,0,0.1235,10.0000,0.0000,-0.0000,12,300,0\n"));
+    assert!(csv.contains("\n3,l7,freeze,0,2.1235,false,,,"), "{csv}");
+}
+
+#[test]
+fn sweep_reports_its_progress_up_to_the_total() {
+    let opts = SweepOptions {
+        seeds: vec![1],
+        steps_mm: vec![4.0],
+        drifts_mm_s: vec![],
+        sensors: vec![2],
+        onsets: 1,
+        clean_seconds: 1.0,
+        ..SweepOptions::full(Design::Default, 300.0)
+    };
+    // 1 seed: clean pass, 2 onsets × 1 sensor × 4 kinds, extra clean motion.
+    assert_eq!(opts.work(), 1 + 8 + 1);
+    let seen = Mutex::new(Vec::new());
+    let cb = |done: u64, total: u64| seen.lock().unwrap().push((done, total));
+    let sweep = run_with_progress(&opts, config_at(300.0).unwrap(), Some(&cb));
+    assert_eq!(sweep.cases.len(), 8);
+    let seen = seen.into_inner().unwrap();
+    assert_eq!(seen.first(), Some(&(0, 10)));
+    assert_eq!(seen.last(), Some(&(10, 10)));
+    assert!(seen.windows(2).all(|w| w[0].0 <= w[1].0), "{seen:?}");
+}
+
+fn report(out: &Path) -> std::process::Output {
+    Command::new(BIN)
+        .args([
+            "report",
+            "--seeds",
+            "1",
+            "--dynamic-seconds",
+            "1",
+            "--quiet",
+        ])
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn a_failed_report_leaves_the_old_files_and_no_partial_one() {
+    let d = scratch("report");
+    let o = report(&d);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    let written = names(&d);
+    for f in [
+        "fig6_error_distribution.png",
+        "report.md",
+        "static_errors.csv",
+        "subsets.csv",
+        "table1.csv",
+        "table2.csv",
+    ] {
+        assert!(written.iter().any(|n| n == f), "{f} in {written:?}");
+    }
+    assert!(written.iter().all(|n| !n.starts_with('.')), "{written:?}");
+    let table1 = std::fs::read(d.join("table1.csv")).unwrap();
+    // report.md cannot be replaced (a directory is in its way): nothing is replaced.
+    std::fs::remove_file(d.join("report.md")).unwrap();
+    std::fs::create_dir(d.join("report.md")).unwrap();
+    std::fs::write(d.join("table2.csv"), "old\n").unwrap();
+    let o = report(&d);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("report.md: is a directory"), "{err}");
+    assert_eq!(names(&d), written, "no temporary file left");
+    assert_eq!(std::fs::read(d.join("table1.csv")).unwrap(), table1);
+    assert_eq!(
+        std::fs::read_to_string(d.join("table2.csv")).unwrap(),
+        "old\n"
+    );
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    for args in [
+        &["sweep", "--design", "nope", "--quiet"][..],
+        &["sweep", "--rate", "0"],
+        &["report", "--seeds", "0"],
+        &["matrix", "--train-rows", "1"],
+    ] {
+        let o = Command::new(BIN).args(args).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.starts_with("firmware-sim: error: --"),
+            "{args:?}: {err}"
+        );
+    }
+}
