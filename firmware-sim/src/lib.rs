@@ -7,11 +7,14 @@
 pub use neck_sim::{design, faults, neck, trajectory};
 
 pub mod baseline;
+pub mod error;
 pub mod matrix;
 pub mod pipeline;
 pub mod plot;
+pub mod progress;
 pub mod replay;
 pub mod report;
+mod report_files;
 pub mod scenario;
 pub mod stream;
 pub mod sweep;
