@@ -21,9 +21,15 @@ use crate::error::{Error, Result};
 use crate::features::{predict_linear, predict_quadratic, ModelKind, N_DOF};
 use crate::influence::Influence;
 use crate::masks::{
-    stage_index, stage_of_model, FIRST_STAGE, LAST_STAGE, N_MODELS, N_SENSORS, N_STAGES, STAGE_LEN,
-    STAGE_START, USED,
+    Stage, FIRST_STAGE, LAST_STAGE, N_MODELS, N_SENSORS, N_STAGES, STAGE_LEN, STAGE_START, USED,
 };
+
+#[cfg(any(test, feature = "host"))]
+mod encode;
+#[cfg(any(test, feature = "host"))]
+pub use encode::{encode, MAX_HEADER_LEN};
+#[cfg(test)]
+mod tests;
 
 /// First bytes of every blob.
 pub const MAGIC: [u8; 4] = *b"NKPS";
@@ -33,9 +39,6 @@ pub const MAGIC: [u8; 4] = *b"NKPS";
 pub const FORMAT_VERSION: u16 = 3;
 /// Bytes before the postcard header.
 pub const PREFIX_LEN: usize = 12;
-/// Upper bound of the serialised header, for sizing buffers.
-pub const MAX_HEADER_LEN: usize = 2048;
-
 const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
 
 /// How the coefficients are laid out after the header.
@@ -227,10 +230,10 @@ impl<'a> ModelSet<'a> {
         }
         let mut stage_row = [0; N_STAGES];
         let mut row = 0;
-        for (s, start) in stage_row.iter_mut().enumerate() {
+        for (start, stage) in stage_row.iter_mut().zip(Stage::ALL) {
             *start = row;
-            let k = N_SENSORS - FIRST_STAGE as usize - s;
-            row += STAGE_LEN.get(s).copied().unwrap_or(0) * header.kind.n_features(k);
+            let k = N_SENSORS - usize::from(stage.get());
+            row += stage.of(&STAGE_LEN) * header.kind.n_features(k);
         }
         let inv_scale = header.scale.map(|s| 1.0 / s);
         Ok(ModelSet {
@@ -241,7 +244,7 @@ impl<'a> ModelSet<'a> {
         })
     }
 
-    fn check_header(h: &Header) -> Result<()> {
+    pub(crate) fn check_header(h: &Header) -> Result<()> {
         if usize::from(h.n_sensors) != N_SENSORS {
             return Err(Error::SensorCount { found: h.n_sensors });
         }
@@ -314,26 +317,45 @@ impl<'a> ModelSet<'a> {
         self.header.kind
     }
 
-    /// All coefficients, one `[f32; 6]` row per feature, in blob order.
+    /// All coefficients, one `[f32; 6]` row per feature, in blob order (host tools).
+    #[cfg(any(test, feature = "host"))]
     pub fn coefficients(&self) -> &'a [[f32; N_DOF]] {
         self.coef
     }
 
-    /// Coefficient rows of one model (empty for an index ≥ 210).
+    /// Coefficient rows of one model (empty for an index ≥ 210; host tools).
+    #[cfg(any(test, feature = "host"))]
     pub fn model_coefficients(&self, model: usize) -> &'a [[f32; N_DOF]] {
-        let m = stage_of_model(model);
-        let s = stage_index(m);
-        let nf = self.header.kind.n_features(N_SENSORS - m as usize);
-        let (Some(&row0), Some(&first)) = (self.stage_row.get(s), STAGE_START.get(s)) else {
+        if model >= N_MODELS {
             return &[];
-        };
-        let start = row0 + (model.saturating_sub(first)) * nf;
+        }
+        let stage = Stage::of_model(model);
+        let nf = self
+            .header
+            .kind
+            .n_features(N_SENSORS - usize::from(stage.get()));
+        let start = stage.of(&self.stage_row) + (model - stage.of(&STAGE_START)) * nf;
         self.coef.get(start..start + nf).unwrap_or(&[])
     }
 
     /// Standardised readings `z = (reading - offset) / scale`. Non-finite readings must be
-    /// replaced by the caller (the estimator uses the offset, i.e. `z = 0`).
+    /// replaced by the caller (the estimator uses the offset, i.e. `z = 0`). Host tools; the
+    /// estimator calls [`ModelSet::standardised`].
+    #[cfg(feature = "host")]
     pub fn standardise(&self, readings: &[f32; N_SENSORS]) -> [f32; N_SENSORS] {
+        self.standardised(readings)
+    }
+
+    /// Prediction of model `model` (0..210) from all 8 standardised readings; the model reads
+    /// only its unmasked ones. An index ≥ 210 predicts NaN (never a plausible pose). Host
+    /// tools; the estimator calls [`ModelSet::prediction`].
+    #[cfg(feature = "host")]
+    pub fn predict(&self, model: usize, z: &[f32; N_SENSORS]) -> [f32; N_DOF] {
+        self.prediction(model, z)
+    }
+
+    /// See [`ModelSet::standardise`].
+    pub(crate) fn standardised(&self, readings: &[f32; N_SENSORS]) -> [f32; N_SENSORS] {
         let mut z = [0.0; N_SENSORS];
         for (((z, r), o), s) in z
             .iter_mut()
@@ -346,33 +368,34 @@ impl<'a> ModelSet<'a> {
         z
     }
 
-    /// Prediction of model `model` (0..210) from all 8 standardised readings; the model reads
-    /// only its unmasked ones. (An index ≥ 210 predicts zeros.)
-    pub fn predict(&self, model: usize, z: &[f32; N_SENSORS]) -> [f32; N_DOF] {
-        let used = USED.get(model).copied().unwrap_or([0; 6]);
+    /// See [`ModelSet::predict`]: NaN for an index ≥ 210, so that a bad index can only make
+    /// the estimate unreliable, never a pose of zeros.
+    pub(crate) fn prediction(&self, model: usize, z: &[f32; N_SENSORS]) -> [f32; N_DOF] {
+        let Some(&used) = USED.get(model) else {
+            return [f32::NAN; N_DOF];
+        };
         // One fully unrolled kernel per (kind, sensors read): the row count is part of the
         // type, checked once here by `first_chunk`, never in the loop.
         macro_rules! kernel {
-            ($f:ident, $stage:literal, $k:literal, $nf:literal) => {{
-                let s = stage_index($stage);
-                let row0 = self.stage_row.get(s).copied().unwrap_or(0);
-                let first = STAGE_START.get(s).copied().unwrap_or(0);
+            ($f:ident, $stage:expr, $k:literal, $nf:literal) => {{
+                let row0 = $stage.of(&self.stage_row);
+                let first = $stage.of(&STAGE_START);
                 let start = row0 + model.wrapping_sub(first) * $nf;
                 match self.coef.get(start..).and_then(|c| c.first_chunk::<$nf>()) {
                     Some(c) => $f::<$k, $nf>(&gather(z, &used), c),
-                    None => [0.0; N_DOF],
+                    None => [f32::NAN; N_DOF],
                 }
             }};
         }
-        match (self.header.kind, stage_of_model(model)) {
-            (ModelKind::Quadratic, 2) => kernel!(predict_quadratic, 2, 6, 28),
-            (ModelKind::Quadratic, 3) => kernel!(predict_quadratic, 3, 5, 21),
-            (ModelKind::Quadratic, 4) => kernel!(predict_quadratic, 4, 4, 15),
-            (ModelKind::Quadratic, _) => kernel!(predict_quadratic, 5, 3, 10),
-            (ModelKind::Linear, 2) => kernel!(predict_linear, 2, 6, 7),
-            (ModelKind::Linear, 3) => kernel!(predict_linear, 3, 5, 6),
-            (ModelKind::Linear, 4) => kernel!(predict_linear, 4, 4, 5),
-            (ModelKind::Linear, _) => kernel!(predict_linear, 5, 3, 4),
+        match (self.header.kind, Stage::of_model(model)) {
+            (ModelKind::Quadratic, Stage::S2) => kernel!(predict_quadratic, Stage::S2, 6, 28),
+            (ModelKind::Quadratic, Stage::S3) => kernel!(predict_quadratic, Stage::S3, 5, 21),
+            (ModelKind::Quadratic, Stage::S4) => kernel!(predict_quadratic, Stage::S4, 4, 15),
+            (ModelKind::Quadratic, Stage::S5) => kernel!(predict_quadratic, Stage::S5, 3, 10),
+            (ModelKind::Linear, Stage::S2) => kernel!(predict_linear, Stage::S2, 6, 7),
+            (ModelKind::Linear, Stage::S3) => kernel!(predict_linear, Stage::S3, 5, 6),
+            (ModelKind::Linear, Stage::S4) => kernel!(predict_linear, Stage::S4, 4, 5),
+            (ModelKind::Linear, Stage::S5) => kernel!(predict_linear, Stage::S5, 3, 4),
         }
     }
 }
@@ -384,60 +407,4 @@ fn gather<const K: usize>(z: &[f32; N_SENSORS], used: &[u8; 6]) -> [f32; K] {
         *o = z.get(usize::from(u & 7)).copied().unwrap_or(0.0);
     }
     out
-}
-
-/// Writes a blob of `header` and `coefficients` into `out`; returns its length.
-/// Used by host-trainer, so that writer and reader share this one definition.
-pub fn encode(header: &Header, coefficients: &[f32], out: &mut [u8]) -> Result<usize> {
-    ModelSet::check_header(header)?;
-    if coefficients.len() != header.n_coefficients as usize {
-        return Err(Error::CoefficientCount {
-            found: coefficients.len() as u32,
-            expected: header.n_coefficients,
-        });
-    }
-    if let Some(index) = coefficients.iter().position(|c| !c.is_finite()) {
-        return Err(Error::NonFiniteCoefficient {
-            index: index as u32,
-        });
-    }
-    let too_small = |needed: usize| Error::BufferTooSmall {
-        needed: needed as u32,
-    };
-    let header_len = {
-        let dst = out
-            .get_mut(PREFIX_LEN..)
-            .ok_or(too_small(PREFIX_LEN + MAX_HEADER_LEN))?;
-        match postcard::to_slice(header, dst) {
-            Ok(s) => s.len(),
-            Err(_) => return Err(too_small(PREFIX_LEN + MAX_HEADER_LEN)),
-        }
-    };
-    let coef_start = align4(PREFIX_LEN + header_len);
-    let total = coef_start + 4 * coefficients.len() + 4;
-    if out.len() < total {
-        return Err(too_small(total));
-    }
-    let put = |out: &mut [u8], at: usize, b: &[u8]| {
-        if let Some(d) = out.get_mut(at..at + b.len()) {
-            d.copy_from_slice(b);
-        }
-    };
-    put(out, 0, &MAGIC);
-    put(out, 4, &FORMAT_VERSION.to_le_bytes());
-    put(out, 6, &(header_len as u16).to_le_bytes());
-    put(out, 8, &(total as u32).to_le_bytes());
-    for pad in out
-        .iter_mut()
-        .take(coef_start)
-        .skip(PREFIX_LEN + header_len)
-    {
-        *pad = 0;
-    }
-    for (i, c) in coefficients.iter().enumerate() {
-        put(out, coef_start + 4 * i, &c.to_le_bytes());
-    }
-    let crc = CRC.checksum(out.get(..total - 4).unwrap_or(&[]));
-    put(out, total - 4, &crc.to_le_bytes());
-    Ok(total)
 }

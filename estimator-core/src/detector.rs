@@ -25,7 +25,10 @@
 use crate::ensemble::{stats, Ensemble, SubEnsemble};
 use crate::features::N_DOF;
 use crate::influence::{self, Signatures, Test, Tracker, ISOLATION_GAP};
-use crate::masks::{FIRST_STAGE, LAST_STAGE, N_SENSORS};
+use crate::masks::{Stage, FIRST_STAGE, N_SENSORS};
+
+#[cfg(test)]
+mod tests;
 
 /// A hypothesis isolates its sensors only if the next best one at its stage scores at least
 /// this many times higher: a fault makes every sub-ensemble that reads the faulty sensor
@@ -49,37 +52,37 @@ pub const UNRELIABLE_SCORE: f32 = 4.0;
 /// for the linearised signatures leaves much unexplained, which must not hide it.
 pub const UNRELIABLE_RAW: f32 = 16.0;
 
-/// Hypotheses (sets of 1..=4 sensors), by size, increasing within a size.
-const HYPOTHESES: [u8; 162] = build_hypotheses();
-/// First index of each size in [`HYPOTHESES`] (size 1..=4), and the end.
-const HYP_START: [usize; 5] = [0, 8, 36, 92, 162];
+/// Hypotheses (sets of sensors) of each size 1..=4, increasing.
+const HYP_1: [u8; 8] = build_hypotheses(1);
+const HYP_2: [u8; 28] = build_hypotheses(2);
+const HYP_3: [u8; 56] = build_hypotheses(3);
+const HYP_4: [u8; 70] = build_hypotheses(4);
 
 // Evaluated at compile time: an out-of-range index is a build error, not a panic.
 #[allow(clippy::indexing_slicing)]
-const fn build_hypotheses() -> [u8; 162] {
-    let mut out = [0u8; 162];
+const fn build_hypotheses<const N: usize>(k: u32) -> [u8; N] {
+    let mut out = [0u8; N];
     let mut n = 0;
-    let mut k = 1;
-    while k <= 4 {
-        let mut v: u32 = 1;
-        while v < 256 {
-            if v.count_ones() == k {
-                out[n] = v as u8;
-                n += 1;
-            }
-            v += 1;
+    let mut v: u32 = 1;
+    while v < 256 {
+        if v.count_ones() == k {
+            out[n] = v as u8;
+            n += 1;
         }
-        k += 1;
+        v += 1;
     }
+    assert!(n == N, "C(8, k) hypotheses");
     out
 }
 
-fn hypotheses(size: u8) -> &'static [u8] {
-    let s = usize::from(size.clamp(1, 4));
-    let (Some(&a), Some(&b)) = (HYP_START.get(s - 1), HYP_START.get(s)) else {
-        return &[];
-    };
-    HYPOTHESES.get(a..b).unwrap_or(&[])
+/// The hypotheses tested at `stage`: every set of `stage - 1` sensors.
+fn hypotheses(stage: Stage) -> &'static [u8] {
+    match stage {
+        Stage::S2 => &HYP_1,
+        Stage::S3 => &HYP_2,
+        Stage::S4 => &HYP_3,
+        Stage::S5 => &HYP_4,
+    }
 }
 
 /// Sums `(Σd, Σd², n)` of the 8 stage-2 sub-ensembles `{g}` ([`Ensemble::sums`]).
@@ -146,8 +149,9 @@ pub(crate) fn search(
     }
     let mut hyp_score = [0.0; N_SENSORS];
     let mut least: Option<SubEnsemble> = None;
-    if f > LAST_STAGE - 1 {
-        for &h in hypotheses(LAST_STAGE - 1) {
+    if f >= Stage::S5.get() {
+        // Five or more excluded: fewer than 4 sensors left, no sub-ensemble to test.
+        for &h in hypotheses(Stage::S5) {
             if h & forced == h {
                 least = better(least, ens.evaluate(h));
             }
@@ -189,19 +193,17 @@ pub(crate) fn search(
     } else {
         1.0
     };
-    for m in (f + 2).max(FIRST_STAGE)..=LAST_STAGE {
+    // Stages f + 2 ..= 5 (f ≤ 3 here; f = 4 searches nothing beyond `forced`).
+    for &stage in Stage::ALL.iter().skip(usize::from(f)) {
+        let m = stage.get();
         let mut best: Option<SubEnsemble> = None;
         let mut second = f32::INFINITY;
         let mut passing = 0u8;
-        let mut inv = ens
-            .inv_threshold
-            .get(usize::from(m - FIRST_STAGE))
-            .copied()
-            .unwrap_or([0.0; N_DOF]);
+        let mut inv = stage.of(&ens.inv_threshold);
         if m == FIRST_STAGE {
             inv = inv.map(|i| i / extrapolation);
         }
-        for &h in hypotheses(m - 1) {
+        for &h in hypotheses(stage) {
             if h & forced != forced {
                 continue;
             }
@@ -209,7 +211,7 @@ pub(crate) fn search(
                 Some(sums) if m == FIRST_STAGE => *sums,
                 _ => ens.sums(h),
             };
-            let e = stats(h, m, &s, &ss, f32::from(n.max(1)), &inv);
+            let e = stats(h, stage, &s, &ss, n, &inv);
             if m == f + 2 {
                 if let Some(slot) = hyp_score.get_mut((h & !forced).trailing_zeros() as usize) {
                     *slot = e.score;
@@ -290,7 +292,7 @@ pub(crate) fn search(
         if alarm && (best.score > 1.0 || passing != 1 || second < SEPARATION * best.score) {
             return Decision {
                 verdict: Verdict::Unreliable,
-                chosen: whole(m, &all_s, &all_ss, all_ratio),
+                chosen: whole(stage, &all_s, &all_ss, all_ratio),
                 faulty: 0,
                 hyp_score,
                 influence: influence_score,
@@ -330,7 +332,7 @@ pub(crate) fn search(
         // ensemble extrapolating beyond the calibrated workspace). With nothing excluded the
         // pose comes from all 28 stage-2 models; their test ratio tells how much they disagree.
         if f == 0 {
-            let mut chosen = whole(m, &all_s, &all_ss, all_ratio);
+            let mut chosen = whole(stage, &all_s, &all_ss, all_ratio);
             if let Some(mean) = nominal_mean {
                 chosen.mean = mean;
             }
@@ -376,15 +378,14 @@ fn look_alike(t: &Test, hyp_score: &[f32; N_SENSORS]) -> Option<u8> {
     pick.map(|(g, _)| g)
 }
 
-fn unreliable(least: Option<SubEnsemble>, forced: u8, hyp_score: [f32; N_SENSORS]) -> Decision {
-    let chosen = least.unwrap_or(SubEnsemble {
-        h: forced,
-        stage: LAST_STAGE,
-        mean: [0.0; N_DOF],
-        var: [0.0; N_DOF],
-        ratio: [0.0; N_DOF],
-        score: 0.0,
-    });
+/// The search found nothing consistent: the pose from the least inconsistent sub-ensemble
+/// seen (none seen, which the fixed tables never allow: [`SubEnsemble::inconsistent`]).
+pub(crate) fn unreliable(
+    least: Option<SubEnsemble>,
+    forced: u8,
+    hyp_score: [f32; N_SENSORS],
+) -> Decision {
+    let chosen = least.unwrap_or(SubEnsemble::inconsistent(forced, Stage::S5));
     Decision {
         verdict: Verdict::Unreliable,
         chosen,
@@ -397,8 +398,8 @@ fn unreliable(least: Option<SubEnsemble>, forced: u8, hyp_score: [f32; N_SENSORS
 
 /// The whole stage-2 ensemble (each of the 28 models counted twice in the 8 sub-ensembles'
 /// sums, hence 56), with the largest test ratio of its sub-ensembles.
-fn whole(m: u8, s: &[f32; N_DOF], ss: &[f32; N_DOF], ratio: [f32; N_DOF]) -> SubEnsemble {
-    let mut chosen = stats(0, m, s, ss, 56.0, &[0.0; N_DOF]);
+fn whole(stage: Stage, s: &[f32; N_DOF], ss: &[f32; N_DOF], ratio: [f32; N_DOF]) -> SubEnsemble {
+    let mut chosen = stats(0, stage, s, ss, 56, &[0.0; N_DOF]);
     chosen.ratio = ratio;
     chosen.score = ratio.iter().fold(0.0f32, |a, &b| if b > a { b } else { a });
     chosen

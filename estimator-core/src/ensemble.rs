@@ -9,7 +9,10 @@ use crate::blob::ModelSet;
 use crate::features::N_DOF;
 use heapless::Vec;
 
-use crate::masks::{model_of_mask, stage_index, MAX_STAGE_LEN, N_SENSORS, STAGE_START};
+use crate::masks::{model_of_mask, Stage, MAX_STAGE_LEN, N_SENSORS, N_STAGES, STAGE_START};
+
+#[cfg(test)]
+mod tests;
 
 /// Statistics of one sub-ensemble: the models that mask hypothesis `h`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -17,7 +20,7 @@ pub struct SubEnsemble {
     /// Hypothesised faulty sensors (not read by any member).
     pub h: u8,
     /// Stage: number of sensors each member masks.
-    pub stage: u8,
+    pub stage: Stage,
     /// Mean prediction minus the reference pose.
     pub mean: [f32; N_DOF],
     /// Population variance of the members' predictions (eq. 8).
@@ -28,12 +31,30 @@ pub struct SubEnsemble {
     pub score: f32,
 }
 
+impl SubEnsemble {
+    /// What a sub-ensemble without members, or of a set that is no hypothesis, reads as:
+    /// infinitely inconsistent (test ratios and variance infinite), so it never passes, and
+    /// an estimate made from it is unreliable. Never met on a valid blob: every hypothesis of
+    /// 1..=4 sensors has `9 - m` members.
+    pub(crate) const fn inconsistent(h: u8, stage: Stage) -> Self {
+        SubEnsemble {
+            h,
+            stage,
+            mean: [0.0; N_DOF],
+            var: [f32::INFINITY; N_DOF],
+            ratio: [f32::INFINITY; N_DOF],
+            score: f32::INFINITY,
+        }
+    }
+}
+
 /// Predictions of one stage's models for the current step.
 ///
 /// `d` is filled in evaluation order (a `heapless::Vec`: creating it writes nothing, so a step
 /// does not pay for clearing 1.7 KB it may never use) and `at` maps a model's slot within its
 /// stage to its place in `d` (`NOT_YET` until evaluated).
 pub(crate) struct StageCache {
+    /// Stage cached (0: none yet).
     stage: u8,
     at: [u8; MAX_STAGE_LEN],
     d: Vec<[f32; N_DOF], MAX_STAGE_LEN>,
@@ -53,9 +74,9 @@ impl StageCache {
 
     /// Makes `stage` the cached one (forgetting another stage's predictions).
     #[inline(always)]
-    fn select(&mut self, stage: u8) {
-        if self.stage != stage {
-            self.stage = stage;
+    fn select(&mut self, stage: Stage) {
+        if self.stage != stage.get() {
+            self.stage = stage.get();
             self.at = [NOT_YET; MAX_STAGE_LEN];
             self.d.clear();
         }
@@ -67,7 +88,7 @@ pub(crate) struct Ensemble<'s, 'a> {
     pub(crate) set: &'s ModelSet<'a>,
     pub(crate) z: [f32; N_SENSORS],
     pub(crate) reference: [f32; N_DOF],
-    pub(crate) inv_threshold: [[f32; N_DOF]; 4],
+    pub(crate) inv_threshold: [[f32; N_DOF]; N_STAGES],
     pub(crate) cache: StageCache,
     /// Model evaluations this step (for profiling and tests).
     pub(crate) evaluations: u16,
@@ -83,7 +104,7 @@ impl Ensemble<'_, '_> {
         if let Some(d) = self.cache.d.get(usize::from(*at)) {
             return Some(*d);
         }
-        let p = self.set.predict(model, &self.z);
+        let p = self.set.prediction(model, &self.z);
         let mut d = [0.0; N_DOF];
         for ((d, p), r) in d.iter_mut().zip(&p).zip(&self.reference) {
             *d = p - r;
@@ -96,11 +117,14 @@ impl Ensemble<'_, '_> {
     }
 
     /// Sums `(Σd, Σd², n)` over the sub-ensemble of hypothesis `h` at stage `|h| + 1`: the
-    /// models masking `h` and one more sensor `j`.
+    /// models masking `h` and one more sensor `j`. A set that is no hypothesis (empty, or of
+    /// 5 or more sensors) has no members: `n = 0`.
     pub(crate) fn sums(&mut self, h: u8) -> ([f32; N_DOF], [f32; N_DOF], u8) {
-        let stage = h.count_ones() as u8 + 1;
+        let Some(stage) = Stage::of_hypothesis(h) else {
+            return ([0.0; N_DOF], [0.0; N_DOF], 0);
+        };
         self.cache.select(stage);
-        let first = STAGE_START.get(stage_index(stage)).copied().unwrap_or(0);
+        let first = stage.of(&STAGE_START);
         let mut s = [0.0; N_DOF];
         let mut ss = [0.0; N_DOF];
         let mut n = 0u8;
@@ -120,32 +144,34 @@ impl Ensemble<'_, '_> {
         (s, ss, n)
     }
 
-    /// Evaluates the sub-ensemble of hypothesis `h`.
+    /// Evaluates the sub-ensemble of hypothesis `h` (a set that is no hypothesis is
+    /// [`SubEnsemble::inconsistent`]).
     pub(crate) fn evaluate(&mut self, h: u8) -> SubEnsemble {
+        let Some(stage) = Stage::of_hypothesis(h) else {
+            return SubEnsemble::inconsistent(h, Stage::S5);
+        };
         let (s, ss, n) = self.sums(h);
-        let stage = h.count_ones() as u8 + 1;
-        let inv = self
-            .inv_threshold
-            .get(stage_index(stage))
-            .copied()
-            .unwrap_or([0.0; N_DOF]);
-        stats(h, stage, &s, &ss, f32::from(n.max(1)), &inv)
+        stats(h, stage, &s, &ss, n, &stage.of(&self.inv_threshold))
     }
 }
 
-/// Mean, variance and test ratios from sums over `n` predictions.
+/// Mean, variance and test ratios from sums over `n` predictions (no predictions:
+/// [`SubEnsemble::inconsistent`]).
 ///
 /// (Comparisons instead of `f32::max`, which is a call of `fmaxf` on thumbv7em; same results,
 /// NaN included: a NaN variance becomes 0, a NaN ratio does not raise the score.)
 pub(crate) fn stats(
     h: u8,
-    stage: u8,
+    stage: Stage,
     s: &[f32; N_DOF],
     ss: &[f32; N_DOF],
-    n: f32,
+    n: u8,
     inv_threshold: &[f32; N_DOF],
 ) -> SubEnsemble {
-    let inv_n = 1.0 / n;
+    if n == 0 {
+        return SubEnsemble::inconsistent(h, stage);
+    }
+    let inv_n = 1.0 / f32::from(n);
     let mut e = SubEnsemble {
         h,
         stage,

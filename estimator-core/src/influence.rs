@@ -54,7 +54,8 @@ pub struct Influence {
 
 impl Influence {
     /// A table that never detects anything (threshold infinite is not allowed in a blob;
-    /// this is for tests and for encoders that have no calibration).
+    /// this is for tests and for encoders that have no calibration). Host tools.
+    #[cfg(any(test, feature = "host"))]
     pub fn inert() -> Self {
         Influence {
             w: [[0.0; N_DOF]; N_SENSORS],
@@ -409,97 +410,4 @@ impl Tracker {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A table where `r_g` is the first pose component of `Δ_g` and a fault on `f` shows only
-    /// in `r_f`, except that sensors 0 and 1 look alike.
-    fn table() -> Influence {
-        let mut t = Influence::inert();
-        for g in 0..N_SENSORS {
-            t.w[g][0] = 1.0;
-            t.signature[g][g] = 1.0;
-        }
-        t.signature[0][1] = 0.95;
-        t.signature[1][0] = 0.95;
-        t.threshold = 25.0;
-        t
-    }
-
-    fn run(t: &Influence, d: &[[f32; N_DOF]; N_SENSORS]) -> Test {
-        let sig = Signatures::new(t);
-        test(t, &sig, &normalised(t, &sig, d))
-    }
-
-    fn delta_on(g: usize, v: f32) -> [[f32; N_DOF]; N_SENSORS] {
-        let mut d = [[0.0; N_DOF]; N_SENSORS];
-        d[g][0] = v;
-        d
-    }
-
-    #[test]
-    fn a_clear_fault_is_detected_and_isolated() {
-        let r = run(&table(), &delta_on(5, 10.0));
-        assert_eq!(r.best, 5);
-        assert!(r.score >= 1.0 && r.gap >= 1.0, "{r:?}");
-    }
-
-    #[test]
-    fn a_small_one_is_not_detected() {
-        let r = run(&table(), &delta_on(5, 3.0));
-        assert!(r.score < 1.0, "{r:?}");
-    }
-
-    #[test]
-    fn look_alike_sensors_are_detected_but_not_isolated() {
-        let mut d = delta_on(0, 10.0);
-        d[1][0] = 9.5;
-        let r = run(&table(), &d);
-        assert!(r.score >= 1.0 && r.gap < 1.0, "{r:?}");
-    }
-
-    #[test]
-    fn weights_are_uniform_without_evidence_and_follow_a_clear_one() {
-        let w = weights(&run(&table(), &[[0.0; N_DOF]; N_SENSORS]));
-        assert!(w.iter().all(|&v| (v - 0.125).abs() < 1e-6), "{w:?}");
-        let w = weights(&run(&table(), &delta_on(3, 8.0)));
-        assert!(w[3] > 0.99, "{w:?}");
-        let sum: f32 = w.iter().sum();
-        assert!((sum - 1.0).abs() < 1e-5);
-    }
-
-    #[test]
-    fn the_extrapolation_scale_grows_with_distance_is_bounded_and_fails_closed() {
-        let mut t = table();
-        t.centre = [10.0, 0.0, 0.0, 0.0, 0.0, 0.0];
-        for (i, row) in t.whiten.iter_mut().enumerate() {
-            row[i] = 0.5; // σ = 2 per component
-        }
-        t.reach = 4.0;
-        t.max_scale = 3.0;
-        let at = |t: &Influence, x: f32| t.scale(t.distance2(&[x, 0.0, 0.0, 0.0, 0.0, 0.0]));
-        assert_eq!(t.distance2(&[14.0, 0.0, 0.0, 0.0, 0.0, 2.0]), 5.0);
-        assert_eq!(at(&t, 10.0), 1.0, "at the centre: as calibrated");
-        assert_eq!(at(&t, 13.0), 1.0, "within the reach (d² = 2.25)");
-        assert_eq!(at(&t, 16.0), 2.25, "d² = 9: 9/4");
-        assert_eq!(at(&t, 40.0), 3.0, "bounded by max_scale");
-        assert_eq!(t.scale(f32::NAN), 1.0, "NaN: the test as calibrated");
-        assert_eq!(t.scale(f32::INFINITY), 1.0);
-        // Entries above the diagonal are not read.
-        t.whiten[0][5] = 1e30;
-        assert_eq!(at(&t, 16.0), 2.25);
-    }
-
-    #[test]
-    fn an_inert_table_never_fires_and_nan_fails_closed() {
-        let r = run(&Influence::inert(), &delta_on(2, 1e30));
-        assert!(r.score < 1.0);
-        let mut d = delta_on(2, 1.0);
-        d[2][0] = f32::NAN;
-        let r = run(&table(), &d);
-        assert!(
-            r.score >= 1.0,
-            "a NaN influence must not read as consistent"
-        );
-    }
-}
+mod tests;

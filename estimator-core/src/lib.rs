@@ -29,6 +29,14 @@
 //! }
 //! # let _ = run;
 //! ```
+//!
+//! # Cargo features
+//! - `defmt`: `defmt::Format` for the error, status, event and estimate types.
+//! - `host`: the host tools' API (host-trainer, firmware-sim, fuzzing, tests), never needed by
+//!   a firmware loop: the blob encoder (`encode`), the public modules `blob`, `masks`
+//!   (the mask tables `MASKS`, `USED`, `MODEL_OF_MASK`, `STAGE_START`, …), `features` and
+//!   `influence` (with `Influence::inert`), and `ModelSet::predict`, `standardise`,
+//!   `coefficients` and `model_coefficients`.
 #![cfg_attr(not(test), no_std)]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
@@ -46,20 +54,41 @@
 #[cfg(not(target_endian = "little"))]
 compile_error!("the model blob stores little-endian f32 read in place: little-endian targets only");
 
+// The modules a firmware user needs nothing from beyond the re-exports below are public only
+// with the `host` feature: the blob encoder, the mask tables, the feature expansion, single
+// model predictions and the influence table's construction are for the host tools (trainer,
+// simulator, fuzzing, tests), not for a firmware loop.
+#[cfg(feature = "host")]
 pub mod blob;
+#[cfg(not(feature = "host"))]
+mod blob;
 mod detector;
 mod ensemble;
 pub mod error;
 mod estimator;
+#[cfg(feature = "host")]
 pub mod features;
+#[cfg(not(feature = "host"))]
+mod features;
+#[cfg(feature = "host")]
 pub mod influence;
+#[cfg(not(feature = "host"))]
+mod influence;
+#[cfg(feature = "host")]
 pub mod masks;
+#[cfg(not(feature = "host"))]
+mod masks;
+#[cfg(test)]
+mod testkit;
 
-pub use blob::{encode, n_coefficients, AlignedBlob, Header, Layout, ModelSet, FORMAT_VERSION};
+#[cfg(feature = "host")]
+pub use blob::{encode, n_coefficients};
+pub use blob::{AlignedBlob, Header, Layout, ModelSet, FORMAT_VERSION};
 pub use error::{Error, Result};
 pub use estimator::{
     Config, Estimate, Estimator, Event, FaultKind, Status, EVENT_CAPACITY, MIN_READMIT_SAMPLES,
     MIN_STALE_SAMPLES,
 };
 pub use features::{ModelKind, N_DOF};
+pub use influence::Influence;
 pub use masks::{N_MODELS, N_SENSORS};

@@ -86,22 +86,78 @@ const fn build_used() -> [[u8; 6]; N_MODELS] {
     out
 }
 
-/// Index (0..4) of stage `m` (2..=5) in per-stage tables.
-pub const fn stage_index(m: u8) -> usize {
-    m.saturating_sub(FIRST_STAGE) as usize
+/// A stage: the number of sensors every one of its models masks, 2..=5.
+///
+/// Per-stage tables are `[T; N_STAGES]`, and [`Stage::of`] reads them by a `match` over the
+/// four variants: a lookup by stage cannot be out of range, so it needs no fallback.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub(crate) enum Stage {
+    /// Two sensors masked (one fault handled), 28 models.
+    S2 = 2,
+    /// Three sensors masked, 56 models.
+    S3 = 3,
+    /// Four sensors masked, 70 models.
+    S4 = 4,
+    /// Five sensors masked (four faults handled), 56 models.
+    S5 = 5,
 }
 
-/// Stage (number of masked sensors) of a model index.
-pub const fn stage_of_model(model: usize) -> u8 {
-    if model < STAGE_START[1] {
-        2
-    } else if model < STAGE_START[2] {
-        3
-    } else if model < STAGE_START[3] {
-        4
-    } else {
-        5
+impl Stage {
+    /// The four stages, in increasing order.
+    pub(crate) const ALL: [Stage; N_STAGES] = [Stage::S2, Stage::S3, Stage::S4, Stage::S5];
+
+    /// The stage of `m` masked sensors, if `m` is in 2..=5.
+    pub(crate) const fn new(m: u8) -> Option<Stage> {
+        match m {
+            2 => Some(Stage::S2),
+            3 => Some(Stage::S3),
+            4 => Some(Stage::S4),
+            5 => Some(Stage::S5),
+            _ => None,
+        }
     }
+
+    /// The stage whose sub-ensembles are those of hypothesis `h` (`|h| + 1`), if `h` holds
+    /// 1..=4 sensors.
+    pub(crate) const fn of_hypothesis(h: u8) -> Option<Stage> {
+        Stage::new(h.count_ones() as u8 + 1)
+    }
+
+    /// The stage of a model index (an index ≥ 210 reads as stage 5: callers check the index).
+    pub(crate) const fn of_model(model: usize) -> Stage {
+        if model < STAGE_START[1] {
+            Stage::S2
+        } else if model < STAGE_START[2] {
+            Stage::S3
+        } else if model < STAGE_START[3] {
+            Stage::S4
+        } else {
+            Stage::S5
+        }
+    }
+
+    /// Number of masked sensors, 2..=5.
+    pub(crate) const fn get(self) -> u8 {
+        self as u8
+    }
+
+    /// This stage's entry of a per-stage table (total: no index can be out of range).
+    #[inline(always)]
+    pub(crate) fn of<T: Copy>(self, table: &[T; N_STAGES]) -> T {
+        let [s2, s3, s4, s5] = table;
+        *match self {
+            Stage::S2 => s2,
+            Stage::S3 => s3,
+            Stage::S4 => s4,
+            Stage::S5 => s5,
+        }
+    }
+}
+
+/// Stage (number of masked sensors) of a model index (5 for an index ≥ 210).
+#[cfg(any(test, feature = "host"))]
+pub const fn stage_of_model(model: usize) -> u8 {
+    Stage::of_model(model).get()
 }
 
 /// The model that masks exactly `mask`, if any.
@@ -123,46 +179,4 @@ fn members(h: u8) -> impl Iterator<Item = usize> {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn counts_match_the_paper() {
-        for (s, m) in (FIRST_STAGE..=LAST_STAGE).enumerate() {
-            let n = MASKS.iter().filter(|x| x.count_ones() == m as u32).count();
-            assert_eq!(n, STAGE_LEN[s]);
-            assert!(MASKS[STAGE_START[s]..STAGE_START[s] + STAGE_LEN[s]]
-                .iter()
-                .all(|x| x.count_ones() == m as u32));
-        }
-        assert_eq!(STAGE_LEN.iter().sum::<usize>(), N_MODELS);
-    }
-
-    #[test]
-    fn masks_are_unique_and_indexed() {
-        for (i, &m) in MASKS.iter().enumerate() {
-            assert_eq!(model_of_mask(m), Some(i));
-            assert_eq!(stage_of_model(i) as u32, m.count_ones());
-            let used: u8 = USED[i][..8 - m.count_ones() as usize]
-                .iter()
-                .fold(0, |a, &s| a | (1 << s));
-            assert_eq!(used, !m);
-        }
-        assert_eq!(model_of_mask(0b1), None);
-        assert_eq!(model_of_mask(0xff), None);
-    }
-
-    #[test]
-    fn sub_ensembles_have_nine_minus_m_models_that_avoid_h() {
-        for h in 0u16..256 {
-            let h = h as u8;
-            let k = h.count_ones();
-            if !(1..=4).contains(&k) {
-                continue;
-            }
-            let m: Vec<usize> = members(h).collect();
-            assert_eq!(m.len(), 8 - k as usize, "h = {h:08b}");
-            assert!(m.iter().all(|&i| MASKS[i] & h == h));
-        }
-    }
-}
+mod tests;
