@@ -95,7 +95,7 @@ pub struct Header {
     pub train_rows: u32,
     /// Seed of the training-row selection.
     pub seed: u64,
-    /// Calibration of the influence test (see [`crate::influence`]).
+    /// Calibration of the influence test (see [`Influence`]).
     pub influence: Influence,
 }
 
@@ -340,7 +340,7 @@ impl<'a> ModelSet<'a> {
 
     /// Standardised readings `z = (reading - offset) / scale`. Non-finite readings must be
     /// replaced by the caller (the estimator uses the offset, i.e. `z = 0`). Host tools; the
-    /// estimator calls [`ModelSet::standardised`].
+    /// estimator calls the crate-private `standardised`.
     #[cfg(feature = "host")]
     pub fn standardise(&self, readings: &[f32; N_SENSORS]) -> [f32; N_SENSORS] {
         self.standardised(readings)
@@ -348,7 +348,7 @@ impl<'a> ModelSet<'a> {
 
     /// Prediction of model `model` (0..210) from all 8 standardised readings; the model reads
     /// only its unmasked ones. An index ≥ 210 predicts NaN (never a plausible pose). Host
-    /// tools; the estimator calls [`ModelSet::prediction`].
+    /// tools; the estimator calls the crate-private `prediction`.
     #[cfg(feature = "host")]
     pub fn predict(&self, model: usize, z: &[f32; N_SENSORS]) -> [f32; N_DOF] {
         self.prediction(model, z)

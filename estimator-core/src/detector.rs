@@ -150,7 +150,8 @@ pub(crate) fn search(
     let mut hyp_score = [0.0; N_SENSORS];
     let mut least: Option<SubEnsemble> = None;
     if f >= Stage::S5.get() {
-        // Five or more excluded: fewer than 4 sensors left, no sub-ensemble to test.
+        // Five or more excluded: fewer than 4 sensors left, nothing can be checked; the pose
+        // from the least inconsistent stage-5 sub-ensemble inside `forced`.
         for &h in hypotheses(Stage::S5) {
             if h & forced == h {
                 least = better(least, ens.evaluate(h));
@@ -193,7 +194,7 @@ pub(crate) fn search(
     } else {
         1.0
     };
-    // Stages f + 2 ..= 5 (f ≤ 3 here; f = 4 searches nothing beyond `forced`).
+    // Stages f + 2 ..= 5 (f ≤ 4 here; with f = 4 no stage is left beyond `forced`'s own).
     for &stage in Stage::ALL.iter().skip(usize::from(f)) {
         let m = stage.get();
         let mut best: Option<SubEnsemble> = None;

@@ -19,8 +19,10 @@ mod tests;
 pub struct SubEnsemble {
     /// Hypothesised faulty sensors (not read by any member).
     pub h: u8,
-    /// Stage: number of sensors each member masks.
-    pub stage: Stage,
+    /// Stage: number of sensors each member masks (2..=5, always set from a [`Stage`]). A
+    /// `u8`, not the enum: the enum's niche changes the layout of `Option<SubEnsemble>`, and
+    /// the copies it then takes cost a fifth more instructions per step on thumbv7em.
+    pub stage: u8,
     /// Mean prediction minus the reference pose.
     pub mean: [f32; N_DOF],
     /// Population variance of the members' predictions (eq. 8).
@@ -39,7 +41,7 @@ impl SubEnsemble {
     pub(crate) const fn inconsistent(h: u8, stage: Stage) -> Self {
         SubEnsemble {
             h,
-            stage,
+            stage: stage.get(),
             mean: [0.0; N_DOF],
             var: [f32::INFINITY; N_DOF],
             ratio: [f32::INFINITY; N_DOF],
@@ -145,7 +147,9 @@ impl Ensemble<'_, '_> {
     }
 
     /// Evaluates the sub-ensemble of hypothesis `h` (a set that is no hypothesis is
-    /// [`SubEnsemble::inconsistent`]).
+    /// [`SubEnsemble::inconsistent`]). Not inlined: called from several places of a step,
+    /// one copy in flash is enough.
+    #[inline(never)]
     pub(crate) fn evaluate(&mut self, h: u8) -> SubEnsemble {
         let Some(stage) = Stage::of_hypothesis(h) else {
             return SubEnsemble::inconsistent(h, Stage::S5);
@@ -168,13 +172,10 @@ pub(crate) fn stats(
     n: u8,
     inv_threshold: &[f32; N_DOF],
 ) -> SubEnsemble {
-    if n == 0 {
-        return SubEnsemble::inconsistent(h, stage);
-    }
-    let inv_n = 1.0 / f32::from(n);
+    let inv_n = 1.0 / f32::from(n.max(1));
     let mut e = SubEnsemble {
         h,
-        stage,
+        stage: stage.get(),
         mean: [0.0; N_DOF],
         var: [0.0; N_DOF],
         ratio: [0.0; N_DOF],
@@ -196,6 +197,13 @@ pub(crate) fn stats(
         if ratio > e.score {
             e.score = ratio;
         }
+    }
+    if n == 0 {
+        // Updated in place rather than returned early: keeps `e` built where the caller
+        // wants it (an early return of the struct costs a copy per call on thumbv7em).
+        e.var = [f32::INFINITY; N_DOF];
+        e.ratio = [f32::INFINITY; N_DOF];
+        e.score = f32::INFINITY;
     }
     e
 }

@@ -3,12 +3,12 @@
 
 use heapless::Deque;
 
-use crate::blob::ModelSet;
+use crate::blob::{Header, ModelSet};
 use crate::detector::{influence_alone, search, Verdict};
 use crate::ensemble::{Ensemble, StageCache};
 use crate::features::N_DOF;
 use crate::influence::Tracker;
-use crate::masks::{N_SENSORS, N_STAGES};
+use crate::masks::{Stage, N_SENSORS, N_STAGES};
 
 mod config;
 mod screens;
@@ -109,7 +109,7 @@ pub struct Estimate {
     pub test_ratio: [f32; N_DOF],
     /// Score (largest test ratio) of "sensor `i` is the next fault" where that was searched.
     pub hypothesis_score: [f32; N_SENSORS],
-    /// Score of the influence test ([`crate::influence`]) where it ran (nothing excluded):
+    /// Score of the influence test ([`Influence`](crate::Influence)) where it ran (nothing excluded):
     /// at or above 1 a fault was detected.
     pub influence_score: f32,
     /// Score of the influence test's step test where it ran (≥ 1: a step away from the recent
@@ -305,7 +305,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
                     sample,
                     sensor: i,
                     kind,
-                    stage: chosen.stage.get(),
+                    stage: chosen.stage,
                 });
                 if let Some(s) = self.sensors.get_mut(usize::from(i)) {
                     s.clean_since = None;
@@ -340,8 +340,8 @@ impl<'s, 'a> Estimator<'s, 'a> {
         }
         let pose = finite_or_zero(pose);
         self.reference = Some(pose);
-        let stage = chosen.stage.get();
-        let acc = chosen.stage.of(&h.accuracy);
+        let stage = chosen.stage;
+        let acc = accuracy(h, stage);
         let mut std = [0.0; N_DOF];
         for ((s, v), a) in std.iter_mut().zip(&chosen.var).zip(&acc) {
             let sd = libm::sqrtf(v + a * a);
@@ -428,6 +428,13 @@ impl<'s, 'a> Estimator<'s, 'a> {
             });
         }
     }
+}
+
+/// The blob's calibrated accuracy at `stage`; infinite for a number that is no stage (never
+/// met: the detector's stages come from [`Stage`]), so that the estimate's `std` says "do not
+/// trust" rather than "exact".
+pub(crate) fn accuracy(h: &Header, stage: u8) -> [f32; N_DOF] {
+    Stage::new(stage).map_or([f32::INFINITY; N_DOF], |s| s.of(&h.accuracy))
 }
 
 /// `v` if every component is finite, else zeros (never a NaN pose).

@@ -38,7 +38,7 @@ fn consistent_readings_are_nominal() {
     for kind in [ModelKind::Linear, ModelKind::Quadratic] {
         let (d, q) = run(kind, &readings(-0.5), 0);
         assert_eq!(d.verdict, Verdict::Nominal, "{d:?}");
-        assert_eq!((d.faulty, d.chosen.h, d.chosen.stage), (0, 0, Stage::S2));
+        assert_eq!((d.faulty, d.chosen.h, d.chosen.stage), (0, 0, 2));
         assert!(d.chosen.score <= 1e-3);
         assert!(close(&q, &pose(-0.5), 1e-4), "{q:?}");
     }
@@ -73,7 +73,7 @@ fn excluded_sensors_are_kept_out_without_a_new_fault() {
 fn a_new_fault_besides_an_excluded_sensor_is_isolated_at_the_next_stage() {
     let (d, q) = run(ModelKind::Linear, &biased(0.0, 6, 2.0), 0b10);
     assert_eq!(d.verdict, Verdict::Isolated, "{d:?}");
-    assert_eq!((d.faulty, d.chosen.stage), (0b100_0010, Stage::S3));
+    assert_eq!((d.faulty, d.chosen.stage), (0b100_0010, 3));
     assert!(close(&q, &pose(0.0), 1e-4));
 }
 
@@ -91,7 +91,7 @@ fn too_many_faults_are_unreliable() {
     let (d, _) = run(ModelKind::Linear, &readings(0.0), 0b1111_1000);
     assert_eq!(d.verdict, Verdict::Unreliable, "{d:?}");
     assert_eq!(d.faulty & 0b1111_1000, 0b1111_1000);
-    assert_eq!(d.chosen.stage, Stage::S5);
+    assert_eq!(d.chosen.stage, 5);
 }
 
 #[test]

@@ -26,7 +26,7 @@ fn consistent_readings_pass_every_sub_ensemble() {
             assert_eq!(u32::from(n), 8 - h.count_ones(), "h = {h:08b}");
             let e = ens.evaluate(h);
             assert_eq!(e.h, h);
-            assert_eq!(u32::from(e.stage.get()), h.count_ones() + 1);
+            assert_eq!(u32::from(e.stage), h.count_ones() + 1);
             assert!(e.score <= 1e-3, "h = {h:08b}: {e:?}");
             let mut q = ens.reference;
             for (q, m) in q.iter_mut().zip(&e.mean) {

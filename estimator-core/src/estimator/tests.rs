@@ -163,3 +163,14 @@ fn statistics_that_overflow_fail_closed() {
     assert!(e.pose.iter().all(|v| v.is_finite()));
     assert!(e.std.iter().all(|v| v.is_finite()));
 }
+
+#[test]
+fn the_accuracy_of_a_number_that_is_no_stage_is_infinite() {
+    let h = header(ModelKind::Linear);
+    for stage in 2..=5u8 {
+        assert_eq!(accuracy(&h, stage), [0.01; N_DOF]);
+    }
+    for stage in [0u8, 1, 6, u8::MAX] {
+        assert_eq!(accuracy(&h, stage), [f32::INFINITY; N_DOF], "{stage}");
+    }
+}
