@@ -1,0 +1,332 @@
+//! The sweep's summary: rows per kind and magnitude, the goals of issue 9, markdown and CSV.
+
+use super::*;
+
+/// One row of the summary: all cases of a kind and magnitude.
+#[derive(Clone, Debug, Default)]
+pub struct Row {
+    /// Label.
+    pub label: String,
+    /// Cases.
+    pub cases: usize,
+    /// Isolated within 10 samples.
+    pub within_10: usize,
+    /// Isolated within 0.5 s.
+    pub within_half_s: usize,
+    /// Isolated within 1.5 s.
+    pub within_1_5_s: usize,
+    /// Isolated in the window.
+    pub isolated: usize,
+    /// Cases that became due (freezes), for the latency shares.
+    pub due: usize,
+    /// Median and max latency (s) of the isolated cases.
+    pub latency_s: (f64, f64),
+    /// Worst trusted error in the window, over the cases, relative to its seed's clean max.
+    pub trusted_max: (f64, f64),
+    /// Worst trusted error from 0.5 s to 1 s.
+    pub trusted_late: (f64, f64),
+    /// Worst late error as a multiple of the clean max (position, orientation).
+    pub late_ratio: (f64, f64),
+    /// Share of window samples `unreliable`, worst case.
+    pub unreliable_worst: f64,
+    /// Cases with another sensor flagged.
+    pub other_flagged: usize,
+    /// Zero cases out of range, and of those isolated at latency 0.
+    pub zero_out_of_range: (usize, usize),
+}
+
+impl Sweep {
+    /// Clean max of a seed.
+    fn clean_of(&self, seed: u64) -> (f64, f64) {
+        self.clean_max
+            .iter()
+            .find(|(s, _)| *s == seed)
+            .map_or((0.0, 0.0), |(_, c)| *c)
+    }
+
+    /// Worst clean max over the seeds.
+    pub fn clean_worst(&self) -> (f64, f64) {
+        self.clean_max
+            .iter()
+            .fold((0.0, 0.0), |a, (_, c)| max2(a, *c))
+    }
+
+    /// Summary rows, in the order of the options.
+    pub fn rows(&self) -> Vec<Row> {
+        let mut labels: Vec<String> = Vec::new();
+        for c in &self.cases {
+            let l = c.kind.label();
+            if !labels.contains(&l) {
+                labels.push(l);
+            }
+        }
+        let rate = self.options.rate_hz;
+        labels
+            .into_iter()
+            .map(|label| {
+                let cs: Vec<&CaseResult> = self
+                    .cases
+                    .iter()
+                    .filter(|c| c.kind.label() == label)
+                    .collect();
+                let mut r = Row {
+                    label,
+                    cases: cs.len(),
+                    ..Row::default()
+                };
+                let mut lat: Vec<f64> = Vec::new();
+                for c in &cs {
+                    r.due += usize::from(c.due.is_some());
+                    if let Some(l) = c.latency {
+                        r.isolated += 1;
+                        r.within_10 += usize::from(l <= 10);
+                        r.within_half_s += usize::from(l as f64 <= 0.5 * rate);
+                        r.within_1_5_s += usize::from(l as f64 <= 1.5 * rate);
+                        lat.push(l as f64 / rate);
+                    }
+                    r.trusted_max = max2(r.trusted_max, c.trusted_max);
+                    r.trusted_late = max2(r.trusted_late, c.trusted_late);
+                    let cm = self.clean_of(c.seed);
+                    r.late_ratio = max2(
+                        r.late_ratio,
+                        (
+                            c.trusted_late.0 / cm.0.max(1e-9),
+                            c.trusted_late.1 / cm.1.max(1e-9),
+                        ),
+                    );
+                    r.unreliable_worst = r
+                        .unreliable_worst
+                        .max(c.unreliable as f64 / c.samples.max(1) as f64);
+                    r.other_flagged += usize::from(c.other_flagged > 0);
+                    if c.out_of_range {
+                        r.zero_out_of_range.0 += 1;
+                        r.zero_out_of_range.1 += usize::from(c.latency == Some(0));
+                    }
+                }
+                lat.sort_by(|a, b| a.total_cmp(b));
+                if !lat.is_empty() {
+                    r.latency_s = (lat[lat.len() / 2], lat[lat.len() - 1]);
+                }
+                r
+            })
+            .collect()
+    }
+
+    /// The issue's goals, each with its verdict: `(goal, measured, met)`.
+    pub fn goals(&self) -> Vec<(String, String, bool)> {
+        let rate = self.options.rate_hz;
+        let steps = |min: f64| -> Vec<&CaseResult> {
+            self.cases
+                .iter()
+                .filter(|c| matches!(c.kind, Kind::Step(s) if s.abs() >= min))
+                .collect()
+        };
+        let share = |cs: &[&CaseResult], within: f64| -> (usize, usize) {
+            let n = cs.len();
+            let k = cs
+                .iter()
+                .filter(|c| c.latency.is_some_and(|l| l as f64 <= within))
+                .count();
+            (k, n)
+        };
+        let pct = |(k, n): (usize, usize)| 100.0 * k as f64 / n.max(1) as f64;
+        let mut g = Vec::new();
+        let s2 = share(&steps(2.0), 10.0);
+        g.push((
+            "steps ≥ 2 mm isolated within 10 samples in ≥ 95 %".to_string(),
+            format!("{} / {} ({:.1} %)", s2.0, s2.1, pct(s2)),
+            pct(s2) >= 95.0,
+        ));
+        let s1 = share(&steps(1.0), 0.5 * rate);
+        g.push((
+            "steps ≥ 1 mm isolated within 0.5 s in ≥ 90 %".to_string(),
+            format!("{} / {} ({:.1} %)", s1.0, s1.1, pct(s1)),
+            pct(s1) >= 90.0,
+        ));
+        let late = self
+            .rows()
+            .iter()
+            .filter(|r| r.label.starts_with("step"))
+            .fold((0.0f64, 0.0f64), |a, r| max2(a, r.late_ratio));
+        g.push((
+            "0.5–1 s after any step: trusted error ≤ 2 × clean max".to_string(),
+            format!(
+                "worst {:.2} × (position), {:.2} × (orientation)",
+                late.0, late.1
+            ),
+            late.0 <= 2.0 && late.1 <= 2.0,
+        ));
+        let single: Vec<&CaseResult> = self.cases.iter().collect();
+        let unrel = single
+            .iter()
+            .map(|c| c.unreliable as f64 / c.samples.max(1) as f64)
+            .fold(0.0, f64::max);
+        let others = single.iter().filter(|c| c.other_flagged > 0).count();
+        g.push((
+            "single faults: ≤ 5 % of samples unreliable, no other sensor flagged".to_string(),
+            format!(
+                "worst case {:.1} % unreliable; {others} of {} cases flag another sensor",
+                100.0 * unrel,
+                single.len()
+            ),
+            unrel <= 0.05 && others == 0,
+        ));
+        let drifts: Vec<&CaseResult> = self
+            .cases
+            .iter()
+            .filter(|c| matches!(c.kind, Kind::Drift(r) if (r.abs() - 1.0).abs() < 1e-9))
+            .collect();
+        if !drifts.is_empty() {
+            let d = share(&drifts, 1.5 * rate);
+            g.push((
+                "drift 1 mm/s isolated within 1.5 s in ≥ 90 %".to_string(),
+                format!("{} / {} ({:.1} %)", d.0, d.1, pct(d)),
+                pct(d) >= 90.0,
+            ));
+        }
+        let freezes: Vec<&CaseResult> = self
+            .cases
+            .iter()
+            .filter(|c| c.kind == Kind::Freeze && c.due.is_some())
+            .collect();
+        let f = share(&freezes, 0.5 * rate);
+        g.push((
+            "freeze isolated within 0.5 s of being 2 mm off".to_string(),
+            format!("{} / {} due cases", f.0, f.1),
+            f.0 == f.1,
+        ));
+        let zeros: Vec<&CaseResult> = self
+            .cases
+            .iter()
+            .filter(|c| c.kind == Kind::Zero && c.out_of_range)
+            .collect();
+        let z = share(&zeros, 0.0);
+        g.push((
+            "zero out of range isolated at latency 0".to_string(),
+            format!("{} / {}", z.0, z.1),
+            z.0 == z.1,
+        ));
+        let (f, n) = (self.clean.flagged, self.clean.samples);
+        g.push((
+            "clean streams: no sample flagged".to_string(),
+            format!("{f} of {n} samples"),
+            f == 0,
+        ));
+        g
+    }
+
+    /// Markdown: the summary table, then the goals.
+    pub fn markdown(&self) -> String {
+        use std::fmt::Write;
+        let o = &self.options;
+        let mut s = String::new();
+        let cm = self.clean_worst();
+        let _ = writeln!(
+            s,
+            "Design `{}` at {} Hz, seeds {:?}, blobs fitted on {} poses; clean max (worst seed) {:.3} mm / {:.3}°; largest influence score on clean streams {:.2} (detection at 1).\n",
+            o.design, o.rate_hz, o.seeds, o.train_rows, cm.0, cm.1, self.clean.influence_max
+        );
+        s.push_str("| case | cases | isolated ≤ 10 samples | ≤ 0.5 s | ≤ 1.5 s | latency median / max (s) | trusted max 0–1 s (mm / deg) | 0.5–1 s (mm / deg) | 0.5–1 s ÷ clean max | unreliable (worst case) | cases flagging another sensor |\n");
+        s.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
+        for r in self.rows() {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {:.3} / {:.3} | {:.2} / {:.2} | {:.2} / {:.2} | {:.2} / {:.2} | {:.1} % | {} |",
+                r.label,
+                r.cases,
+                r.within_10,
+                r.within_half_s,
+                r.within_1_5_s,
+                r.latency_s.0,
+                r.latency_s.1,
+                r.trusted_max.0,
+                r.trusted_max.1,
+                r.trusted_late.0,
+                r.trusted_late.1,
+                r.late_ratio.0,
+                r.late_ratio.1,
+                100.0 * r.unreliable_worst,
+                r.other_flagged,
+            );
+        }
+        s.push_str("\n| goal | measured | met |\n|---|---|---|\n");
+        for (goal, measured, met) in self.goals() {
+            let _ = writeln!(
+                s,
+                "| {goal} | {measured} | {} |",
+                if met { "yes" } else { "**no**" }
+            );
+        }
+        let causes: Vec<String> = CleanStats::CAUSES
+            .iter()
+            .zip(&self.clean.episodes)
+            .map(|(c, n)| format!("{c} {n}"))
+            .collect();
+        let _ = writeln!(
+            s,
+            "\nClean streams: {} samples, {} flagged; episodes of flags by what started them: {}.",
+            self.clean.samples,
+            self.clean.flagged,
+            causes.join(", ")
+        );
+        s
+    }
+
+    /// Every case as CSV ([`SWEEP_COLUMNS`]; neck-io's CSV writer).
+    pub fn csv(&self) -> String {
+        neck_io::write::to_string(|w| {
+            w.header(SWEEP_COLUMNS)?;
+            let mut r = neck_io::Record::new();
+            for c in &self.cases {
+                let size = match c.kind {
+                    Kind::Step(v) | Kind::Drift(v) => v,
+                    _ => 0.0,
+                };
+                let opt = |v: Option<usize>| v.map_or(String::new(), |v| v.to_string());
+                let name = match c.kind {
+                    Kind::Step(_) => "step",
+                    Kind::Drift(_) => "drift",
+                    Kind::Freeze => "freeze",
+                    Kind::Zero => "zero",
+                };
+                r.clear()
+                    .cell(c.seed)
+                    .cell(format_args!("l{}", c.sensor + 1))
+                    .cell(name)
+                    .cell(size)
+                    .fixed(c.onset_s, 4)
+                    .cell(c.moving)
+                    .cell(opt(c.latency))
+                    .cell(opt(c.due))
+                    .fixed(c.trusted_max.0, 4)
+                    .fixed(c.trusted_max.1, 4)
+                    .fixed(c.trusted_late.0, 4)
+                    .fixed(c.trusted_late.1, 4)
+                    .cell(c.unreliable)
+                    .cell(c.samples)
+                    .cell(c.other_flagged);
+                w.row(&r)?;
+            }
+            Ok(())
+        })
+    }
+}
+
+/// The columns of `sweep.csv`, in order.
+pub const SWEEP_COLUMNS: [&str; 15] = [
+    "seed",
+    "sensor",
+    "case",
+    "size",
+    "onset_s",
+    "moving",
+    "latency_samples",
+    "due_samples",
+    "trusted_max_mm",
+    "trusted_max_deg",
+    "trusted_late_mm",
+    "trusted_late_deg",
+    "unreliable_samples",
+    "samples",
+    "other_flagged_samples",
+];
