@@ -246,10 +246,12 @@ pub(crate) fn search(
         if f == 0 && m == FIRST_STAGE {
             // The influence test decides first: it sees faults the variances miss.
             let table = &ens.set.header().influence;
-            let mut rho =
-                influence::normalised(table, tracker.signatures(), &influences(&stage2, &all_s));
-            let k = 1.0 / libm::sqrtf(extrapolation);
-            rho = rho.map(|r| r * k);
+            let rho = influence::normalised(
+                table,
+                tracker.signatures(),
+                &influences(&stage2, &all_s),
+                1.0 / libm::sqrtf(extrapolation),
+            );
             // The disagreement's size on this sample alone, before smoothing: a large fault is
             // not trusted for the few samples the smoothed level takes to reach it.
             distrust = influence::test(table, tracker.signatures(), &rho).raw >= UNRELIABLE_RAW;
@@ -463,6 +465,6 @@ pub(crate) fn influence_alone(ens: &mut Ensemble<'_, '_>, sig: &Signatures) -> T
     }
     let table = &ens.set.header().influence;
     let k = 1.0 / libm::sqrtf(extrapolation(ens, &sub));
-    let rho = influence::normalised(table, sig, &influences(&sub, &all)).map(|r| r * k);
+    let rho = influence::normalised(table, sig, &influences(&sub, &all), k);
     influence::test(table, sig, &rho)
 }

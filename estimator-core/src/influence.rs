@@ -252,11 +252,13 @@ impl Signatures {
     }
 }
 
-/// The normalised influences `ρ_g = w[g]·Δ_g / σ_g` of `delta[g] = Δ_g = P − A_g`.
+/// The normalised influences `ρ_g = w[g]·Δ_g / (σ_g·√s)` of `delta[g] = Δ_g = P − A_g`, with
+/// `inv_sqrt_scale = 1/√s` for the extrapolation scale `s` ([`Influence`]'s `reach`).
 pub(crate) fn normalised(
     t: &Influence,
     sig: &Signatures,
     delta: &[[f32; N_DOF]; N_SENSORS],
+    inv_sqrt_scale: f32,
 ) -> [f32; N_SENSORS] {
     let mut rho = [0.0f32; N_SENSORS];
     for (((r, w), d), i) in rho.iter_mut().zip(&t.w).zip(delta).zip(&sig.inv_sigma) {
@@ -264,7 +266,7 @@ pub(crate) fn normalised(
         for (w, d) in w.iter().zip(d) {
             acc += w * d;
         }
-        *r = acc * i;
+        *r = acc * i * inv_sqrt_scale;
     }
     rho
 }

@@ -19,7 +19,7 @@ fn table() -> Influence {
 
 fn run(t: &Influence, d: &[[f32; N_DOF]; N_SENSORS]) -> Test {
     let sig = Signatures::new(t);
-    test(t, &sig, &normalised(t, &sig, d))
+    test(t, &sig, &normalised(t, &sig, d, 1.0))
 }
 
 fn delta_on(g: usize, v: f32) -> [[f32; N_DOF]; N_SENSORS] {
