@@ -9,7 +9,8 @@
 //! 12      H     Header, serialised with postcard
 //! …       0..3  zero padding to a 4-byte boundary
 //! C       4·n   coefficients, f32 LE, model by model (masks.rs order), feature by feature,
-//!               6 outputs per feature (features.rs order)
+//!               6 outputs per feature (features.rs order), followed by the influence
+//!               test's 8 tables for one excluded sensor each (influence.rs, TABLE_ROWS)
 //! T-4     4     CRC-32 (ISO-HDLC) of bytes 0..T-4, u32 LE
 //! ```
 //! The coefficients are never copied: [`ModelSet`] keeps a `&[[f32; 6]]` into the blob, which
@@ -19,7 +20,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::features::{predict_linear, predict_quadratic, ModelKind, N_DOF};
-use crate::influence::Influence;
+use crate::influence::{Influence, Table, EXCLUSION_COEFFICIENTS, TABLE_ROWS};
 use crate::masks::{
     Stage, FIRST_STAGE, LAST_STAGE, N_MODELS, N_SENSORS, N_STAGES, STAGE_LEN, STAGE_START, USED,
 };
@@ -35,8 +36,9 @@ mod tests;
 pub const MAGIC: [u8; 4] = *b"NKPS";
 /// Format version this core reads and writes.
 /// Version 2 added the rails ([`Header::rail_lo`], [`Header::rail_hi`]) and the influence
-/// test ([`Header::influence`]); version 3 the influence test's calibration reach.
-pub const FORMAT_VERSION: u16 = 3;
+/// test ([`Header::influence`]); version 3 the influence test's calibration reach; version 4
+/// its tables for one excluded sensor, after the models' coefficients.
+pub const FORMAT_VERSION: u16 = 4;
 /// Bytes before the postcard header.
 pub const PREFIX_LEN: usize = 12;
 const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
@@ -64,7 +66,9 @@ pub struct Header {
     pub layout: Layout,
     /// Number of models, 210.
     pub n_models: u16,
-    /// Number of f32 coefficients after the header.
+    /// Number of f32 after the header: the models' coefficients
+    /// ([`n_model_coefficients`]) and the influence test's exclusion tables
+    /// ([`EXCLUSION_COEFFICIENTS`]).
     pub n_coefficients: u32,
     /// Standardisation: `z = (reading - offset) / scale`, per sensor.
     pub offset: [f32; N_SENSORS],
@@ -99,9 +103,15 @@ pub struct Header {
     pub influence: Influence,
 }
 
+/// Number of f32 after the header of a blob of a kind: the 210 models' coefficients and the
+/// influence test's exclusion tables.
+pub const fn n_coefficients(kind: ModelKind) -> usize {
+    n_model_coefficients(kind) + EXCLUSION_COEFFICIENTS
+}
+
 /// Number of coefficients of the 210 models of a kind.
 #[allow(clippy::indexing_slicing)] // const-evaluated for the fixed tables
-pub const fn n_coefficients(kind: ModelKind) -> usize {
+pub const fn n_model_coefficients(kind: ModelKind) -> usize {
     let mut n = 0;
     let mut s = 0;
     while s < N_STAGES {
@@ -131,6 +141,8 @@ pub struct ModelSet<'a> {
     inv_scale: [f32; N_SENSORS],
     /// Start row (feature index over all models) of each stage.
     stage_row: [usize; N_STAGES],
+    /// First row of the exclusion tables (after the models' rows).
+    exclusion_row: usize,
 }
 
 fn u16_at(b: &[u8], at: usize) -> Option<u16> {
@@ -236,12 +248,36 @@ impl<'a> ModelSet<'a> {
             row += stage.of(&STAGE_LEN) * header.kind.n_features(k);
         }
         let inv_scale = header.scale.map(|s| 1.0 / s);
-        Ok(ModelSet {
+        let set = ModelSet {
             header,
             coef,
             inv_scale,
             stage_row,
-        })
+            exclusion_row: row,
+        };
+        // Finite already (every coefficient is); each σ must be a divisor too.
+        for e in 0..N_SENSORS {
+            if !set.exclusion_table(e).is_some_and(|t| t.valid()) {
+                return Err(Error::BadInfluence);
+            }
+        }
+        Ok(set)
+    }
+
+    /// The influence test's table for excluded sensor `e` (0-based), in place in the blob
+    /// (layout of [`TABLE_ROWS`]; `None` for `e ≥ 8`).
+    pub(crate) fn exclusion(&self, e: usize) -> Option<&'a [[f32; N_DOF]; TABLE_ROWS]> {
+        if e >= N_SENSORS {
+            return None;
+        }
+        let start = self.exclusion_row + e * TABLE_ROWS;
+        self.coef.get(start..)?.first_chunk::<TABLE_ROWS>()
+    }
+
+    /// The influence test's table for excluded sensor `e` (0-based), copied out of the blob
+    /// (`None` for `e ≥ 8`; the estimator reads it in place).
+    pub fn exclusion_table(&self, e: usize) -> Option<Table> {
+        self.exclusion(e).map(Table::from_rows)
     }
 
     pub(crate) fn check_header(h: &Header) -> Result<()> {

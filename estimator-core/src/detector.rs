@@ -12,8 +12,13 @@
 //!   paper's test of the 8 sub-ensembles: all consistent, or none standing out (or the one
 //!   standing out contradicted by the influence test): nominal, the pose the
 //!   hypothesis-weighted mean of the 8 ([`crate::influence`]'s weights).
-//! - `F ≠ ∅`: at stage `|F| + 1`, test the one sub-ensemble `H = F`. Consistent: degraded, no
-//!   new fault.
+//! - `F = {e}`: the same influence test on the 7 stage-3 sub-ensembles `{e, g}` (the 21
+//!   models that do not read `e`, with the blob's table for `e`) decides first whether a
+//!   second sensor `g` is faulty; then the one sub-ensemble `H = F`: consistent, degraded
+//!   with no new fault (its pose, or where the influence test detects a fault it cannot pin,
+//!   the weighted mean of the 7).
+//! - `|F| ≥ 2`: at stage `|F| + 1`, test the one sub-ensemble `H = F`. Consistent: degraded,
+//!   no new fault.
 //! - Otherwise, stage by stage up to 5, test every `H ⊇ F` of `m − 1` sensors; the one with
 //!   the lowest score, if consistent and clearly better than the next, isolates the new
 //!   faults `H \ F`. None passes at stage 5: unreliable,
@@ -21,9 +26,12 @@
 //! - `|F| ≥ 5`: fewer than 4 sensors left, nothing can be checked: unreliable, pose from the
 //!   least inconsistent stage-5 sub-ensemble inside `F`.
 //!
+//! With `|F| ≤ 1`, how far the context's sub-ensembles' poses extrapolate beyond the
+//! calibration poses scales the variance thresholds of stages `|F| + 1` and `|F| + 2`.
 //! Every loop runs over a fixed table: the worst case evaluates all 210 models once (the
 //! estimator's re-admission check adds at most one stage-2 pass, on steps that isolate nothing).
 
+use crate::blob::ModelSet;
 use crate::ensemble::{stats, Ensemble, SubEnsemble};
 use crate::features::N_DOF;
 use crate::influence::{self, Signatures, Test, Tracker, ISOLATION_GAP};
@@ -87,7 +95,8 @@ fn hypotheses(stage: Stage) -> &'static [u8] {
     }
 }
 
-/// Sums `(Σd, Σd², n)` of the 8 stage-2 sub-ensembles `{g}` ([`Ensemble::sums`]).
+/// Sums `(Σd, Σd², n)` of the sub-ensembles `F ∪ {g}` per sensor `g` ([`Ensemble::sums`]):
+/// the 8 of stage 2 with nothing excluded, or with `F = {e}` the 7 of stage 3 (`n = 0` at `e`).
 type Stage2 = [([f32; N_DOF], [f32; N_DOF], u8); N_SENSORS];
 
 /// Outcome of the search.
@@ -131,6 +140,57 @@ fn add6(acc: &mut [f32; N_DOF], v: &[f32; N_DOF]) {
     }
 }
 
+/// The influence test's state over time: one tracker with nothing excluded, and one for the
+/// sensor currently excluded alone (set up from that sensor's table when it changes).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Trackers {
+    all: Tracker,
+    one: Tracker,
+    /// The sensor `one` is set up for ([`NO_SENSOR`]: none yet).
+    one_sensor: u8,
+}
+
+/// No sensor.
+const NO_SENSOR: u8 = u8::MAX;
+
+impl Trackers {
+    /// The trackers of `set`'s influence test, for samples `period_s` apart.
+    pub(crate) fn new(set: &ModelSet<'_>, period_s: f32) -> Self {
+        let all = Tracker::new(set.header().influence.signatures(), period_s);
+        Trackers {
+            all,
+            one: all,
+            one_sensor: NO_SENSOR,
+        }
+    }
+
+    /// The signatures of the test with nothing excluded (the re-admission check).
+    pub(crate) fn signatures(&self) -> &Signatures {
+        self.all.signatures()
+    }
+
+    /// The tracker of the test with `forced` excluded: nothing or one sensor (`None` for
+    /// more, and for a sensor without a table, which a validated blob never lacks). The other
+    /// forgets its smoothed influences: they were not computed at this sample.
+    fn context(&mut self, set: &ModelSet<'_>, forced: u8) -> Option<&mut Tracker> {
+        if forced != 0 {
+            self.all.forget();
+        }
+        if forced.count_ones() != 1 {
+            self.one.forget();
+            return (forced == 0).then_some(&mut self.all);
+        }
+        let e = forced.trailing_zeros() as u8;
+        if self.one_sensor != e {
+            let rows = set.exclusion(usize::from(e))?;
+            let threshold = set.header().influence.threshold;
+            self.one.restart(rows, threshold);
+            self.one_sensor = e;
+        }
+        Some(&mut self.one)
+    }
+}
+
 /// Runs the staged search with `forced` sensors excluded from the start.
 ///
 /// At each stage the hypothesis with the lowest score isolates its sensors when it is
@@ -139,16 +199,18 @@ fn add6(acc: &mut [f32; N_DOF], v: &[f32; N_DOF]) {
 /// stand out blame nobody: with nothing excluded the estimate stays nominal (the whole
 /// stage-2 ensemble), which is what keeps clean streams free of false alarms where the models
 /// extrapolate beyond the calibrated workspace.
+///
+/// With nothing or one sensor excluded, the influence test runs first on the sub-ensembles
+/// `F ∪ {g}` of stage `|F| + 2` (the *context*: the 8 of stage 2, or the 7 of stage 3 that
+/// do not read the excluded sensor, from its own table), with how far those sub-ensembles'
+/// poses extrapolate scaling the tests of stages `|F| + 1` and `|F| + 2`.
 pub(crate) fn search(
     ens: &mut Ensemble<'_, '_>,
     forced: u8,
     saturated_only: bool,
-    tracker: &mut Tracker,
+    trackers: &mut Trackers,
 ) -> Decision {
     let f = forced.count_ones() as u8;
-    if f > 0 {
-        tracker.forget();
-    }
     let mut hyp_score = [0.0; N_SENSORS];
     let mut least: Option<SubEnsemble> = None;
     if f >= Stage::S5.get() {
@@ -161,22 +223,45 @@ pub(crate) fn search(
         }
         return unreliable(least, forced, hyp_score);
     }
-    if f > 0 {
-        let e = ens.evaluate(forced);
-        if e.score <= 1.0 {
-            return Decision {
-                verdict: Verdict::Isolated,
-                chosen: e,
-                faulty: forced,
-                hyp_score,
-                influence: 0.0,
-                step: 0.0,
-            };
+    let set = ens.set;
+    let mut tracker = trackers.context(set, forced);
+    // The sub-ensemble `H = F` (its sums first: they are a stage below the context's, and the
+    // ensemble caches one stage at a time).
+    let held_sums = if f > 0 { Some(ens.sums(forced)) } else { None };
+    // The context's sums, and how far its sub-ensembles' poses extrapolate.
+    let mut context: Stage2 = [([0.0f32; N_DOF], [0.0f32; N_DOF], 0u8); N_SENSORS];
+    let extrapolation = if tracker.is_some() {
+        for (g, slot) in context.iter_mut().enumerate() {
+            if forced & (1 << g) == 0 {
+                *slot = ens.sums(forced | 1 << g);
+            }
         }
+        extrapolation(ens, &context)
+    } else {
+        1.0
+    };
+    let inv_threshold = ens.inv_threshold;
+    let scaled = |stage: Stage| stage.of(&inv_threshold).map(|i| i / extrapolation);
+    // `H = F` consistent: degraded, no new fault, unless the influence test finds one below.
+    let mut held = None;
+    if let (Some((s, ss, n)), Some(stage)) = (held_sums, Stage::new(f + 1)) {
+        let e = stats(forced, stage, &s, &ss, n, &scaled(stage));
         least = Some(e);
+        if e.score <= 1.0 {
+            if tracker.is_none() {
+                return Decision {
+                    verdict: Verdict::Isolated,
+                    chosen: e,
+                    faulty: forced,
+                    hyp_score,
+                    influence: 0.0,
+                    step: 0.0,
+                };
+            }
+            held = Some(e);
+        }
     }
-    // Stage 2 with nothing excluded: the 8 sub-ensembles together hold each of the 28 models
-    // twice, so their summed sums are the whole ensemble's.
+    // Sums over the context's sub-ensembles: each of its models is in two of them.
     let (mut all_s, mut all_ss, mut all_ratio) =
         ([0.0f32; N_DOF], [0.0f32; N_DOF], [0.0f32; N_DOF]);
     let mut influence_score = 0.0;
@@ -185,33 +270,24 @@ pub(crate) fn search(
     let mut alarm = false;
     let mut nominal_mean = None;
     let mut step_score = 0.0;
-    // With nothing excluded, how far the models extrapolate (from the 8 stage-2
-    // sub-ensembles' poses) scales what the stage-2 tests accept as consistent.
-    let mut stage2: Stage2 = [([0.0f32; N_DOF], [0.0f32; N_DOF], 0u8); N_SENSORS];
-    let extrapolation = if f == 0 {
-        for (g, slot) in stage2.iter_mut().enumerate() {
-            *slot = ens.sums(1 << g);
-        }
-        extrapolation(ens, &stage2)
-    } else {
-        1.0
-    };
     // Stages f + 2 ..= 5 (f ≤ 4 here; with f = 4 no stage is left beyond `forced`'s own).
     for &stage in Stage::ALL.iter().skip(usize::from(f)) {
         let m = stage.get();
+        let in_context = m == f + 2 && tracker.is_some();
         let mut best: Option<SubEnsemble> = None;
         let mut second = f32::INFINITY;
         let mut passing = 0u8;
-        let mut inv = stage.of(&ens.inv_threshold);
-        if m == FIRST_STAGE {
-            inv = inv.map(|i| i / extrapolation);
-        }
+        let inv = if m == f + 2 {
+            scaled(stage)
+        } else {
+            stage.of(&ens.inv_threshold)
+        };
         for &h in hypotheses(stage) {
             if h & forced != forced {
                 continue;
             }
-            let (s, ss, n) = match stage2.get(h.trailing_zeros() as usize) {
-                Some(sums) if m == FIRST_STAGE => *sums,
+            let (s, ss, n) = match context.get((h & !forced).trailing_zeros() as usize) {
+                Some(sums) if in_context => *sums,
                 _ => ens.sums(h),
             };
             let e = stats(h, stage, &s, &ss, n, &inv);
@@ -220,7 +296,7 @@ pub(crate) fn search(
                     *slot = e.score;
                 }
             }
-            if m == FIRST_STAGE {
+            if in_context {
                 add6(&mut all_s, &s);
                 add6(&mut all_ss, &ss);
                 for (r, x) in all_ratio.iter_mut().zip(&e.ratio) {
@@ -243,24 +319,23 @@ pub(crate) fn search(
             }
             least = better(least, e);
         }
-        if f == 0 && m == FIRST_STAGE {
+        if let (true, Some(tracker)) = (in_context, tracker.as_deref_mut()) {
             // The influence test decides first: it sees faults the variances miss.
-            let table = &ens.set.header().influence;
+            let sig = tracker.signatures();
             let rho = influence::normalised(
-                table,
-                tracker.signatures(),
-                &influences(&stage2, &all_s),
+                sig,
+                &influences(&context, &all_s),
                 1.0 / libm::sqrtf(extrapolation),
             );
             // The disagreement's size on this sample alone, before smoothing: a large fault is
             // not trusted for the few samples the smoothed level takes to reach it.
-            distrust = influence::test(table, tracker.signatures(), &rho).raw >= UNRELIABLE_RAW;
-            let obs = tracker.observe(table, &rho);
+            distrust = influence::test(sig, &rho).raw >= UNRELIABLE_RAW;
+            let obs = tracker.observe(&rho);
             let t = obs.level;
             influence_score = t.score;
             influence_best = Some(t.explained);
             step_score = obs.step;
-            nominal_mean = Some(weighted_mean(&stage2, &influence::weights(&t)));
+            nominal_mean = Some(weighted_mean(&context, &influence::weights(&t)));
             let isolated = if t.score < 1.0 {
                 obs.step_sensor.map(|g| (g, CONFIRMATION))
             } else if t.gap >= ISOLATION_GAP {
@@ -269,19 +344,18 @@ pub(crate) fn search(
                 look_alike(&t, &hyp_score).map(|g| (g, SEPARATION))
             };
             if let Some((g, margin)) = isolated {
-                let e = ens.evaluate(1 << g);
+                let e = ens.evaluate(forced | 1 << g);
                 // The paper's statistic must agree: the sub-ensemble that does not read the
-                // sensor is consistent, and the most consistent of the eight by a margin.
-                let lowest = hyp_score
-                    .iter()
-                    .enumerate()
-                    .all(|(i, &s)| i == usize::from(g) || margin * e.score <= s);
-                if e.score <= 1.0 && lowest {
+                // sensor is consistent, and the most consistent of the context by a margin.
+                let lowest = hyp_score.iter().enumerate().all(|(i, &s)| {
+                    i == usize::from(g) || forced & (1 << i) != 0 || margin * e.score <= s
+                });
+                if e.score <= 1.0 && lowest && forced & (1 << g) == 0 {
                     tracker.forget();
                     return Decision {
                         verdict: Verdict::Isolated,
                         chosen: e,
-                        faulty: 1 << g,
+                        faulty: forced | 1 << g,
                         hyp_score,
                         influence: t.score,
                         step: step_score,
@@ -292,13 +366,43 @@ pub(crate) fn search(
             // fault leaves much its linearised signatures do not explain): the paper's
             // variances may still single it out; if they do not, fail closed.
             alarm = t.score >= UNRELIABLE_SCORE || t.raw >= UNRELIABLE_RAW;
+            if let Some(mut e) = held {
+                if !alarm {
+                    // One sensor excluded, the rest consistent: degraded, unless this sample's
+                    // disagreement alone is too large to trust. Where the influence test
+                    // detects a fault it cannot pin, the pose comes from the context's
+                    // sub-ensembles, weighted away from the suspects, as with nothing
+                    // excluded (`H = F`'s models read them all).
+                    if t.score >= 1.0 {
+                        e = whole(stage, &all_s, &all_ss, all_ratio, &context);
+                        e.mean = weighted_mean(&context, &influence::weights(&t));
+                    }
+                    return Decision {
+                        verdict: if distrust {
+                            Verdict::Unreliable
+                        } else {
+                            Verdict::Isolated
+                        },
+                        chosen: e,
+                        faulty: forced,
+                        hyp_score,
+                        influence: influence_score,
+                        step: step_score,
+                    };
+                }
+            }
         }
         let Some(best) = best else { continue };
         if alarm && (best.score > 1.0 || passing != 1 || second < SEPARATION * best.score) {
+            let chosen = if f == 0 {
+                whole(stage, &all_s, &all_ss, all_ratio, &context)
+            } else {
+                least.unwrap_or(best)
+            };
             return Decision {
                 verdict: Verdict::Unreliable,
-                chosen: whole(stage, &all_s, &all_ss, all_ratio),
-                faulty: 0,
+                chosen,
+                faulty: forced,
                 hyp_score,
                 influence: influence_score,
                 step: step_score,
@@ -313,13 +417,12 @@ pub(crate) fn search(
         // Saturated sensors alone establish no inconsistency either: a sensor close to its own
         // rail reads where the models were never fitted, so blame needs the same uniqueness.
         let inconsistent = passing == 1 || (!saturated_only && (f > 0 || m > FIRST_STAGE));
-        // With nothing excluded, the influence test must not contradict it: the sensor's
-        // fault explains at least half of what the best hypothesis explains.
-        let agreed = f > 0
-            || alarm
+        // Where the influence test ran, it must not contradict it: the sensor's fault
+        // explains at least half of what the best hypothesis explains.
+        let agreed = alarm
             || influence_best.is_none_or(|ex| {
                 let top = ex.iter().fold(0.0f32, |a, &b| if b > a { b } else { a });
-                ex.get(best.h.trailing_zeros() as usize)
+                ex.get((best.h & !forced).trailing_zeros() as usize)
                     .is_some_and(|&e| e >= 0.5 * top)
             });
         if inconsistent && agreed && second >= SEPARATION * best.score {
@@ -334,22 +437,24 @@ pub(crate) fn search(
             };
         }
         // Consistent sub-ensembles, none standing out: no sensor to blame (e.g. the whole
-        // ensemble extrapolating beyond the calibrated workspace). With nothing excluded the
-        // pose comes from all 28 stage-2 models; their test ratio tells how much they disagree.
-        if f == 0 {
-            let mut chosen = whole(stage, &all_s, &all_ss, all_ratio);
-            if let Some(mean) = nominal_mean {
-                chosen.mean = mean;
-            }
+        // ensemble extrapolating beyond the calibrated workspace). Where the influence test
+        // ran, the pose comes from all the context's models (the 28 of stage 2 with nothing
+        // excluded), weighted away from the sensors it suspects; their test ratio tells how
+        // much they disagree.
+        if let Some(mean) = nominal_mean {
+            let mut chosen = whole(stage, &all_s, &all_ss, all_ratio, &context);
+            chosen.mean = mean;
             return Decision {
                 // Nothing isolated, but this sample's disagreement is too large to trust.
                 verdict: if distrust {
                     Verdict::Unreliable
-                } else {
+                } else if f == 0 {
                     Verdict::Nominal
+                } else {
+                    Verdict::Isolated
                 },
                 chosen,
-                faulty: 0,
+                faulty: forced,
                 hyp_score,
                 influence: influence_score,
                 step: step_score,
@@ -401,10 +506,20 @@ pub(crate) fn unreliable(
     }
 }
 
-/// The whole stage-2 ensemble (each of the 28 models counted twice in the 8 sub-ensembles'
-/// sums, hence 56), with the largest test ratio of its sub-ensembles.
-fn whole(stage: Stage, s: &[f32; N_DOF], ss: &[f32; N_DOF], ratio: [f32; N_DOF]) -> SubEnsemble {
-    let mut chosen = stats(0, stage, s, ss, 56, &[0.0; N_DOF]);
+/// The whole context from the sums `s`, `ss` over its sub-ensembles (each of its models
+/// counted twice: 56 for the 28 stage-2 models, 42 for the 21 of stage 3), with the largest
+/// test ratio of its sub-ensembles.
+fn whole(
+    stage: Stage,
+    s: &[f32; N_DOF],
+    ss: &[f32; N_DOF],
+    ratio: [f32; N_DOF],
+    context: &Stage2,
+) -> SubEnsemble {
+    let n = context
+        .iter()
+        .fold(0u8, |a, (_, _, n)| a.saturating_add(*n));
+    let mut chosen = stats(0, stage, s, ss, n, &[0.0; N_DOF]);
     chosen.ratio = ratio;
     chosen.score = ratio.iter().fold(0.0f32, |a, &b| if b > a { b } else { a });
     chosen
@@ -422,26 +537,35 @@ fn weighted_mean(sub: &Stage2, weights: &[f32; N_SENSORS]) -> [f32; N_DOF] {
     mean
 }
 
-/// The influences `Δ_g = P − A_g` from the stage-2 sub-ensembles' sums and the sum over all
-/// of them `all` (every model twice).
+/// The influences `Δ_g = P − A_g` from the context's sub-ensembles' sums and the sum over
+/// all of them `all` (every model of the context twice, so `P = all/Σn`); 0 where a
+/// sub-ensemble has no members (the excluded sensor).
 fn influences(sub: &Stage2, all: &[f32; N_DOF]) -> [[f32; N_DOF]; N_SENSORS] {
+    let total: u16 = sub.iter().map(|(_, _, n)| u16::from(*n)).sum();
+    let inv_total = 1.0 / f32::from(total.max(1));
     let mut delta = [[0.0f32; N_DOF]; N_SENSORS];
     for (d, (s, _, n)) in delta.iter_mut().zip(sub) {
-        let inv_n = 1.0 / f32::from((*n).max(1));
+        if *n == 0 {
+            continue;
+        }
+        let inv_n = 1.0 / f32::from(*n);
         for ((d, a), s) in d.iter_mut().zip(all).zip(s) {
-            *d = a * (1.0 / 56.0) - s * inv_n;
+            *d = a * inv_total - s * inv_n;
         }
     }
     delta
 }
 
 /// How far the models extrapolate ([`influence::Influence::scale`]), from the least distant
-/// of the stage-2 sub-ensembles' poses (their sums are relative to the reference pose).
+/// of the context's sub-ensembles' poses (their sums are relative to the reference pose).
 fn extrapolation(ens: &Ensemble<'_, '_>, sub: &Stage2) -> f32 {
     let table = &ens.set.header().influence;
     let mut d2_min = f32::INFINITY;
     for (s, _, n) in sub {
-        let inv_n = 1.0 / f32::from((*n).max(1));
+        if *n == 0 {
+            continue;
+        }
+        let inv_n = 1.0 / f32::from(*n);
         let mut pose = [0.0f32; N_DOF];
         for ((p, s), r) in pose.iter_mut().zip(s).zip(&ens.reference) {
             *p = r + s * inv_n;
@@ -463,8 +587,7 @@ pub(crate) fn influence_alone(ens: &mut Ensemble<'_, '_>, sig: &Signatures) -> T
         *slot = ens.sums(1 << g);
         add6(&mut all, &slot.0);
     }
-    let table = &ens.set.header().influence;
     let k = 1.0 / libm::sqrtf(extrapolation(ens, &sub));
-    let rho = influence::normalised(table, sig, &influences(&sub, &all), k);
-    influence::test(table, sig, &rho)
+    let rho = influence::normalised(sig, &influences(&sub, &all), k);
+    influence::test(sig, &rho)
 }

@@ -4,10 +4,9 @@
 use heapless::Deque;
 
 use crate::blob::{Header, ModelSet};
-use crate::detector::{influence_alone, search, Verdict};
+use crate::detector::{influence_alone, search, Trackers, Verdict};
 use crate::ensemble::{Ensemble, StageCache};
 use crate::features::N_DOF;
-use crate::influence::Tracker;
 use crate::masks::{Stage, N_SENSORS, N_STAGES};
 
 mod config;
@@ -145,7 +144,7 @@ pub struct Estimator<'s, 'a> {
     sample: u32,
     resets: u32,
     reference: Option<[f32; N_DOF]>,
-    tracker: Tracker,
+    trackers: Trackers,
     events: Deque<Event, EVENT_CAPACITY>,
     dropped: u32,
 }
@@ -197,7 +196,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
             sample: 0,
             resets: 0,
             reference: None,
-            tracker: Tracker::new(&h.influence, config.sample_period_s()),
+            trackers: Trackers::new(set, config.sample_period_s()),
             events: Deque::new(),
             dropped: 0,
         }
@@ -270,7 +269,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
             cache: StageCache::new(),
             evaluations: 0,
         };
-        let decision = search(&mut ens, forced, forced == not_fault, &mut self.tracker);
+        let decision = search(&mut ens, forced, forced == not_fault, &mut self.trackers);
         let chosen = decision.chosen;
         // A blob whose finite coefficients still overflow f32 (or a pathological threshold)
         // makes the statistics non-finite: such an estimate is never reported as trusted.
@@ -399,7 +398,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
             // this unsmoothed sample (the re-admission time is its hysteresis): a bias the
             // variances cannot see keeps the sensor out. (It needs every other reading; with
             // one invalid or saturated the variances decide alone.)
-            (bad_now & !bit != 0 || influence_alone(ens, self.tracker.signatures()).score < 1.0)
+            (bad_now & !bit != 0 || influence_alone(ens, self.trackers.signatures()).score < 1.0)
                 && (0..N_SENSORS as u8)
                     .filter(|&i| i != candidate)
                     .any(|i| ens.evaluate(1 << i).score <= ratio)

@@ -1,5 +1,6 @@
 //! The influence test: a generalised likelihood-ratio test for one faulty sensor, on the
-//! stage-2 sub-ensembles, with nothing excluded.
+//! stage-2 sub-ensembles with nothing excluded, or on the stage-3 sub-ensembles that do not
+//! read the one sensor excluded.
 //!
 //! Why: the paper's variance of a sub-ensemble sees a fault on sensor `f` only through the
 //! spread between the one member that masks `f` and the six that read it, and it is dominated
@@ -14,6 +15,12 @@
 //!   so that `r_g = w[g]·Δ_g` estimates the fault on `g` in the sensor's own units;
 //! - `sigma[g]`: the leave-one-out spread of `r_g`;
 //! - `signature[f][g]`: `∂r_g/∂l_f`, how a fault on `f` shows in every `r_g` (`≈ 1` for `g = f`).
+//!
+//! With one sensor `e` excluded (latched, invalid, stale or at its rail: on real data a sensor
+//! rests at its ADC's rail for long stretches) the same holds one stage up: `P` is the mean of
+//! the 21 stage-3 models that do not read `e`, `A_g` that of the 6 of them that do not read
+//! `g` either (sub-ensemble `{e, g}`), and the blob holds a [`Table`] per sensor `e`,
+//! calibrated on the same leave-one-out predictions (in flash, read in place).
 //!
 //! A single fault of size `δ` on `f` makes `ρ = (r_g/σ_g)` ≈ `δ·a_f`, `a_f[g] =
 //! signature[f][g]/σ_g`. The test explains `ρ` by each hypothesis in turn: `E_f = (a_f·ρ)² /
@@ -31,15 +38,77 @@ use serde::{Deserialize, Serialize};
 use crate::features::N_DOF;
 use crate::masks::N_SENSORS;
 
-/// What the trainer calibrated for the influence test.
+/// The part of the influence test's calibration that depends on the models it runs on: the
+/// 28 stage-2 models with nothing excluded ([`Influence::table`]), or the 21 stage-3 models
+/// that do not read an excluded sensor `e` (one table per sensor, stored in place after the
+/// models' coefficients, [`TABLE_ROWS`]). In the table for `e`, row `e` of `w`, `sigma[e]`
+/// and row and column `e` of `signature` are inert (0, 1, 0): no influence of `e` exists there.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Influence {
+pub struct Table {
     /// Projection of the influence `Δ_g` (mm, deg) onto a fault size on `g` (reading units).
     pub w: [[f32; N_DOF]; N_SENSORS],
     /// Leave-one-out spread of `r_g` (reading units, > 0).
     pub sigma: [f32; N_SENSORS],
     /// `signature[f][g] = ∂r_g/∂l_f`.
     pub signature: [[f32; N_SENSORS]; N_SENSORS],
+}
+
+/// Rows of 6 f32 that one [`Table`] takes in the blob: `w` (8 rows), then `sigma` (8 values)
+/// and `signature` (64 values, row by row).
+pub const TABLE_ROWS: usize = 20;
+/// f32 values of the 8 tables for one excluded sensor each, after the models' coefficients.
+pub const EXCLUSION_COEFFICIENTS: usize = N_SENSORS * TABLE_ROWS * N_DOF;
+
+impl Table {
+    /// A table that sees nothing (every signature 0).
+    pub const INERT: Table = Table {
+        w: [[0.0; N_DOF]; N_SENSORS],
+        sigma: [1.0; N_SENSORS],
+        signature: [[0.0; N_SENSORS]; N_SENSORS],
+    };
+
+    /// The table stored in `rows` (layout of [`TABLE_ROWS`]).
+    pub(crate) fn from_rows(rows: &[[f32; N_DOF]; TABLE_ROWS]) -> Table {
+        let mut t = Table::INERT;
+        // A fixed-size copy: the source holds exactly as many values as the table.
+        let dst =
+            t.w.iter_mut()
+                .flatten()
+                .chain(t.sigma.iter_mut())
+                .chain(t.signature.iter_mut().flatten());
+        for (d, s) in dst.zip(rows.iter().flatten()) {
+            *d = *s;
+        }
+        t
+    }
+
+    /// The table's values in the order of [`TABLE_ROWS`] (what the blob stores).
+    pub fn values(&self) -> impl Iterator<Item = f32> + '_ {
+        self.w
+            .iter()
+            .flatten()
+            .chain(&self.sigma)
+            .chain(self.signature.iter().flatten())
+            .copied()
+    }
+
+    /// Whether every number is one the test may use.
+    pub(crate) fn valid(&self) -> bool {
+        let finite = |v: &f32| v.is_finite();
+        self.w.iter().flatten().all(finite)
+            && self.signature.iter().flatten().all(finite)
+            && self
+                .sigma
+                .iter()
+                .all(|s| s.is_finite() && *s > 0.0 && (1.0 / s).is_finite())
+    }
+}
+
+/// What the trainer calibrated for the influence test.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Influence {
+    /// The table of the 28 stage-2 models, nothing excluded.
+    pub table: Table,
     /// Detection threshold `K²` on the explained part `E_f` (dimensionless, > 0).
     pub threshold: f32,
     /// Centre of the calibration poses (mm, deg).
@@ -62,9 +131,7 @@ impl Influence {
     #[cfg(any(test, feature = "host"))]
     pub fn inert() -> Self {
         Influence {
-            w: [[0.0; N_DOF]; N_SENSORS],
-            sigma: [1.0; N_SENSORS],
-            signature: [[0.0; N_SENSORS]; N_SENSORS],
+            table: Table::INERT,
             threshold: f32::MAX,
             centre: [0.0; N_DOF],
             whiten: [[0.0; N_DOF]; N_DOF],
@@ -77,12 +144,7 @@ impl Influence {
     #[inline(never)]
     pub(crate) fn valid(&self) -> bool {
         let finite = |v: &f32| v.is_finite();
-        self.w.iter().flatten().all(finite)
-            && self.signature.iter().flatten().all(finite)
-            && self
-                .sigma
-                .iter()
-                .all(|s| s.is_finite() && *s > 0.0 && (1.0 / s).is_finite())
+        self.table.valid()
             && self.threshold.is_finite()
             && self.threshold > 0.0
             && self.centre.iter().all(finite)
@@ -92,6 +154,11 @@ impl Influence {
             && (1.0 / self.reach).is_finite()
             && self.max_scale.is_finite()
             && self.max_scale >= 1.0
+    }
+
+    /// The signatures of the test with nothing excluded.
+    pub(crate) fn signatures(&self) -> Signatures {
+        Signatures::new(&self.table, self.threshold)
     }
 
     /// Squared Mahalanobis distance of a pose from the calibration poses (NaN for a NaN pose).
@@ -185,38 +252,61 @@ pub(crate) fn weights(t: &Test) -> [f32; N_SENSORS] {
     w.map(|v| v * inv)
 }
 
-/// What the test derives once from a table: the signatures in normalised units
-/// (`a_f[g] = signature[f][g]/σ_g`), their inverse squared norms and `1/σ_g`, so that a step
-/// divides by nothing.
+/// What the test derives once from a table and the detection threshold: the projections
+/// `w`, the signatures in normalised units (`a_f[g] = signature[f][g]/σ_g`), their inverse
+/// squared norms and `1/σ_g`, so that a step divides by nothing.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Signatures {
+    w: [[f32; N_DOF]; N_SENSORS],
     a: [[f32; N_SENSORS]; N_SENSORS],
     inv_norm2: [f32; N_SENSORS],
     inv_sigma: [f32; N_SENSORS],
+    threshold: f32,
     inv_threshold: f32,
 }
 
 impl Signatures {
-    /// From a validated table (σ and the threshold positive with finite reciprocals).
-    #[inline(never)] // once per estimator: not worth a copy in every caller
-    pub(crate) fn new(t: &Influence) -> Self {
-        let inv_sigma = t.sigma.map(|s| 1.0 / s);
-        let mut a = [[0.0f32; N_SENSORS]; N_SENSORS];
-        let mut inv_norm2 = [0.0f32; N_SENSORS];
-        for ((a, sig), inv) in a.iter_mut().zip(&t.signature).zip(inv_norm2.iter_mut()) {
+    /// From a validated table and threshold (σ and the threshold positive with finite
+    /// reciprocals).
+    pub(crate) fn new(t: &Table, threshold: f32) -> Self {
+        let mut s = Signatures {
+            w: [[0.0; N_DOF]; N_SENSORS],
+            a: [[0.0; N_SENSORS]; N_SENSORS],
+            inv_norm2: [0.0; N_SENSORS],
+            inv_sigma: [1.0; N_SENSORS],
+            threshold: 1.0,
+            inv_threshold: 1.0,
+        };
+        s.fill(
+            t.w.as_flattened(),
+            &t.sigma,
+            t.signature.as_flattened(),
+            threshold,
+        );
+        s
+    }
+
+    /// Derives the signatures in place from a validated table's `w`, `sigma` and
+    /// `signature`, each flattened row by row (48, 8 and 64 values).
+    #[inline(never)] // once per estimator and per excluded sensor: one copy in flash
+    pub(crate) fn fill(&mut self, w: &[f32], sigma: &[f32], signature: &[f32], threshold: f32) {
+        for (d, s) in self.w.iter_mut().flatten().zip(w) {
+            *d = *s;
+        }
+        for (i, s) in self.inv_sigma.iter_mut().zip(sigma) {
+            *i = 1.0 / s;
+        }
+        let rows = self.a.iter_mut().zip(self.inv_norm2.iter_mut());
+        for ((a, inv), sig) in rows.zip(signature.chunks_exact(N_SENSORS)) {
             let mut n2 = 0.0f32;
-            for ((a, s), i) in a.iter_mut().zip(sig).zip(&inv_sigma) {
+            for ((a, s), i) in a.iter_mut().zip(sig).zip(&self.inv_sigma) {
                 *a = s * i;
                 n2 += *a * *a;
             }
             *inv = if n2 > 0.0 { 1.0 / n2 } else { 0.0 };
         }
-        Signatures {
-            a,
-            inv_norm2,
-            inv_sigma,
-            inv_threshold: 1.0 / t.threshold,
-        }
+        self.threshold = threshold;
+        self.inv_threshold = 1.0 / threshold;
     }
 
     /// The hypothesis that explains a vector `v` of normalised influences best: `(best,
@@ -255,13 +345,12 @@ impl Signatures {
 /// The normalised influences `ρ_g = w[g]·Δ_g / (σ_g·√s)` of `delta[g] = Δ_g = P − A_g`, with
 /// `inv_sqrt_scale = 1/√s` for the extrapolation scale `s` ([`Influence`]'s `reach`).
 pub(crate) fn normalised(
-    t: &Influence,
     sig: &Signatures,
     delta: &[[f32; N_DOF]; N_SENSORS],
     inv_sqrt_scale: f32,
 ) -> [f32; N_SENSORS] {
     let mut rho = [0.0f32; N_SENSORS];
-    for (((r, w), d), i) in rho.iter_mut().zip(&t.w).zip(delta).zip(&sig.inv_sigma) {
+    for (((r, w), d), i) in rho.iter_mut().zip(&sig.w).zip(delta).zip(&sig.inv_sigma) {
         let mut acc = 0.0;
         for (w, d) in w.iter().zip(d) {
             acc += w * d;
@@ -272,11 +361,11 @@ pub(crate) fn normalised(
 }
 
 /// The level test on normalised influences `rho`.
-pub(crate) fn test(t: &Influence, sig: &Signatures, rho: &[f32; N_SENSORS]) -> Test {
+pub(crate) fn test(sig: &Signatures, rho: &[f32; N_SENSORS]) -> Test {
     let (best, e_best, e_second, explained, total) = sig.explain(rho);
     let unexplained = total - e_best;
     let unexplained = if unexplained > 0.0 { unexplained } else { 0.0 };
-    let inv = 1.0 / (t.threshold + RESIDUAL_WEIGHT * unexplained);
+    let inv = 1.0 / (sig.threshold + RESIDUAL_WEIGHT * unexplained);
     Test {
         best,
         score: e_best * inv,
@@ -344,10 +433,10 @@ pub(crate) struct Observation {
 }
 
 impl Tracker {
-    /// A tracker of the test with `table`, for samples `period_s` apart.
-    pub(crate) fn new(table: &Influence, period_s: f32) -> Self {
+    /// A tracker of the test with `signatures`, for samples `period_s` apart.
+    pub(crate) fn new(signatures: Signatures, period_s: f32) -> Self {
         Tracker {
-            signatures: Signatures::new(table),
+            signatures,
             level: None,
             base: [0.0; N_SENSORS],
             energy: STEP_FLOOR,
@@ -356,6 +445,20 @@ impl Tracker {
             a_energy: alpha(period_s, TAU_ENERGY_S),
             steps: period_s <= STEP_MAX_PERIOD_S,
         }
+    }
+
+    /// Starts afresh with the signatures of a table stored in `rows` (layout of
+    /// [`TABLE_ROWS`]; same sample period).
+    pub(crate) fn restart(&mut self, rows: &[[f32; N_DOF]; TABLE_ROWS], threshold: f32) {
+        let (w, rest) = rows
+            .as_flattened()
+            .split_at_checked(N_SENSORS * N_DOF)
+            .unwrap_or_default();
+        let (sigma, signature) = rest.split_at_checked(N_SENSORS).unwrap_or_default();
+        self.signatures.fill(w, sigma, signature, threshold);
+        self.level = None;
+        self.base = [0.0; N_SENSORS];
+        self.energy = STEP_FLOOR;
     }
 
     /// The table's signatures.
@@ -369,7 +472,7 @@ impl Tracker {
     }
 
     /// Takes this sample's normalised influences.
-    pub(crate) fn observe(&mut self, table: &Influence, rho: &[f32; N_SENSORS]) -> Observation {
+    pub(crate) fn observe(&mut self, rho: &[f32; N_SENSORS]) -> Observation {
         let level = match self.level {
             Some(mut l) => {
                 for (l, r) in l.iter_mut().zip(rho) {
@@ -408,7 +511,7 @@ impl Tracker {
             None
         };
         Observation {
-            level: test(table, &self.signatures, &level),
+            level: test(&self.signatures, &level),
             step,
             step_sensor,
         }

@@ -82,7 +82,7 @@ mod masks;
 mod testkit;
 
 #[cfg(feature = "host")]
-pub use blob::{encode, n_coefficients};
+pub use blob::{encode, n_coefficients, n_model_coefficients};
 pub use blob::{AlignedBlob, Header, Layout, ModelSet, FORMAT_VERSION};
 pub use error::{Error, Result};
 pub use estimator::{

@@ -12,7 +12,7 @@
 use crate::blob::{encode, n_coefficients, Header, Layout, ModelSet, MAX_HEADER_LEN};
 use crate::ensemble::{Ensemble, StageCache};
 use crate::features::{ModelKind, N_DOF};
-use crate::influence::Influence;
+use crate::influence::{Influence, Table};
 use crate::masks::{FIRST_STAGE, LAST_STAGE, MASKS, N_MODELS, N_SENSORS, N_STAGES};
 
 /// Pose at `p = 0` (mm, deg).
@@ -87,6 +87,10 @@ pub(crate) fn coefficients(kind: ModelKind) -> Vec<f32> {
         for _ in k + 1..kind.n_features(k) {
             out.extend_from_slice(&[0.0; N_DOF]);
         }
+    }
+    // The influence test's exclusion tables: inert, like the header's.
+    for _ in 0..N_SENSORS {
+        out.extend(Table::INERT.values());
     }
     assert_eq!(out.len(), n_coefficients(kind));
     out

@@ -7,7 +7,9 @@
 mod common;
 
 use common::fixture;
-use estimator_core::blob::{Header, MAGIC, PREFIX_LEN};
+use estimator_core::blob::{n_coefficients, n_model_coefficients, Header, MAGIC, PREFIX_LEN};
+use estimator_core::features::{ModelKind, N_DOF};
+use estimator_core::influence::TABLE_ROWS;
 use estimator_core::{Error, ModelSet, FORMAT_VERSION};
 use host_trainer::BlobBuf;
 
@@ -309,6 +311,9 @@ fn forged(edit: impl FnOnce(&mut Header, &mut Vec<f32>)) -> Vec<u8> {
 #[test]
 fn wrong_headers_behind_a_valid_crc_get_their_own_error() {
     let ok = forged(|_, _| {});
+    // The fixture is linear: its models' coefficients, then the 8 exclusion tables.
+    let n = n_coefficients(ModelKind::Linear);
+    let models = n_model_coefficients(ModelKind::Linear);
     assert_eq!(
         ok,
         fixture().linear.bytes(),
@@ -332,8 +337,8 @@ fn wrong_headers_behind_a_valid_crc_get_their_own_error() {
         ),
         (
             Error::CoefficientCount {
-                found: 6635,
-                expected: 6636,
+                found: n as u32 - 1,
+                expected: n as u32,
             },
             forged(|h, c| {
                 h.n_coefficients -= 1;
@@ -395,8 +400,22 @@ fn wrong_headers_behind_a_valid_crc_get_their_own_error() {
             forged(|_, c| c[1234] = f32::NAN),
         ),
         (
-            Error::NonFiniteCoefficient { index: 6635 },
-            forged(|_, c| c[6635] = f32::NEG_INFINITY),
+            Error::NonFiniteCoefficient {
+                index: models as u32 - 1,
+            },
+            forged(|_, c| c[models - 1] = f32::NEG_INFINITY),
+        ),
+        // The influence test's exclusion tables: checked like coefficients, and each σ must
+        // be a divisor (sigma[2] of the table for sensor 6, after its 8 rows of w).
+        (
+            Error::NonFiniteCoefficient {
+                index: n as u32 - 1,
+            },
+            forged(|_, c| c[n - 1] = f32::NAN),
+        ),
+        (
+            Error::BadInfluence,
+            forged(|_, c| c[models + (6 * TABLE_ROWS + 8) * N_DOF + 2] = 0.0),
         ),
     ];
     for (want, b) in cases {

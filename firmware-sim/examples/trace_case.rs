@@ -1,5 +1,5 @@
 //! Traces one sweep case sample by sample: status, flagged sensors, the influence and step
-//! scores, the stage-2 hypothesis scores and the position error, from 50 ms before the onset
+//! scores, the hypothesis scores of the stage searched and the pose error, from 50 ms before the onset
 //! to 1 s after it.
 //!
 //! `cargo run --release -p firmware-sim --example trace_case -- DESIGN RATE SEED SENSOR KIND SIZE ONSET`
@@ -44,15 +44,13 @@ fn main() {
         let e = est.step(&r);
         let t = st.t[i];
         if t >= onset - 0.05 && t <= onset + 1.0 {
-            let tr = &st.truth[i];
-            let pe = ((e.pose[0] as f64 - tr[0]).powi(2)
-                + (e.pose[1] as f64 - tr[1]).powi(2)
-                + (e.pose[2] as f64 - tr[2]).powi(2))
-            .sqrt();
+            let pose = e.pose.map(f64::from);
+            let (pe, oe) = host_trainer::metrics::pose_error(&pose, &st.truth[i]);
             println!(
-                "{:7.4} st {:?} f {:08b} sat {:08b} infl {:7.2} step {:6.2} hyp [{}] pos_err {:.2}",
+                "{:7.4} st {:?} stage {} f {:08b} sat {:08b} infl {:7.2} step {:6.2} hyp [{}] err {:.2} mm {:.2} deg",
                 t,
                 e.status,
+                e.stage,
                 e.faulty,
                 e.saturated,
                 e.influence_score,
@@ -62,7 +60,8 @@ fn main() {
                     .map(|v| format!("{:.2}", v))
                     .collect::<Vec<_>>()
                     .join(" "),
-                pe
+                pe,
+                oe
             );
         }
     }

@@ -2,25 +2,39 @@
 //! stage-2 models and their leave-one-out predictions.
 
 use estimator_core::features::N_DOF;
-use estimator_core::influence::Influence;
-use estimator_core::masks::{MASKS, N_SENSORS, STAGE_LEN};
+use estimator_core::influence::{Influence, Table};
+use estimator_core::masks::{MASKS, N_SENSORS, STAGE_START};
 use estimator_core::ModelSet;
 use nalgebra::DMatrix;
 
-/// Stage-2 models.
-const N2: usize = STAGE_LEN[0];
+/// The models of the test's context: the 28 stage-2 models with nothing excluded, or the 21
+/// stage-3 models that do not read the excluded sensor `e`.
+fn context_models(excluded: Option<usize>) -> Vec<usize> {
+    match excluded {
+        None => (STAGE_START[0]..STAGE_START[1]).collect(),
+        Some(e) => (STAGE_START[1]..STAGE_START[2])
+            .filter(|&m| MASKS[m] & (1 << e) != 0)
+            .collect(),
+    }
+}
 
-/// Influences `Δ_g = P − A_g` from the 28 stage-2 predictions `p[m][d]`.
-fn influences(p: &[[f64; N_DOF]]) -> [[f64; N_DOF]; N_SENSORS] {
+/// Influences `Δ_g = P − A_g` from the predictions `p[i][d]` of the context's `models[i]`:
+/// `P` their mean, `A_g` the mean of those that do not read `g` (0 for the excluded sensor,
+/// which none of them reads).
+fn influences(
+    models: &[usize],
+    excluded: Option<usize>,
+    p: &[[f64; N_DOF]],
+) -> [[f64; N_DOF]; N_SENSORS] {
     let mut all = [0.0; N_DOF];
     let mut a = [[0.0; N_DOF]; N_SENSORS];
     let mut n = [0usize; N_SENSORS];
-    for (m, p) in p.iter().enumerate().take(N2) {
+    for (&m, p) in models.iter().zip(p) {
         for d in 0..N_DOF {
-            all[d] += p[d] / N2 as f64;
+            all[d] += p[d] / models.len() as f64;
         }
         for g in 0..N_SENSORS {
-            if MASKS[m] & (1 << g) != 0 {
+            if MASKS[m] & (1 << g) != 0 && Some(g) != excluded {
                 n[g] += 1;
                 for d in 0..N_DOF {
                     a[g][d] += p[d];
@@ -28,19 +42,71 @@ fn influences(p: &[[f64; N_DOF]]) -> [[f64; N_DOF]; N_SENSORS] {
             }
         }
     }
-    std::array::from_fn(|g| std::array::from_fn(|d| all[d] - a[g][d] / n[g].max(1) as f64))
+    std::array::from_fn(|g| {
+        if n[g] == 0 {
+            return [0.0; N_DOF];
+        }
+        std::array::from_fn(|d| all[d] - a[g][d] / n[g] as f64)
+    })
 }
 
-fn predict_all(set: &ModelSet<'_>, raw: &[f32; N_SENSORS]) -> Vec<[f64; N_DOF]> {
+fn predict_all(set: &ModelSet<'_>, models: &[usize], raw: &[f32; N_SENSORS]) -> Vec<[f64; N_DOF]> {
     let z = set.standardise(raw);
-    (0..N2).map(|m| set.predict(m, &z).map(f64::from)).collect()
+    models
+        .iter()
+        .map(|&m| set.predict(m, &z).map(f64::from))
+        .collect()
 }
 
 fn dot(a: &[f64; N_DOF], b: &[f64; N_DOF]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// Calibrates the influence test on the calibration `rows` given.
+/// Calibrates the influence test: its table with nothing excluded, one table per excluded
+/// sensor ([`table`]), the detection level `k` (in leave-one-out standard deviations) and the
+/// reach of the calibration poses ([`Reach`], with at most `max_scale` of growth).
+///
+/// Each table is calibrated on the rows where none of the sensors its models read is on a
+/// rail (`railed[r]`: the sensors railed in row `r`), or on every row if fewer than
+/// `min_rows` are left; the reach on the rows of the table with nothing excluded.
+#[allow(clippy::too_many_arguments)]
+pub fn calibrate(
+    set: &ModelSet<'_>,
+    readings: &[[f64; N_SENSORS]],
+    poses: &[[f64; N_DOF]],
+    railed: &[u8],
+    min_rows: usize,
+    loo: &[DMatrix<f64>],
+    k: f64,
+    max_scale: f64,
+) -> (Influence, [Table; N_SENSORS]) {
+    let rows_without = |excluded: u8| -> Vec<usize> {
+        let rows: Vec<usize> = (0..railed.len())
+            .filter(|&r| railed[r] & !excluded == 0)
+            .collect();
+        if rows.len() < min_rows {
+            (0..railed.len()).collect()
+        } else {
+            rows
+        }
+    };
+    let rows = rows_without(0);
+    let mut t = Influence::inert();
+    t.table = table(set, readings, &rows, loo, None);
+    t.threshold = (k * k) as f32;
+    let picked: Vec<[f64; N_DOF]> = rows.iter().map(|&r| poses[r]).collect();
+    let reach = Reach::of(&picked);
+    t.centre = reach.centre.map(|v| v as f32);
+    t.whiten = reach.whiten.map(|r| r.map(|v| v as f32));
+    t.reach = reach.median_d2 as f32;
+    t.max_scale = max_scale.max(1.0) as f32;
+    let excluded =
+        std::array::from_fn(|e| table(set, readings, &rows_without(1 << e), loo, Some(e)));
+    (t, excluded)
+}
+
+/// The influence test's table for the context with `excluded` left out, on the calibration
+/// `rows` given.
 ///
 /// - Directions `D[f][g] = ∂Δ_g/∂l_f`: central differences of the blob's own models (as the
 ///   core evaluates them) at every calibration row, ±1 % of the sensor's spread, averaged.
@@ -49,29 +115,27 @@ fn dot(a: &[f64; N_DOF], b: &[f64; N_DOF]) -> f64 {
 ///   observe poorly count little.
 /// - `w[g]`: the weighted projection of `Δ_g` on `D[g][g]`, scaled to estimate a fault on `g`
 ///   in its own units; `sigma[g]`: RMS of that estimate over the leave-one-out rows.
-/// - `threshold = k²`;
-/// - the reach of the calibration ([`Reach`]), with at most `max_scale` of growth.
-pub fn calibrate(
+/// - The excluded sensor's entries stay inert ([`Table::INERT`]).
+pub fn table(
     set: &ModelSet<'_>,
     readings: &[[f64; N_SENSORS]],
-    poses: &[[f64; N_DOF]],
     rows: &[usize],
     loo: &[DMatrix<f64>],
-    k: f64,
-    max_scale: f64,
-) -> Influence {
+    excluded: Option<usize>,
+) -> Table {
+    let models = context_models(excluded);
     let n = rows.len().max(1);
     let scale = set.header().scale;
     let mut dir = [[[0.0f64; N_DOF]; N_SENSORS]; N_SENSORS];
     for &r in rows {
         let raw = readings[r].map(|v| v as f32);
-        for f in 0..N_SENSORS {
+        for f in (0..N_SENSORS).filter(|&f| Some(f) != excluded) {
             let eps = 0.01 * scale[f];
             let (mut up, mut dn) = (raw, raw);
             up[f] += eps;
             dn[f] -= eps;
-            let du = influences(&predict_all(set, &up));
-            let dd = influences(&predict_all(set, &dn));
+            let du = influences(&models, excluded, &predict_all(set, &models, &up));
+            let dd = influences(&models, excluded, &predict_all(set, &models, &dn));
             for g in 0..N_SENSORS {
                 for d in 0..N_DOF {
                     dir[f][g][d] += (du[g][d] - dd[g][d]) / (2.0 * f64::from(eps)) / n as f64;
@@ -82,14 +146,15 @@ pub fn calibrate(
     let loo_delta: Vec<[[f64; N_DOF]; N_SENSORS]> = rows
         .iter()
         .map(|&r| {
-            let p: Vec<[f64; N_DOF]> = (0..N2)
-                .map(|m| std::array::from_fn(|d| loo[m][(r, d)]))
+            let p: Vec<[f64; N_DOF]> = models
+                .iter()
+                .map(|&m| std::array::from_fn(|d| loo[m][(r, d)]))
                 .collect();
-            influences(&p)
+            influences(&models, excluded, &p)
         })
         .collect();
-    let mut t = Influence::inert();
-    for g in 0..N_SENSORS {
+    let mut t = Table::INERT;
+    for g in (0..N_SENSORS).filter(|&g| Some(g) != excluded) {
         let ms: [f64; N_DOF] = std::array::from_fn(|d| {
             loo_delta.iter().map(|x| x[g][d].powi(2)).sum::<f64>() / n as f64
         });
@@ -110,17 +175,12 @@ pub fn calibrate(
             .max(1e-6 * f64::from(scale[g]));
         t.w[g] = w.map(|v| v as f32);
         t.sigma[g] = sigma as f32;
-        for (sig, d) in t.signature.iter_mut().zip(&dir) {
-            sig[g] = dot(&w, &d[g]) as f32;
+        for (f, (sig, d)) in t.signature.iter_mut().zip(&dir).enumerate() {
+            if Some(f) != excluded {
+                sig[g] = dot(&w, &d[g]) as f32;
+            }
         }
     }
-    t.threshold = (k * k) as f32;
-    let picked: Vec<[f64; N_DOF]> = rows.iter().map(|&r| poses[r]).collect();
-    let reach = Reach::of(&picked);
-    t.centre = reach.centre.map(|v| v as f32);
-    t.whiten = reach.whiten.map(|r| r.map(|v| v as f32));
-    t.reach = reach.median_d2 as f32;
-    t.max_scale = max_scale.max(1.0) as f32;
     t
 }
 

@@ -383,9 +383,10 @@ fn inspect(models: &Path) -> Result<(), Failure> {
     )?;
     writeln!(
         so,
-        "  size            {} bytes ({} coefficients as f32, CRC-32 ok)",
+        "  size            {} bytes ({} f32: the models' coefficients and {} of the influence test's tables for one sensor excluded; CRC-32 ok)",
         buf.bytes().len(),
-        h.n_coefficients
+        h.n_coefficients,
+        estimator_core::influence::EXCLUSION_COEFFICIENTS
     )?;
     writeln!(
         so,
@@ -442,17 +443,31 @@ fn inspect(models: &Path) -> Result<(), Failure> {
         )?;
     }
     let inf = &h.influence;
+    let spreads = |sigma: &[f32], excluded: Option<usize>| {
+        sigma
+            .iter()
+            .enumerate()
+            .filter(|&(s, _)| Some(s) != excluded)
+            .map(|(s, v)| format!("l{} {v:.3}", s + 1))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     writeln!(
         so,
         "  influence test: K = {:.1}; leave-one-out spread of each sensor's influence (reading units): {}",
         inf.threshold.sqrt(),
-        inf.sigma
-            .iter()
-            .enumerate()
-            .map(|(s, v)| format!("l{} {v:.3}", s + 1))
-            .collect::<Vec<_>>()
-            .join(", ")
+        spreads(&inf.table.sigma, None)
     )?;
+    for e in 0..estimator_core::masks::N_SENSORS {
+        if let Some(t) = set.exclusion_table(e) {
+            writeln!(
+                so,
+                "    with l{} excluded (21 stage-3 models): {}",
+                e + 1,
+                spreads(&t.sigma, Some(e))
+            )?;
+        }
+    }
     writeln!(
         so,
         "  extrapolation: reach d² = {:.1} (median over the calibration poses, each left out); spread grows as d²/reach, at most {:.2}x",

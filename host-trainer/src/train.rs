@@ -1,7 +1,7 @@
 //! Fitting the 210 models from calibration data and calibrating the detection thresholds from
 //! their leave-one-out predictions.
 
-use estimator_core::blob::{n_coefficients, Header, Layout};
+use estimator_core::blob::{n_coefficients, n_model_coefficients, Header, Layout};
 use estimator_core::features::{features, ModelKind, N_DOF};
 use estimator_core::masks::{FIRST_STAGE, LAST_STAGE, MASKS, N_MODELS, N_SENSORS, N_STAGES, USED};
 use nalgebra::DMatrix;
@@ -10,7 +10,7 @@ use crate::csv::{Calibration, DataError};
 use crate::fit::{fit, FeatureLayout, Fit, FitMethod};
 use crate::influence::calibrate;
 use crate::screens::{railed, rails, range_screen, TrainWarning, MIN_RAIL_FREE_ROWS};
-use estimator_core::influence::Influence;
+use estimator_core::influence::{Influence, Table};
 
 /// Default detection level of the influence test, in leave-one-out standard deviations of
 /// the influences (see docs/detection.md for how it was chosen).
@@ -346,6 +346,10 @@ pub fn train(calib: &Calibration, opts: &TrainOptions) -> Result<Trained, TrainE
             }
         }
     }
+    // The influence test's exclusion tables, calibrated below on the blob's own models.
+    for _ in 0..N_SENSORS {
+        coefficients.extend(Table::INERT.values());
+    }
     let z_alpha = normal_quantile_upper(opts.false_alarm_rate);
     let mut stages = Vec::new();
     let mut threshold = [[0f32; N_DOF]; N_STAGES];
@@ -452,20 +456,22 @@ pub fn train(calib: &Calibration, opts: &TrainOptions) -> Result<Trained, TrainE
     // the blob).
     let blob = crate::BlobBuf::new(&trained.to_blob()?);
     let set = estimator_core::ModelSet::from_bytes(blob.bytes()).map_err(TrainError::Blob)?;
-    // Rows with a sensor on its rail say nothing about how the models agree.
-    let mut rows: Vec<usize> = (0..n).filter(|&r| railed[r] == 0).collect();
-    if rows.len() < MIN_RAIL_FREE_ROWS {
-        rows = (0..n).collect();
-    }
-    trained.header.influence = calibrate(
+    // Rows with a sensor on its rail say nothing about how the models that read it agree.
+    let (influence, excluded) = calibrate(
         &set,
         &calib.readings,
         &calib.poses,
-        &rows,
+        &railed,
+        MIN_RAIL_FREE_ROWS,
         &trained.loo,
         opts.influence_k,
         opts.max_extrapolation,
     );
+    trained.header.influence = influence;
+    trained.coefficients.truncate(n_model_coefficients(kind));
+    for t in &excluded {
+        trained.coefficients.extend(t.values());
+    }
     Ok(trained)
 }
 

@@ -84,8 +84,8 @@ fn steps_get_cheaper_as_faults_accumulate() {
         assert_eq!(e.status, Status::Degraded);
         cost.push(e.evaluations);
     }
-    // 1 latched: H = F at stage 2 (7 models, plus the re-admission check's stage-2 models);
-    // then the verification sub-ensemble of F at stage |F|+1 only.
+    // 1 latched: H = F at stage 2 (7 models) and the influence test's 21 stage-3 models that
+    // do not read it; then the verification sub-ensemble of F at stage |F|+1 only.
     assert!(cost.windows(2).all(|w| w[1] <= w[0]), "{cost:?}");
     assert_eq!(
         *cost.last().unwrap(),
@@ -174,4 +174,73 @@ fn reset_forgets_faults_and_history() {
     assert_eq!(est.latched(), 0);
     assert_eq!(est.pop_event(), None);
     assert_eq!(est.step(&stream(&[])[6]).sample, 0);
+}
+
+/// Trusted (nominal or degraded) pose errors of a stream, per sample (`None` where
+/// unreliable), and the sample at which `sensor` was first flagged after `onset`.
+fn run_trusted(
+    faults: &[Fault],
+    sensor: usize,
+    onset: usize,
+) -> (Vec<Option<(f64, f64)>>, Option<usize>) {
+    let set = models();
+    let mut est = Estimator::new(&set);
+    let s = Stream::from_samples(
+        &fixture().sim.trajectory,
+        faults,
+        &fixture().sim.neck.units(),
+        3,
+    );
+    let mut flagged = None;
+    let errors = s
+        .readings
+        .iter()
+        .zip(&s.truth)
+        .enumerate()
+        .map(|(i, (r, truth))| {
+            let e = est.step(&r.map(|v| v as f32));
+            if i >= onset && flagged.is_none() && e.faulty & (1 << sensor) != 0 {
+                flagged = Some(i);
+            }
+            (e.status != Status::Unreliable)
+                .then(|| host_trainer::metrics::pose_error(&e.pose.map(f64::from), truth))
+        })
+        .collect();
+    (errors, flagged)
+}
+
+#[test]
+fn with_one_sensor_out_a_bias_on_another_is_isolated_and_the_pose_stays_good() {
+    // l5 delivers no number from the start (as a sensor resting at its rail is excluded);
+    // a 1.5 mm bias appears on l1 at 4 s. The influence test on the 21 models that do not
+    // read l5 must isolate it within 10 samples, and from 0.5 s after the onset the pose a
+    // controller trusts must be within twice the worst trusted error of the same stream
+    // without the bias (the goals for a single fault).
+    let onset_s = 4.0;
+    let onset = (onset_s * 300.0) as usize;
+    let out = Fault::new(4, Inject::Nan, 0.0);
+    let (clean, clean_flag) = run_trusted(&[out], 0, 0);
+    assert_eq!(
+        clean_flag, None,
+        "l1 flagged on the stream without its bias"
+    );
+    assert!(
+        clean.iter().all(Option::is_some),
+        "unreliable without a second fault"
+    );
+    let bias = Fault::new(0, Inject::Bias(1.5), onset_s);
+    let (faulty, flagged) = run_trusted(&[out, bias], 0, onset);
+    let latency = flagged.expect("l1 isolated") - onset;
+    assert!(latency <= 10, "isolated {latency} samples after the onset");
+    let max = |v: &[Option<(f64, f64)>]| {
+        v.iter()
+            .flatten()
+            .fold((0.0f64, 0.0f64), |a, e| (a.0.max(e.0), a.1.max(e.1)))
+    };
+    let (cp, co) = max(&clean);
+    let (fp, fo) = max(&faulty[onset + 150..]);
+    assert!(
+        fp <= 2.0 * cp && fo <= 2.0 * co,
+        "trusted error from 0.5 s after the onset {fp:.2} mm / {fo:.2}°, clean max {cp:.2} mm / {co:.2}°"
+    );
 }

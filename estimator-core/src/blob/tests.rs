@@ -51,7 +51,56 @@ fn each_model_reads_its_own_coefficients() {
         assert_eq!(flat[..], all[at..at + flat.len()]);
         at += flat.len();
     }
-    assert_eq!(at, all.len());
+    assert_eq!(at, n_model_coefficients(kind));
+}
+
+/// Coefficients of a synthetic blob whose exclusion table `e` has `sigma[g] = 10 e + g + 1`
+/// and `w[g][0] = e`.
+fn with_exclusion_tables(kind: ModelKind) -> Vec<f32> {
+    let mut coef = coefficients(kind);
+    coef.truncate(n_model_coefficients(kind));
+    for e in 0..N_SENSORS {
+        let mut t = Table::INERT;
+        for g in 0..N_SENSORS {
+            t.sigma[g] = (10 * e + g + 1) as f32;
+            t.w[g][0] = e as f32;
+        }
+        coef.extend(t.values());
+    }
+    coef
+}
+
+#[test]
+fn each_excluded_sensor_reads_its_own_influence_table() {
+    let kind = ModelKind::Linear;
+    let b = Blob::encode(&header(kind), &with_exclusion_tables(kind));
+    let set = b.set();
+    for e in 0..N_SENSORS {
+        let t = set.exclusion_table(e).expect("a table per sensor");
+        assert!(t
+            .sigma
+            .iter()
+            .enumerate()
+            .all(|(g, &s)| s == (10 * e + g + 1) as f32));
+        assert!(t.w.iter().all(|w| w[0] == e as f32));
+    }
+    assert!(set.exclusion_table(N_SENSORS).is_none());
+}
+
+#[test]
+fn an_exclusion_table_that_would_divide_by_zero_is_rejected() {
+    let kind = ModelKind::Linear;
+    let mut coef = with_exclusion_tables(kind);
+    // sigma[3] of the table for sensor 5: after its 8 rows of w.
+    let at = n_model_coefficients(kind) + 5 * TABLE_ROWS * N_DOF + 8 * N_DOF + 3;
+    coef[at] = 0.0;
+    let mut buf = vec![0u8; MAX_HEADER_LEN + 16 + 4 * coef.len()];
+    let len = encode(&header(kind), &coef, &mut buf).expect("the container is well formed");
+    let b = Blob::from_bytes(&buf[..len]);
+    assert_eq!(
+        ModelSet::from_bytes(b.bytes()).unwrap_err(),
+        Error::BadInfluence
+    );
 }
 
 #[test]
@@ -210,7 +259,7 @@ fn headers_out_of_their_domain_are_rejected_by_writer_and_reader() {
             Error::BadThreshold { stage: 2, dof: 1 },
         ),
         (|h| h.threshold_scale = -1.0, Error::HeaderInvalid),
-        (|h| h.influence.sigma[2] = 0.0, Error::BadInfluence),
+        (|h| h.influence.table.sigma[2] = 0.0, Error::BadInfluence),
     ];
     for (edit, want) in cases {
         let mut h = header(kind);

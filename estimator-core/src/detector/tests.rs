@@ -3,8 +3,8 @@
 //! too many faults, and the fallback of a search that saw nothing.
 
 use super::*;
+use crate::detector::Trackers;
 use crate::features::ModelKind;
-use crate::influence::Tracker;
 use crate::testkit::{biased, blob, close, ensemble, pose, readings};
 
 /// Runs the search on `readings` with `forced` excluded; returns the decision and the pose.
@@ -12,7 +12,7 @@ fn run(kind: ModelKind, readings: &[f32; N_SENSORS], forced: u8) -> (Decision, [
     let b = blob(kind);
     let set = b.set();
     let mut ens = ensemble(&set, readings);
-    let mut tracker = Tracker::new(&set.header().influence, 1.0 / 300.0);
+    let mut tracker = Trackers::new(&set, 1.0 / 300.0);
     let d = search(&mut ens, forced, false, &mut tracker);
     let mut q = ens.reference;
     for (q, m) in q.iter_mut().zip(&d.chosen.mean) {

@@ -8,18 +8,18 @@ use super::*;
 fn table() -> Influence {
     let mut t = Influence::inert();
     for g in 0..N_SENSORS {
-        t.w[g][0] = 1.0;
-        t.signature[g][g] = 1.0;
+        t.table.w[g][0] = 1.0;
+        t.table.signature[g][g] = 1.0;
     }
-    t.signature[0][1] = 0.95;
-    t.signature[1][0] = 0.95;
+    t.table.signature[0][1] = 0.95;
+    t.table.signature[1][0] = 0.95;
     t.threshold = 25.0;
     t
 }
 
 fn run(t: &Influence, d: &[[f32; N_DOF]; N_SENSORS]) -> Test {
-    let sig = Signatures::new(t);
-    test(t, &sig, &normalised(t, &sig, d, 1.0))
+    let sig = t.signatures();
+    test(&sig, &normalised(&sig, d, 1.0))
 }
 
 fn delta_on(g: usize, v: f32) -> [[f32; N_DOF]; N_SENSORS] {
