@@ -27,7 +27,7 @@
 //!   least inconsistent stage-5 sub-ensemble inside `F`.
 //!
 //! With `|F| ≤ 1`, how far the context's sub-ensembles' poses extrapolate beyond the
-//! calibration poses scales the variance thresholds of stages `|F| + 1` and `|F| + 2`.
+//! calibration poses scales the variance thresholds of the context's stage `|F| + 2`.
 //! Every loop runs over a fixed table: the worst case evaluates all 210 models once (the
 //! estimator's re-admission check adds at most one stage-2 pass, on steps that isolate nothing).
 
@@ -203,7 +203,7 @@ impl Trackers {
 /// With nothing or one sensor excluded, the influence test runs first on the sub-ensembles
 /// `F ∪ {g}` of stage `|F| + 2` (the *context*: the 8 of stage 2, or the 7 of stage 3 that
 /// do not read the excluded sensor, from its own table), with how far those sub-ensembles'
-/// poses extrapolate scaling the tests of stages `|F| + 1` and `|F| + 2`.
+/// poses extrapolate scaling the tests of stage `|F| + 2`.
 pub(crate) fn search(
     ens: &mut Ensemble<'_, '_>,
     forced: u8,
@@ -240,12 +240,10 @@ pub(crate) fn search(
     } else {
         1.0
     };
-    let inv_threshold = ens.inv_threshold;
-    let scaled = |stage: Stage| stage.of(&inv_threshold).map(|i| i / extrapolation);
     // `H = F` consistent: degraded, no new fault, unless the influence test finds one below.
     let mut held = None;
     if let (Some((s, ss, n)), Some(stage)) = (held_sums, Stage::new(f + 1)) {
-        let e = stats(forced, stage, &s, &ss, n, &scaled(stage));
+        let e = stats(forced, stage, &s, &ss, n, &stage.of(&ens.inv_threshold));
         least = Some(e);
         if e.score <= 1.0 {
             if tracker.is_none() {
@@ -277,11 +275,10 @@ pub(crate) fn search(
         let mut best: Option<SubEnsemble> = None;
         let mut second = f32::INFINITY;
         let mut passing = 0u8;
-        let inv = if m == f + 2 {
-            scaled(stage)
-        } else {
-            stage.of(&ens.inv_threshold)
-        };
+        let mut inv = stage.of(&ens.inv_threshold);
+        if in_context {
+            inv = inv.map(|i| i / extrapolation);
+        }
         for &h in hypotheses(stage) {
             if h & forced != forced {
                 continue;
@@ -437,11 +434,12 @@ pub(crate) fn search(
             };
         }
         // Consistent sub-ensembles, none standing out: no sensor to blame (e.g. the whole
-        // ensemble extrapolating beyond the calibrated workspace). Where the influence test
-        // ran, the pose comes from all the context's models (the 28 of stage 2 with nothing
-        // excluded), weighted away from the sensors it suspects; their test ratio tells how
-        // much they disagree.
-        if let Some(mean) = nominal_mean {
+        // ensemble extrapolating beyond the calibrated workspace). With nothing excluded, the
+        // pose comes from all 28 stage-2 models, weighted away from the sensors the influence
+        // test suspects; their test ratio tells how much they disagree. With one excluded,
+        // from the 21 of the context so weighted where that test detects a fault, else (as
+        // with more excluded) from the least inconsistent sub-ensemble.
+        if let Some(mean) = nominal_mean.filter(|_| f == 0 || influence_score >= 1.0) {
             let mut chosen = whole(stage, &all_s, &all_ss, all_ratio, &context);
             chosen.mean = mean;
             return Decision {

@@ -89,6 +89,7 @@ fn sweep_csv_bytes_are_unchanged() {
     let sweep = Sweep {
         options: SweepOptions::full(Design::Default, 300.0),
         clean_max: vec![],
+        without: vec![],
         clean: CleanStats::default(),
         cases: vec![
             case(Kind::Step(0.25), Some(3), Some(0)),

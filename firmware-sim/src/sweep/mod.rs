@@ -171,6 +171,10 @@ pub struct Sweep {
     pub options: SweepOptions,
     /// Worst trusted error of each seed's clean stream (mm, deg).
     pub clean_max: Vec<(u64, (f64, f64))>,
+    /// Worst trusted error of each seed's clean stream with one sensor left out (reading
+    /// NaN throughout), per sensor swept (0 for the others): what losing that sensor costs
+    /// the pose, whatever the detector does.
+    pub without: Vec<(u64, [(f64, f64); 8])>,
     /// The clean streams (the sweep's trajectories and the long clean streams).
     pub clean: CleanStats,
     /// Every case.
@@ -222,6 +226,7 @@ fn max2(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
 struct SeedResult {
     cases: Vec<CaseResult>,
     clean_max: (f64, f64),
+    without: [(f64, f64); 8],
     clean: CleanStats,
 }
 
@@ -317,6 +322,19 @@ fn run_seed(opts: &SweepOptions, seed: u64, config: Config, progress: &Progress<
         }
         stats.observe(&e);
     }
+    // The same clean stream with each swept sensor left out.
+    let mut without = [(0.0f64, 0.0f64); 8];
+    for &s in &opts.sensors {
+        let mut est = Estimator::with_config(&set, config);
+        for (i, r) in clean.iter().enumerate() {
+            let mut x = r.map(|v| v as f32);
+            x[s] = f32::NAN;
+            let e = est.step(&x);
+            if trusted(&e) {
+                without[s] = max2(without[s], error(&e, &truth[i]));
+            }
+        }
+    }
     progress.add(1);
 
     let kinds = opts.kinds();
@@ -410,6 +428,7 @@ fn run_seed(opts: &SweepOptions, seed: u64, config: Config, progress: &Progress<
     SeedResult {
         cases: out,
         clean_max,
+        without,
         clean: stats,
     }
 }
@@ -441,11 +460,13 @@ pub fn run_with_progress(
     let mut sweep = Sweep {
         options: opts.clone(),
         clean_max: Vec::new(),
+        without: Vec::new(),
         clean: CleanStats::default(),
         cases: Vec::new(),
     };
     for (seed, r) in results {
         sweep.clean_max.push((seed, r.clean_max));
+        sweep.without.push((seed, r.without));
         sweep.clean.add(&r.clean);
         sweep.cases.extend(r.cases);
     }

@@ -27,6 +27,10 @@ pub struct Row {
     pub trusted_late: (f64, f64),
     /// Worst late error as a multiple of the clean max (position, orientation).
     pub late_ratio: (f64, f64),
+    /// Worst late error as a multiple of the larger of the clean max and the clean max with
+    /// the case's sensor left out ([`Sweep::without`]): above 2, the detector costs more than
+    /// losing the sensor does.
+    pub late_ratio_without: (f64, f64),
     /// Share of window samples `unreliable`, worst case.
     pub unreliable_worst: f64,
     /// Cases with another sensor flagged.
@@ -42,6 +46,23 @@ impl Sweep {
             .iter()
             .find(|(s, _)| *s == seed)
             .map_or((0.0, 0.0), |(_, c)| *c)
+    }
+
+    /// Clean max of a seed with `sensor` left out.
+    fn without_of(&self, seed: u64, sensor: usize) -> (f64, f64) {
+        self.without
+            .iter()
+            .find(|(s, _)| *s == seed)
+            .and_then(|(_, w)| w.get(sensor).copied())
+            .unwrap_or((0.0, 0.0))
+    }
+
+    /// Worst clean max with one sensor left out, over the seeds and sensors.
+    pub fn without_worst(&self) -> (f64, f64) {
+        self.without
+            .iter()
+            .flat_map(|(_, w)| w.iter())
+            .fold((0.0, 0.0), |a, c| max2(a, *c))
     }
 
     /// Worst clean max over the seeds.
@@ -87,13 +108,15 @@ impl Sweep {
                     r.trusted_max = max2(r.trusted_max, c.trusted_max);
                     r.trusted_late = max2(r.trusted_late, c.trusted_late);
                     let cm = self.clean_of(c.seed);
-                    r.late_ratio = max2(
-                        r.late_ratio,
+                    let ratio = |reference: (f64, f64)| {
                         (
-                            c.trusted_late.0 / cm.0.max(1e-9),
-                            c.trusted_late.1 / cm.1.max(1e-9),
-                        ),
-                    );
+                            c.trusted_late.0 / reference.0.max(1e-9),
+                            c.trusted_late.1 / reference.1.max(1e-9),
+                        )
+                    };
+                    r.late_ratio = max2(r.late_ratio, ratio(cm));
+                    let lost = max2(cm, self.without_of(c.seed, c.sensor));
+                    r.late_ratio_without = max2(r.late_ratio_without, ratio(lost));
                     r.unreliable_worst = r
                         .unreliable_worst
                         .max(c.unreliable as f64 / c.samples.max(1) as f64);
@@ -221,17 +244,18 @@ impl Sweep {
         let o = &self.options;
         let mut s = String::new();
         let cm = self.clean_worst();
+        let lost = self.without_worst();
         let _ = writeln!(
             s,
-            "Design `{}` at {} Hz, seeds {:?}, blobs fitted on {} poses; clean max (worst seed) {:.3} mm / {:.3}°; largest influence score on clean streams {:.2} (detection at 1).\n",
-            o.design, o.rate_hz, o.seeds, o.train_rows, cm.0, cm.1, self.clean.influence_max
+            "Design `{}` at {} Hz, seeds {:?}, blobs fitted on {} poses; clean max (worst seed) {:.3} mm / {:.3}°, with one sensor left out (worst seed and sensor) {:.3} mm / {:.3}°; largest influence score on clean streams {:.2} (detection at 1).\n",
+            o.design, o.rate_hz, o.seeds, o.train_rows, cm.0, cm.1, lost.0, lost.1, self.clean.influence_max
         );
-        s.push_str("| case | cases | isolated ≤ 10 samples | ≤ 0.5 s | ≤ 1.5 s | latency median / max (s) | trusted max 0–1 s (mm / deg) | 0.5–1 s (mm / deg) | 0.5–1 s ÷ clean max | unreliable (worst case) | cases flagging another sensor |\n");
-        s.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
+        s.push_str("| case | cases | isolated ≤ 10 samples | ≤ 0.5 s | ≤ 1.5 s | latency median / max (s) | trusted max 0–1 s (mm / deg) | 0.5–1 s (mm / deg) | 0.5–1 s ÷ clean max | 0.5–1 s ÷ clean max without the sensor | unreliable (worst case) | cases flagging another sensor |\n");
+        s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
         for r in self.rows() {
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} | {:.3} / {:.3} | {:.2} / {:.2} | {:.2} / {:.2} | {:.2} / {:.2} | {:.1} % | {} |",
+                "| {} | {} | {} | {} | {} | {:.3} / {:.3} | {:.2} / {:.2} | {:.2} / {:.2} | {:.2} / {:.2} | {:.2} / {:.2} | {:.1} % | {} |",
                 r.label,
                 r.cases,
                 r.within_10,
@@ -245,6 +269,8 @@ impl Sweep {
                 r.trusted_late.1,
                 r.late_ratio.0,
                 r.late_ratio.1,
+                r.late_ratio_without.0,
+                r.late_ratio_without.1,
                 100.0 * r.unreliable_worst,
                 r.other_flagged,
             );
