@@ -14,7 +14,6 @@ pub mod plot;
 pub mod progress;
 pub mod replay;
 pub mod report;
-mod report_files;
 pub mod scenario;
 pub mod stream;
 pub mod sweep;
