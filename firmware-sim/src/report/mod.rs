@@ -8,14 +8,16 @@
 //! from the mid-range tensions) is the dynamic test; no sample of it is used in training.
 //!
 //! What is evaluated, always through the `estimator-core` that the firmware runs:
-//! - 8 sensors: [`Estimator::step`](estimator_core::Estimator::step) (a fresh estimator per static pose, one estimator along the
-//!   trajectory). With no fault the pose is the mean of the 28 stage-2 models; if the detector
-//!   raises a false alarm the pose comes from the sub-ensemble it picked, and that is counted.
-//! - 3 and 4 sensors: the single stage-5 / stage-4 models ([`ModelSet::predict`](estimator_core::ModelSet::predict)), every one
-//!   of the 56 triples and 70 quadruples.
-//! - The model-based baseline: [`ModelBased`](crate::baseline::ModelBased) on the nominal geometry, linear reading maps
-//!   fitted on the same 20 training poses; static poses start from the straight pose,
-//!   the trajectory is warm-started from the previous estimate.
+//! - 8 sensors: [`Estimator::step`](estimator_core::Estimator::step) (a fresh estimator per
+//!   static pose, one estimator along the trajectory). With no fault the pose is the mean of
+//!   the 28 stage-2 models; if the detector raises a false alarm the pose comes from the
+//!   sub-ensemble it picked, and that is counted.
+//! - 3 and 4 sensors: the single stage-5 / stage-4 models
+//!   ([`ModelSet::predict`](estimator_core::ModelSet::predict)), every one of the 56 triples
+//!   and 70 quadruples.
+//! - The model-based baseline: [`ModelBased`](crate::baseline::ModelBased) on the nominal
+//!   geometry, linear reading maps fitted on the same 20 training poses; static poses start
+//!   from the straight pose, the trajectory is warm-started from the previous estimate.
 //!
 //! Errors are against the noise-free true pose: position = Euclidean distance (mm),
 //! orientation = angle of the relative rotation (deg).

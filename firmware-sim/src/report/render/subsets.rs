@@ -18,7 +18,7 @@ use crate::report::ReportOptions;
 fn paper_sentence() -> String {
     let v = |kind, sensors| {
         paper::subset(kind, sensors).map_or_else(
-            || ("?".to_string(), "?".to_string()),
+            || ("–".to_string(), "–".to_string()),
             |r| (r.pos.to_string(), r.ori.to_string()),
         )
     };

@@ -68,27 +68,22 @@ pub(super) fn markdown(r: &[SeedResult], t: &Timing) -> String {
     let mut header = vec![String::new()];
     header.extend(TABLE1_COLUMNS.iter().map(column_label));
     let _ = writeln!(md, "{}", table_row(&header));
-    let _ = writeln!(md, "|---|---|---|---|---|");
-    let mut rows: Vec<Option<Table1Row>> =
-        vec![Some(Table1Row::Runtime), Some(Table1Row::Ensemble)];
-    for test in [Test::Static, Test::Dynamic] {
-        rows.push(None);
-        rows.extend(TABLE1_ERRORS.map(|q| Some(Table1Row::Error(test, q))));
+    let _ = writeln!(md, "|{}", "---|".repeat(header.len()));
+    let row = |row: Table1Row| -> String {
+        let mut cells = vec![row_label(row).to_string()];
+        cells.extend(TABLE1_COLUMNS.iter().map(|m| cell(row, m, r, t)));
+        table_row(&cells)
+    };
+    for runtime in [Table1Row::Runtime, Table1Row::Ensemble] {
+        let _ = writeln!(md, "{}", row(runtime));
     }
-    let mut section = [Test::Static, Test::Dynamic].into_iter();
-    for row in rows {
-        let cells: Vec<String> = match row {
-            Some(row) => std::iter::once(row_label(row).to_string())
-                .chain(TABLE1_COLUMNS.iter().map(|m| cell(row, m, r, t)))
-                .collect(),
-            None => std::iter::once(format!(
-                "**{}**",
-                section.next().map(Test::label).unwrap_or_default()
-            ))
-            .chain(TABLE1_COLUMNS.iter().map(|_| String::new()))
-            .collect(),
-        };
-        let _ = writeln!(md, "{}", table_row(&cells));
+    for test in [Test::Static, Test::Dynamic] {
+        let mut section = vec![format!("**{}**", test.label())];
+        section.extend(TABLE1_COLUMNS.iter().map(|_| String::new()));
+        let _ = writeln!(md, "{}", table_row(&section));
+        for q in TABLE1_ERRORS {
+            let _ = writeln!(md, "{}", row(Table1Row::Error(test, q)));
+        }
     }
     let _ = writeln!(
         md,
