@@ -3,7 +3,7 @@
 
 use estimator_core::{Estimator, ModelSet, Status};
 
-use crate::out::Line;
+use crate::out::send;
 use crate::{counter, log, scenarios};
 
 /// Whether the semihosting command line (`-semihosting-config …,arg=…`) contains `word`.
@@ -111,8 +111,5 @@ pub fn example_loop_smoke(set: &ModelSet<'_>) {
         counter::wait_period();
         ok &= matches!(control_tick(&mut est, r, &mut last), Action::Use(_));
     }
-    Line::new()
-        .w("loop")
-        .s(if ok { "ok" } else { "error" })
-        .end();
+    send(&qemu_protocol::loop_result(ok));
 }

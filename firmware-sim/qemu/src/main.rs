@@ -1,12 +1,9 @@
 //! estimator-core on a Cortex-M4F (QEMU `mps2-an386`): validates the embedded blob at boot, runs
 //! the fixed scenarios of `scenarios.rs` through `Estimator::step`, and prints per scenario
 //!
-//! ```text
-//! scenario <name> insns <count>
-//! estimate <name> status <s> stage <m> faulty 0x.. invalid 0x.. stale 0x.. evaluations <n> pose <6 × hex f32 bits> std <6 × hex> ratio <6 × hex> readable <6 × decimal>
-//! stack <name> <bytes>
-//! ```
-//! then `sizes …` and `done`, and exits through semihosting.
+//! `stack`, `scenario` and `estimate` lines, then `sizes …`, `loop ok` and `done`, and exits
+//! through semihosting. The lines are defined, written and parsed in one place: the
+//! `qemu-protocol` crate (`protocol/src/lib.rs`), which host-check reads them with.
 //!
 //! How a count is taken: every measured step runs between calls of [`bench_start`] and
 //! [`bench_end`]. With `-icount shift=0` one instruction is one virtual nanosecond and SysTick
@@ -36,7 +33,8 @@ use cortex_m_rt::entry;
 use cortex_m_semihosting::debug;
 use estimator_core::{AlignedBlob, Estimate, Estimator, ModelSet, Status};
 
-use out::Line;
+use out::send;
+use qemu_protocol as line;
 use scenarios::SCENARIOS;
 
 /// Windows per measurement.
@@ -112,44 +110,8 @@ fn measure<'s, 'a>(ctx: &mut Ctx<'s, 'a>, snap: &Estimator<'s, 'a>, body: Body, 
     counter::ticks_since(t0)
 }
 
-fn status_name(s: Status) -> &'static str {
-    match s {
-        Status::Nominal => "nominal",
-        Status::Degraded => "degraded",
-        Status::Unreliable => "unreliable",
-    }
-}
-
-fn print_estimate(name: &str, e: &Estimate) {
-    let mut l = Line::new();
-    l.w("estimate").w(name);
-    l.w("status").w(status_name(e.status));
-    l.w("stage").u(u32::from(e.stage));
-    l.w("faulty").hex(u32::from(e.faulty));
-    l.w("invalid").hex(u32::from(e.invalid));
-    l.w("stale").hex(u32::from(e.stale));
-    l.w("evaluations").u(u32::from(e.evaluations));
-    l.w("pose");
-    for &p in &e.pose {
-        l.hex(p.to_bits());
-    }
-    l.w("std");
-    for &s in &e.std {
-        l.hex(s.to_bits());
-    }
-    l.w("ratio");
-    for &r in &e.test_ratio {
-        l.hex(r.to_bits());
-    }
-    l.w("readable");
-    for &p in &e.pose {
-        l.fix(p);
-    }
-    l.end();
-}
-
 fn fail(what: &str) -> ! {
-    Line::new().w("error").s(what).end();
+    send(&line::error(what));
     debug::exit(debug::EXIT_FAILURE);
     #[allow(clippy::empty_loop)]
     loop {}
@@ -171,13 +133,10 @@ fn main() -> ! {
     let Ok(set) = ModelSet::from_bytes(BLOB.bytes()) else {
         fail("embedded blob rejected by ModelSet::from_bytes (regenerate it: firmware-sim/qemu/regen.sh)");
     };
-    Line::new()
-        .w("blob")
-        .u(BLOB.bytes().len() as u32)
-        .w("bytes at")
-        .hex(BLOB.bytes().as_ptr() as u32)
-        .s("ok")
-        .end();
+    send(&line::blob(
+        BLOB.bytes().len() as u32,
+        BLOB.bytes().as_ptr() as u32,
+    ));
     let mut peak_stack = 0u32;
     for sc in SCENARIOS.iter() {
         let mut est = Estimator::new(&set);
@@ -215,43 +174,29 @@ fn main() -> ! {
                 window(step_body, &mut ctx);
             });
             peak_stack = peak_stack.max(used);
-            Line::new().w("stack").w(sc.name).u(used).end();
+            send(&line::stack(sc.name, used));
         }
         let reps = if trace { 1 } else { REPS };
         let a = measure(&mut ctx, &snap, step_body, reps);
         let b = measure(&mut ctx, &snap, empty_body, reps);
         let insns = counter::instructions(a, b, reps);
-        Line::new()
-            .w("scenario")
-            .w(sc.name)
-            .w("insns")
-            .u(insns)
-            .w("ticks")
-            .u(a)
-            .u(b)
-            .end();
-        print_estimate(sc.name, &ctx.out);
+        send(&line::scenario(sc.name, insns, a, b));
+        send(&line::estimate(sc.name, &ctx.out));
         while let Some(ev) = ctx.est.pop_event() {
             log::event(&ev);
         }
     }
-    Line::new()
-        .w("sizes")
-        .w("estimator")
-        .u(core::mem::size_of::<Estimator>() as u32)
-        .w("modelset")
-        .u(core::mem::size_of::<ModelSet>() as u32)
-        .w("estimate")
-        .u(core::mem::size_of::<Estimate>() as u32)
-        .w("peak_stack")
-        .u(peak_stack)
-        .w("test_data")
-        .u(test_data_bytes())
-        .end();
+    send(&line::sizes(&line::Sizes {
+        estimator: core::mem::size_of::<Estimator>() as u32,
+        modelset: core::mem::size_of::<ModelSet>() as u32,
+        estimate: core::mem::size_of::<Estimate>() as u32,
+        peak_stack,
+        test_data: test_data_bytes(),
+    }));
     if !trace {
         board::example_loop_smoke(&set);
     }
-    Line::new().s("done").end();
+    send(&line::done());
     debug::exit(debug::EXIT_SUCCESS);
     #[allow(clippy::empty_loop)]
     loop {}
