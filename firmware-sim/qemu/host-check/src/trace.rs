@@ -106,7 +106,7 @@ pub fn run(a: &Args) -> Result<()> {
         "{:<15} {:>10} {:>10}  agree",
         "scenario", "SysTick", "trace"
     );
-    for (name, pair) in names.iter().zip(w.counts.chunks(2)) {
+    for (name, pair) in names.iter().zip(w.counts.chunks_exact(2)) {
         let traced = pair[0].saturating_sub(pair[1]);
         let systick = run.insns.get(name).copied().unwrap_or(0);
         let ok = traced == systick;
