@@ -35,7 +35,7 @@ use crate::blob::ModelSet;
 use crate::ensemble::{stats, Ensemble, SubEnsemble};
 use crate::features::N_DOF;
 use crate::influence::{self, Signatures, Test, Tracker, ISOLATION_GAP};
-use crate::masks::{Stage, FIRST_STAGE, N_SENSORS};
+use crate::masks::{Stage, N_SENSORS};
 
 #[cfg(test)]
 mod tests;
@@ -408,12 +408,14 @@ pub(crate) fn search(
         if best.score > 1.0 {
             continue; // nothing consistent at this stage: more faults than m - 1
         }
-        // With nothing excluded, the stage-2 decision is the one taken on every clean sample:
-        // a sensor is blamed only if its sub-ensemble is the single consistent one. Later
-        // stages are only reached once an inconsistency was established.
-        // Saturated sensors alone establish no inconsistency either: a sensor close to its own
-        // rail reads where the models were never fitted, so blame needs the same uniqueness.
-        let inconsistent = passing == 1 || (!saturated_only && (f > 0 || m > FIRST_STAGE));
+        // In the influence test's context (nothing or one sensor excluded) the decision is the
+        // one taken on every clean sample: a sensor is blamed only if its sub-ensemble is the
+        // single consistent one (where the models extrapolate, several pass and one may score
+        // far below the rest by chance). Later stages are only reached once an inconsistency
+        // was established. Saturated sensors alone establish no inconsistency either: a sensor
+        // close to its own rail reads where the models were never fitted, so blame needs the
+        // same uniqueness.
+        let inconsistent = passing == 1 || (!saturated_only && !in_context);
         // Where the influence test ran, it must not contradict it: the sensor's fault
         // explains at least half of what the best hypothesis explains.
         let agreed = alarm

@@ -114,3 +114,52 @@ fn large_steps_on_the_default_neck_do_not_reach_the_trusted_pose() {
         );
     }
 }
+
+/// With one sensor resting at its rail (here reading NaN throughout, which excludes it the
+/// same way), faults on the others must still be isolated: the influence test runs on the 21
+/// models that do not read it. (design, floor of steps ≥ 2 mm isolated within 10 samples,
+/// largest number of cases that may flag another sensor; l5 left out, 300 Hz.)
+const LEFT_OUT_FLOORS: [(Design, f64, usize); 4] = [
+    (Design::Default, 0.85, 0),
+    (Design::Variant, 0.65, 0),
+    (Design::IncrementalAdc, 0.55, 2),
+    (Design::WeakTorsion, 0.50, 12),
+];
+
+#[test]
+fn with_a_sensor_left_out_faults_on_the_others_are_isolated() {
+    let mut report = String::new();
+    let mut failures = Vec::new();
+    for (design, floor, others) in LEFT_OUT_FLOORS {
+        let opts = SweepOptions {
+            seeds: vec![1, 2],
+            steps_mm: vec![2.0, 4.0],
+            drifts_mm_s: vec![],
+            onsets: 1,
+            ..SweepOptions::full(design, 300.0)
+        }
+        .with_left_out(Some(4));
+        let s = run(&opts, config_at(300.0).expect("a valid rate"));
+        let share = isolated(&s, 2.0, 10);
+        let flagging_others = s.cases.iter().filter(|c| c.other_flagged > 0).count();
+        report.push_str(&format!(
+            "{design}, l5 left out: steps >= 2 mm within 10 samples {:.1} %, clean flagged {} of {}, cases flagging another sensor {flagging_others}\n",
+            100.0 * share,
+            s.clean.flagged,
+            s.clean.samples
+        ));
+        if s.clean.flagged != 0 {
+            failures.push(format!("{design}: clean stream flagged"));
+        }
+        if share < floor {
+            failures.push(format!("{design}: {share:.3} < {floor}"));
+        }
+        if flagging_others > others {
+            failures.push(format!(
+                "{design}: {flagging_others} cases flag another sensor"
+            ));
+        }
+    }
+    eprintln!("{report}");
+    assert!(failures.is_empty(), "{}\n{report}", failures.join("\n"));
+}

@@ -92,6 +92,9 @@ pub struct SweepOptions {
     pub sensors: Vec<usize>,
     /// Seconds of extra clean motion per seed, only counted for flags.
     pub clean_seconds: f64,
+    /// A sensor (0-based) that reads NaN throughout, clean streams included (as one resting
+    /// at its rail); not swept.
+    pub left_out: Option<usize>,
 }
 
 impl SweepOptions {
@@ -107,7 +110,29 @@ impl SweepOptions {
             train_rows: 20,
             sensors: (0..8).collect(),
             clean_seconds: 0.0,
+            left_out: None,
         }
+    }
+
+    /// The same with `sensor` (0-based) reading NaN throughout and not swept.
+    pub fn with_left_out(mut self, sensor: Option<usize>) -> Self {
+        self.left_out = sensor;
+        self.sensors.retain(|&s| Some(s) != sensor);
+        self
+    }
+
+    /// The sensor left out, as a mask.
+    fn known(&self) -> u8 {
+        self.left_out.map_or(0, |s| 1 << s)
+    }
+
+    /// A reading as the sweep delivers it: NaN on the sensor left out.
+    fn deliver(&self, r: &[f64; 8]) -> [f32; 8] {
+        let mut x = r.map(|v| v as f32);
+        if let Some(x) = self.left_out.and_then(|s| x.get_mut(s)) {
+            *x = f32::NAN;
+        }
+        x
     }
 
     /// The fault kinds of every sensor and onset: steps and drifts of both signs, freeze, zero.
@@ -256,15 +281,16 @@ impl CleanStats {
         "unreliable",
     ];
 
-    fn observe(&mut self, e: &Estimate) {
-        let flagged = e.faulty != 0 || e.status == Status::Unreliable;
+    /// Takes one estimate; `known` are the sensors left out on purpose (not a flag).
+    fn observe(&mut self, e: &Estimate, known: u8) {
+        let flagged = e.faulty & !known != 0 || e.status == Status::Unreliable;
         self.samples += 1;
         self.flagged += usize::from(flagged);
         self.influence_max = self.influence_max.max(e.influence_score);
         if flagged && !self.was_flagged {
             let cause = if e.status == Status::Unreliable {
                 4
-            } else if e.invalid | e.stale != 0 {
+            } else if (e.invalid | e.stale) & !known != 0 {
                 2
             } else if e.influence_score >= 1.0 {
                 0
@@ -316,18 +342,18 @@ fn run_seed(opts: &SweepOptions, seed: u64, config: Config, progress: &Progress<
         if starts.iter().any(|&(o, _)| o == i) {
             snaps.push((i, est.clone()));
         }
-        let e = est.step(&r.map(|v| v as f32));
+        let e = est.step(&opts.deliver(r));
         if trusted(&e) {
             clean_max = max2(clean_max, error(&e, &truth[i]));
         }
-        stats.observe(&e);
+        stats.observe(&e, opts.known());
     }
     // The same clean stream with each swept sensor left out.
     let mut without = [(0.0f64, 0.0f64); 8];
     for &s in &opts.sensors {
         let mut est = Estimator::with_config(&set, config);
         for (i, r) in clean.iter().enumerate() {
-            let mut x = r.map(|v| v as f32);
+            let mut x = opts.deliver(r);
             x[s] = f32::NAN;
             let e = est.step(&x);
             if trusted(&e) {
@@ -347,6 +373,7 @@ fn run_seed(opts: &SweepOptions, seed: u64, config: Config, progress: &Progress<
         let moving = starts.iter().any(|&(o, m)| o == *onset && m);
         for &sensor in &opts.sensors {
             let bit = 1u8 << sensor;
+            let known = opts.known();
             for &kind in &kinds {
                 let n =
                     ((kind.window_s() * opts.rate_hz).round() as usize).min(clean.len() - onset);
@@ -380,11 +407,11 @@ fn run_seed(opts: &SweepOptions, seed: u64, config: Config, progress: &Progress<
                     out_of_range: false,
                 };
                 for k in 0..n {
-                    let x = e.step(&faulty[k].map(|v| v as f32));
+                    let x = e.step(&opts.deliver(&faulty[k]));
                     if k == 0 && kind == Kind::Zero {
                         r.out_of_range = x.invalid & bit != 0;
                     }
-                    let isolated = x.faulty == bit && x.status == Status::Degraded;
+                    let isolated = x.faulty & !known == bit && x.status == Status::Degraded;
                     if isolated && r.latency.is_none() {
                         if let Some(d) = due {
                             if k >= d {
@@ -395,7 +422,7 @@ fn run_seed(opts: &SweepOptions, seed: u64, config: Config, progress: &Progress<
                     if x.status == Status::Unreliable {
                         r.unreliable += 1;
                     }
-                    if x.faulty & !bit != 0 {
+                    if x.faulty & !bit & !known != 0 {
                         r.other_flagged += 1;
                     }
                     if trusted(&x) {
@@ -421,7 +448,7 @@ fn run_seed(opts: &SweepOptions, seed: u64, config: Config, progress: &Progress<
         );
         let mut est = Estimator::with_config(&set, config);
         for s in &long {
-            stats.observe(&est.step(&s.readings.map(|v| v as f32)));
+            stats.observe(&est.step(&opts.deliver(&s.readings)), opts.known());
         }
         progress.add(1);
     }

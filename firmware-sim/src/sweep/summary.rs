@@ -245,6 +245,13 @@ impl Sweep {
         let mut s = String::new();
         let cm = self.clean_worst();
         let lost = self.without_worst();
+        if let Some(l) = o.left_out {
+            let _ = writeln!(
+                s,
+                "With l{} left out: it reads NaN throughout, clean streams included, as a sensor resting at its rail; the faults go on the other sensors.\n",
+                l + 1
+            );
+        }
         let _ = writeln!(
             s,
             "Design `{}` at {} Hz, seeds {:?}, blobs fitted on {} poses; clean max (worst seed) {:.3} mm / {:.3}°, with one sensor left out (worst seed and sensor) {:.3} mm / {:.3}°; largest influence score on clean streams {:.2} (detection at 1).\n",

@@ -1,0 +1,350 @@
+//! The subcommands of the `firmware-sim` binary that do more than call the library once:
+//! option checks, progress bars, printing. Part of the binary, not of the library.
+
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+
+use estimator_core::Config;
+use firmware_sim::error::SimError;
+use firmware_sim::pipeline::{DemoReport, STREAM_SECONDS};
+use firmware_sim::plot::{fault_figure, stream_truth, EstimatePoint};
+use firmware_sim::replay::{replay_files, ReplayFiles};
+use host_trainer::train::mask_names;
+use host_trainer::BlobBuf;
+use indicatif::{ProgressBar, ProgressStyle};
+use neck_io::read::is_dash;
+
+/// A progress bar on stderr when it is a terminal and not `--quiet`; hidden otherwise.
+fn progress(len: Option<u64>, quiet: bool, what: &str) -> ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let (bar, template) = match len {
+        Some(n) => (
+            ProgressBar::new(n),
+            "{msg} [{bar:40}] {pos}/{len} {elapsed}",
+        ),
+        None => (
+            ProgressBar::new_spinner(),
+            "{spinner} {msg}: {pos} rows {elapsed}",
+        ),
+    };
+    if let Ok(style) = ProgressStyle::with_template(template) {
+        bar.set_style(style);
+    }
+    bar.set_message(what.to_string());
+    bar
+}
+
+/// A bad option value (exit code 2).
+pub(crate) fn usage(msg: impl Into<String>) -> SimError {
+    SimError::Usage(msg.into())
+}
+
+/// A progress bar fed by a library run's `(done, total)` reports.
+fn bar_callback(bar: &ProgressBar) -> impl Fn(u64, u64) + Sync + '_ {
+    move |done, total| {
+        bar.set_length(total);
+        bar.set_position(done);
+    }
+}
+
+pub(crate) fn replay_cmd(
+    models: &Path,
+    files: &ReplayFiles<'_>,
+    (threshold_scale, rate, quiet): (f32, Option<f64>, bool),
+    plot: Option<&Path>,
+) -> Result<(), SimError> {
+    if let Some(hz) = rate {
+        if !(hz.is_finite() && hz > 0.0 && (1.0 / hz as f32).is_finite()) {
+            return Err(usage(format!(
+                "--rate must be a positive sample rate in Hz, got {hz}"
+            )));
+        }
+    }
+    if !(threshold_scale.is_finite() && threshold_scale > 0.0) {
+        return Err(usage(format!(
+            "--threshold-scale must be a finite number > 0, got {threshold_scale}"
+        )));
+    }
+    if let Some(p) = plot {
+        if is_dash(files.input) {
+            return Err(usage("--plot needs the input as a file (it reads the stream's truth columns again), not `-`"));
+        }
+        firmware_sim::plot::Format::of(p)?;
+        neck_io::check_not_input(p, &[files.input, models])?;
+    }
+    let buf = BlobBuf::read(models)?;
+    let set = buf.models(models)?;
+    let config = Config::default()
+        .with_threshold_scale(threshold_scale)
+        .map_err(|_| {
+            usage(format!(
+                "--threshold-scale must be a finite number > 0, got {threshold_scale}"
+            ))
+        })?;
+    let mut points = Vec::new();
+    let bar = progress(None, quiet, "replay");
+    let s = match replay_files(&set, config, rate, files, |t, e| {
+        bar.inc(1);
+        if plot.is_some() {
+            points.push(EstimatePoint::new(t, e));
+        }
+    }) {
+        Ok(s) => s,
+        // `--output -` into a pipe closed by its reader (`| head`): a quiet end.
+        Err(e) if e.is_broken_pipe() => return Ok(()),
+        Err(e) => return Err(e.into()),
+    };
+    bar.finish_and_clear();
+    if let Some(fig) = plot {
+        let (truth, injected) = stream_truth(files.input, &files.read);
+        let title = format!("{}", files.input.display());
+        fault_figure(fig, &title, &points, truth.as_deref(), injected.as_deref())?;
+        eprintln!("plotted {}", fig.display());
+    }
+    let line = format!(
+        "replayed {} rows of {} at {} Hz -> {}: {} nominal, {} degraded, {} unreliable; faulty at the end: {}",
+        s.rows,
+        files.input.display(),
+        s.rate_hz,
+        files.output.display(),
+        s.status[0],
+        s.status[1],
+        s.status[2],
+        mask_names(s.last_faulty)
+    );
+    if is_dash(files.output) {
+        eprintln!("{line}");
+    } else {
+        say!("{line}");
+    }
+    Ok(())
+}
+
+pub(crate) fn matrix_cmd(
+    seeds: &[u64],
+    clean_seconds: f64,
+    train_rows: usize,
+    variant: bool,
+    out: Option<&Path>,
+    quiet: bool,
+) -> Result<(), SimError> {
+    if !(3..=200).contains(&train_rows) {
+        return Err(usage(format!(
+            "--train-rows must be in 3..=200, got {train_rows}"
+        )));
+    }
+    use firmware_sim::matrix::{bench_with, clean_run_on, markdown, run_bench, summarize};
+    use firmware_sim::neck::NeckParams;
+    let params = if variant {
+        NeckParams::variant()
+    } else {
+        NeckParams::default()
+    };
+    let mut results = Vec::new();
+    let mut text = String::new();
+    let bar = progress(Some(2 * seeds.len() as u64), quiet, "matrix");
+    for &seed in seeds {
+        results.extend(run_bench(
+            &bench_with(params.clone(), seed, train_rows),
+            seed,
+        ));
+        bar.inc(1);
+    }
+    for (_, sc, r) in &results {
+        if r.agreement() < 0.99 || r.latency.iter().any(|(_, l)| l.is_none()) {
+            text.push_str(&format!(
+                "below 99% mask agreement or missed: {} agreement {:.2}% latency {:?}\n",
+                sc.name,
+                100.0 * r.agreement(),
+                r.latency
+            ));
+        }
+    }
+    text.push_str(&format!(
+        "{} neck design; blobs fitted on {train_rows} of 200 calibration poses.\n",
+        if variant { "Variant" } else { "Default" }
+    ));
+    text.push_str(&markdown(&summarize(&results), seeds));
+    let (mut samples, mut flagged) = (0, 0);
+    for &seed in seeds {
+        let (n, f) = clean_run_on(
+            bench_with(params.clone(), seed, train_rows),
+            seed,
+            clean_seconds,
+        );
+        samples += n;
+        flagged += f;
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    text.push_str(&format!("\nClean streams: {samples} samples ({clean_seconds} s of motion per seed), {flagged} samples with a flag.\n"));
+    say!("{}", text.trim_end());
+    if let Some(p) = out {
+        host_trainer::csv::write_file(p, text.as_bytes())?;
+    }
+    Ok(())
+}
+
+pub(crate) fn sweep_cmd(
+    design: &str,
+    rate: f64,
+    (seeds, onsets, clean_seconds, left_out): (Vec<u64>, usize, f64, Option<u8>),
+    out: Option<&Path>,
+    quiet: bool,
+) -> Result<(), SimError> {
+    use firmware_sim::design::Design;
+    use firmware_sim::sweep::{run_with_progress, SweepOptions};
+    let design = Design::from_name(design).ok_or_else(|| {
+        let names: Vec<&str> = Design::ALL.iter().map(|d| d.name()).collect();
+        usage(format!(
+            "--design must be one of {}, got {design:?}",
+            names.join(", ")
+        ))
+    })?;
+    if !(rate.is_finite() && (1.0..=10_000.0).contains(&rate)) {
+        return Err(usage(format!(
+            "--rate must be in [1, 10000] Hz, got {rate}"
+        )));
+    }
+    if seeds.is_empty() || onsets == 0 {
+        return Err(usage("--seeds and --onsets must not be empty or zero"));
+    }
+    if !(clean_seconds.is_finite() && (0.0..=36_000.0).contains(&clean_seconds)) {
+        return Err(usage(format!(
+            "--clean-seconds must be in [0, 36000], got {clean_seconds}"
+        )));
+    }
+    let opts = SweepOptions {
+        seeds,
+        onsets,
+        clean_seconds,
+        ..SweepOptions::full(design, rate)
+    }
+    .with_left_out(left_out.map(|s| usize::from(s) - 1));
+    let config =
+        firmware_sim::replay::config_at(rate).map_err(|e| usage(format!("--rate {rate}: {e}")))?;
+    let bar = progress(Some(opts.work()), quiet, "sweep");
+    let sweep = run_with_progress(&opts, config, Some(&bar_callback(&bar)));
+    bar.finish_and_clear();
+    let md = sweep.markdown();
+    say!("{}", md.trim_end());
+    if let Some(dir) = out {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| neck_io::DataError::io(dir, "create directory", &e))?;
+        host_trainer::csv::write_file(&dir.join("sweep.md"), md.as_bytes())?;
+        host_trainer::csv::write_file(&dir.join("sweep.csv"), sweep.csv().as_bytes())?;
+    }
+    Ok(())
+}
+
+pub(crate) fn print_demo(r: &DemoReport, out: &Path) {
+    say!("neck-pose demo: simulated neck, quadratic ridge ensemble fitted on {} poses, blob {} bytes", r.rows.0, r.blob_len);
+    say!("");
+    say!(
+        "Static accuracy on the other {} poses (as Table 1):",
+        r.rows.1
+    );
+    say!("| position error (mm) | orientation error (deg) |");
+    say!("|---|---|");
+    say!(
+        "| {:.3} | {:.3} |",
+        r.static_nominal.position,
+        r.static_nominal.orientation
+    );
+    say!("");
+    say!("Fault scenarios ({STREAM_SECONDS} s at 300 Hz; latency in samples from onset to flag; mask agreement from 0.5 s after each change):");
+    say!("| scenario | injected (onset s) | latency (samples) | isolated at end | mask agreement | false-flag samples | unreliable samples | pose error while isolated (mm / deg) |");
+    say!("|---|---|---|---|---|---|---|---|");
+    for (sc, res) in &r.scenarios {
+        let injected = if sc.faults.is_empty() {
+            "-".to_string()
+        } else {
+            sc.faults
+                .iter()
+                .map(|f| format!("l{} {} ({})", f.sensor + 1, f.kind.name(), f.start))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let lat = if res.latency.is_empty() {
+            "-".to_string()
+        } else {
+            res.latency
+                .iter()
+                .map(|(s, l)| {
+                    format!(
+                        "l{}: {}",
+                        s + 1,
+                        l.map_or("missed".to_string(), |v| v.to_string())
+                    )
+                })
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let iso = if sc.faults.is_empty() {
+            format!(
+                "{:.3} / {:.3} (all samples)",
+                res.pos_all.mean, res.ang_all.mean
+            )
+        } else {
+            format!(
+                "{:.3} / {:.3}",
+                res.pos_isolated.mean, res.ang_isolated.mean
+            )
+        };
+        say!(
+            "| {} | {} | {} | {} | {:.1}% | {} | {} | {} |",
+            sc.name,
+            injected,
+            lat,
+            mask_names(res.final_mask),
+            100.0 * res.agreement(),
+            res.false_flags,
+            res.unreliable,
+            iso
+        );
+    }
+    say!("");
+    say!(
+        "files in {}: calib.csv, models.bin, <scenario>.csv (streams), <scenario>.estimates.csv",
+        out.display()
+    );
+}
+
+pub(crate) fn report_cmd(
+    out: PathBuf,
+    seeds: u64,
+    dynamic_seconds: f64,
+    variant: bool,
+    quiet: bool,
+) -> Result<(), SimError> {
+    use firmware_sim::neck::NeckParams;
+    use firmware_sim::report::{run_with_progress, work, ReportOptions};
+    if !((1..=100).contains(&seeds) && dynamic_seconds > 0.0 && dynamic_seconds <= 600.0) {
+        return Err(usage(format!(
+            "--seeds must be in 1..=100 and --dynamic-seconds in (0, 600], got {seeds} and {dynamic_seconds}"
+        )));
+    }
+    let opts = ReportOptions {
+        seeds,
+        out,
+        dynamic_seconds,
+        params: if variant {
+            NeckParams::variant()
+        } else {
+            Default::default()
+        },
+        ..ReportOptions::default()
+    };
+    let bar = progress(Some(work(&opts)), quiet, "report");
+    let r = run_with_progress(&opts, Some(&bar_callback(&bar)));
+    bar.finish_and_clear();
+    let r = r?;
+    say!("{}", r.markdown);
+    say!("wrote:");
+    for f in &r.files {
+        say!("  {}", f.display());
+    }
+    Ok(())
+}
