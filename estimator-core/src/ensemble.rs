@@ -163,7 +163,8 @@ impl Ensemble<'_, '_> {
 /// [`SubEnsemble::inconsistent`]).
 ///
 /// (Comparisons instead of `f32::max`, which is a call of `fmaxf` on thumbv7em; same results,
-/// NaN included: a NaN variance becomes 0, a NaN ratio does not raise the score.)
+/// NaN included.) A NaN sum (a prediction that overflowed) gives an infinite variance and
+/// score: the sub-ensemble reads as inconsistent, never as consistent.
 pub(crate) fn stats(
     h: u8,
     stage: Stage,
@@ -189,7 +190,13 @@ pub(crate) fn stats(
     for ((((m, v), r), (&s, &ss)), &inv) in out.zip(s.iter().zip(ss)).zip(inv_threshold) {
         let mean = s * inv_n;
         let spread = ss * inv_n - mean * mean;
-        let var = if spread > 0.0 { spread } else { 0.0 };
+        let var = if spread >= 0.0 {
+            spread
+        } else if spread < 0.0 {
+            0.0 // a rounding below zero
+        } else {
+            f32::INFINITY // NaN: fails closed
+        };
         let ratio = var * inv;
         *m = mean;
         *v = var;

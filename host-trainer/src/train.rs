@@ -90,11 +90,14 @@ pub struct Trained {
 }
 
 /// Why a fit failed.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum TrainError {
     /// Bad data, pointing into the file.
-    Data(DataError),
+    #[error(transparent)]
+    Data(#[from] DataError),
     /// The least-squares solver failed for a model.
+    #[error("fit of the model masking {} failed: {message}", mask_names(*.mask))]
     Fit {
         /// Mask of the model.
         mask: u8,
@@ -102,31 +105,8 @@ pub enum TrainError {
         message: String,
     },
     /// Writing the blob failed.
+    #[error("cannot encode the blob: {0}")]
     Blob(estimator_core::Error),
-}
-
-impl std::fmt::Display for TrainError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            TrainError::Data(e) => e.fmt(f),
-            TrainError::Fit { mask, message } => {
-                write!(
-                    f,
-                    "fit of the model masking {} failed: {message}",
-                    mask_names(*mask)
-                )
-            }
-            TrainError::Blob(e) => write!(f, "cannot encode the blob: {e}"),
-        }
-    }
-}
-
-impl std::error::Error for TrainError {}
-
-impl From<DataError> for TrainError {
-    fn from(e: DataError) -> Self {
-        TrainError::Data(e)
-    }
 }
 
 /// `l1,l4` style names of a sensor set.

@@ -99,3 +99,14 @@ fn an_empty_sub_ensemble_fails_closed() {
     );
     assert_eq!((e.mean, e.var, e.score), ([2.0; N_DOF], zero, 0.0));
 }
+
+#[test]
+fn a_nan_prediction_makes_its_sub_ensemble_inconsistent_not_consistent() {
+    // Sums of predictions one of which overflowed to NaN: the variance must not read as 0.
+    let s = [0.0, f32::NAN, 0.0, 0.0, 0.0, 0.0];
+    let ss = [0.0, f32::NAN, 0.0, 0.0, 0.0, 0.0];
+    let e = stats(1, Stage::S2, &s, &ss, 7, &[1.0; N_DOF]);
+    assert!(e.var[1].is_infinite(), "{e:?}");
+    assert!(e.score.is_infinite() && e.score > 1.0, "{e:?}");
+    assert_eq!(e.var[0], 0.0);
+}

@@ -114,16 +114,20 @@ pub(crate) fn status_of(r: &[SeedResult], cfg: Learned, test: Test) -> [usize; 3
     out
 }
 
+/// The per-seed mean errors (position, orientation) of the single model masking `mask`.
+fn single_errors(r: &[SeedResult], cfg: Learned, mask: u8) -> Vec<(f64, f64)> {
+    r.iter()
+        .flat_map(|s| s.singles.iter())
+        .filter(|(c, m, _, _)| *c == cfg && *m == mask)
+        .map(|(_, _, p, o)| (*p, *o))
+        .collect()
+}
+
 /// Per mask of a single-model subset, over seeds: mean of the per-seed mean errors.
 pub(crate) fn subset_means(r: &[SeedResult], cfg: Learned, n_used: u32) -> Vec<(u8, f64, f64)> {
     let mut out: Vec<(u8, f64, f64)> = Vec::new();
     for &mask in MASKS.iter().filter(|m| 8 - m.count_ones() == n_used) {
-        let v: Vec<(f64, f64)> = r
-            .iter()
-            .flat_map(|s| s.singles.iter())
-            .filter(|(c, m, _, _)| *c == cfg && *m == mask)
-            .map(|(_, _, p, o)| (*p, *o))
-            .collect();
+        let v = single_errors(r, cfg, mask);
         if v.is_empty() {
             continue;
         }
@@ -139,12 +143,7 @@ pub(crate) fn subset_means(r: &[SeedResult], cfg: Learned, n_used: u32) -> Vec<(
 
 /// Mean ± sd over the seeds of one single model's mean errors.
 pub(crate) fn subset_seed_errors(r: &[SeedResult], cfg: Learned, mask: u8) -> (MeanSd, MeanSd) {
-    let v: Vec<(f64, f64)> = r
-        .iter()
-        .flat_map(|s| s.singles.iter())
-        .filter(|(c, m, _, _)| *c == cfg && *m == mask)
-        .map(|(_, _, p, o)| (*p, *o))
-        .collect();
+    let v = single_errors(r, cfg, mask);
     (
         MeanSd::of(&v.iter().map(|x| x.0).collect::<Vec<_>>()),
         MeanSd::of(&v.iter().map(|x| x.1).collect::<Vec<_>>()),
