@@ -1,6 +1,7 @@
 //! The staged search on a synthetic blob (influence test inert: the paper's variance test
 //! decides): nominal on consistent readings, isolation of a biased sensor, excluded sensors,
-//! too many faults, and the fallback of a search that saw nothing.
+//! too many faults, and the fallback of a search that saw nothing; then, with one live
+//! influence table for an excluded sensor, a bias the variances miss isolated by it.
 
 use super::*;
 use crate::detector::Trackers;
@@ -101,4 +102,69 @@ fn a_search_that_saw_no_sub_ensemble_fails_closed() {
     assert_eq!(d.faulty, 0b1_0001);
     assert_eq!(d.chosen, SubEnsemble::inconsistent(0b1_0001, Stage::S5));
     assert_eq!(d.chosen.score, f32::INFINITY);
+}
+
+/// A linear synthetic blob whose influence table for excluded l2 is live: with l2 out, a
+/// fault of `dz` on sensor `g` moves the mean `P` of the 21 stage-3 models that do not read
+/// l2 by `C·dz/7` (15 of them read `g`, each by `C·dz/5`) and that of the 6 that do not read
+/// `g` either not at all, so `Δ_g[0] = dz/7` (`C[0] = 1`); for every other sensor `h`,
+/// `Δ_h[0] = dz/7 − dz/6`. With `w[g][0] = 7`, `r_g = dz` and `r_h = −dz/6`.
+fn blob_with_live_l2_table() -> crate::testkit::Blob {
+    use crate::blob::n_model_coefficients;
+    use crate::influence::{Table, TABLE_ROWS};
+    use crate::testkit::{coefficients, header, Blob};
+    let kind = ModelKind::Linear;
+    let e = 1;
+    let mut t = Table::INERT;
+    for g in (0..N_SENSORS).filter(|&g| g != e) {
+        t.w[g][0] = 7.0;
+        t.sigma[g] = 0.01;
+        for h in (0..N_SENSORS).filter(|&h| h != e) {
+            t.signature[g][h] = if h == g { 1.0 } else { -1.0 / 6.0 };
+        }
+    }
+    let mut coef = coefficients(kind);
+    let at = n_model_coefficients(kind) + e * TABLE_ROWS * N_DOF;
+    for (c, v) in coef[at..].iter_mut().zip(t.values()) {
+        *c = v;
+    }
+    let mut h = header(kind);
+    h.influence.threshold = 25.0; // K = 5 leave-one-out spreads
+    Blob::encode(&h, &coef)
+}
+
+#[test]
+fn with_one_sensor_excluded_a_bias_the_variances_miss_is_isolated_by_its_influence_table() {
+    let b = blob_with_live_l2_table();
+    let set = b.set();
+    let forced = 0b10; // l2 excluded
+                       // Clean readings: no new fault, the pose of the models that do not read l2.
+    let mut trackers = Trackers::new(&set, 1.0 / 300.0);
+    let mut ens = ensemble(&set, &readings(0.3));
+    let d = search(&mut ens, forced, false, &mut trackers);
+    assert_eq!((d.verdict, d.faulty), (Verdict::Isolated, forced), "{d:?}");
+    assert!(d.influence < 1.0, "{d:?}");
+    // A bias of 0.1 (standardised) on l6: every sub-ensemble's variance stays below its
+    // threshold (the paper's test alone keeps l6 in), the influence test pins it on l6.
+    for g in [0usize, 5, 7] {
+        let mut trackers = Trackers::new(&set, 1.0 / 300.0);
+        let mut ens = ensemble(&set, &biased(0.3, g, 0.1));
+        let d = search(&mut ens, forced, false, &mut trackers);
+        assert_eq!(d.verdict, Verdict::Isolated, "l{}: {d:?}", g + 1);
+        assert_eq!(d.faulty, forced | 1 << g, "l{}: {d:?}", g + 1);
+        assert_eq!((d.chosen.h, d.chosen.stage), (forced | 1 << g, 3));
+        assert!(d.influence >= 1.0, "{d:?}");
+        let mut q = ens.reference;
+        for (q, m) in q.iter_mut().zip(&d.chosen.mean) {
+            *q += m;
+        }
+        assert!(close(&q, &pose(0.3), 1e-4), "{q:?}");
+    }
+    // The same bias with the inert tables of the synthetic blob: not seen.
+    let b = blob(ModelKind::Linear);
+    let set = b.set();
+    let mut trackers = Trackers::new(&set, 1.0 / 300.0);
+    let mut ens = ensemble(&set, &biased(0.3, 5, 0.1));
+    let d = search(&mut ens, forced, false, &mut trackers);
+    assert_eq!((d.verdict, d.faulty), (Verdict::Isolated, forced), "{d:?}");
 }
