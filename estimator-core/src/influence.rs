@@ -70,16 +70,29 @@ impl Table {
     /// The table stored in `rows` (layout of [`TABLE_ROWS`]).
     pub(crate) fn from_rows(rows: &[[f32; N_DOF]; TABLE_ROWS]) -> Table {
         let mut t = Table::INERT;
-        // A fixed-size copy: the source holds exactly as many values as the table.
-        let dst =
-            t.w.iter_mut()
-                .flatten()
-                .chain(t.sigma.iter_mut())
-                .chain(t.signature.iter_mut().flatten());
-        for (d, s) in dst.zip(rows.iter().flatten()) {
-            *d = *s;
+        let (w, sigma, signature) = Table::parts(rows);
+        let dst = [
+            t.w.as_flattened_mut(),
+            &mut t.sigma[..],
+            t.signature.as_flattened_mut(),
+        ];
+        for (dst, src) in dst.into_iter().zip([w, sigma, signature]) {
+            for (d, s) in dst.iter_mut().zip(src) {
+                *d = *s;
+            }
         }
         t
+    }
+
+    /// `w`, `sigma` and `signature` of a table stored in `rows`, each flattened row by row
+    /// (48, 8 and 64 values): the one place that knows the layout of [`TABLE_ROWS`].
+    pub(crate) fn parts(rows: &[[f32; N_DOF]; TABLE_ROWS]) -> (&[f32], &[f32], &[f32]) {
+        let (w, rest) = rows
+            .as_flattened()
+            .split_at_checked(N_SENSORS * N_DOF)
+            .unwrap_or_default();
+        let (sigma, signature) = rest.split_at_checked(N_SENSORS).unwrap_or_default();
+        (w, sigma, signature)
     }
 
     /// The table's values in the order of [`TABLE_ROWS`] (what the blob stores).
@@ -450,11 +463,7 @@ impl Tracker {
     /// Starts afresh with the signatures of a table stored in `rows` (layout of
     /// [`TABLE_ROWS`]; same sample period).
     pub(crate) fn restart(&mut self, rows: &[[f32; N_DOF]; TABLE_ROWS], threshold: f32) {
-        let (w, rest) = rows
-            .as_flattened()
-            .split_at_checked(N_SENSORS * N_DOF)
-            .unwrap_or_default();
-        let (sigma, signature) = rest.split_at_checked(N_SENSORS).unwrap_or_default();
+        let (w, sigma, signature) = Table::parts(rows);
         self.signatures.fill(w, sigma, signature, threshold);
         self.level = None;
         self.base = [0.0; N_SENSORS];
