@@ -66,9 +66,8 @@ pub struct Header {
     pub layout: Layout,
     /// Number of models, 210.
     pub n_models: u16,
-    /// Number of f32 after the header: the models' coefficients
-    /// ([`n_model_coefficients`]) and the influence test's exclusion tables
-    /// ([`EXCLUSION_COEFFICIENTS`]).
+    /// Number of f32 after the header: the models' coefficients and the influence test's 8
+    /// exclusion tables (960 values).
     pub n_coefficients: u32,
     /// Standardisation: `z = (reading - offset) / scale`, per sensor.
     pub offset: [f32; N_SENSORS],
