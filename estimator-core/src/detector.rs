@@ -132,7 +132,48 @@ pub(crate) struct Decision {
     pub(crate) influence: f32,
     /// Score of its step test where it ran.
     pub(crate) step: f32,
+    /// Where the search stands for the next step.
+    pub(crate) progress: Progress,
 }
+
+/// Where the staged search stands between two steps ([`MAX_DEEPER_STAGES`]).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Progress {
+    /// The stage the search continues at on the next step (0: it ended).
+    pub(crate) next: u8,
+    /// The last search that ended beyond the first stage blamed no one (nothing excluded,
+    /// consistent sub-ensembles at a deeper stage, none standing out: nominal, as where the
+    /// whole ensemble extrapolates beyond the calibrated workspace).
+    pub(crate) blameless: bool,
+}
+
+impl Progress {
+    /// Nothing to carry on.
+    pub(crate) const DONE: Progress = Progress {
+        next: 0,
+        blameless: false,
+    };
+}
+
+/// Stages a step searches beyond the first one of its excluded set (that stage, the
+/// influence test's context with nothing or one sensor excluded, is searched on every step).
+/// A search that finds nothing consistent there continues on the next step at the stage after
+/// the last one searched, the estimate `unreliable` meanwhile (nominal where the last search
+/// that went as deep blamed no one, nothing excluded): no step evaluates more than
+/// its first stage's models and one deeper stage's (with nothing excluded 28 + 70 at most,
+/// against 210 for the whole search), and a fault of `k` sensors found at stage `k + 1` of a
+/// fresh search is isolated `k − 2` samples later than a search in one step would (up to
+/// 2 samples, 4 faults at once). Only the verdict "nothing consistent at stage m" is carried
+/// from one step to the next (faults persist; the neck moves): every stage is tested on one
+/// sample's readings, and the first stage again on every sample, so that what it decides
+/// (a fault gone, or one it can isolate) ends the search at once.
+pub const MAX_DEEPER_STAGES: u8 = 1;
+
+/// The most models one step evaluates ([`crate::Estimate::evaluations`]): the 28 of stage 2
+/// and the 70 of stage 4, the largest stage. (With one sensor excluded: its 7 stage-2 models,
+/// the 21 of stage 3 and the 35 of stage 4 that do not read it, and the 28 of stage 2 again
+/// when a re-admission needs the influence test: 91.)
+pub const MAX_STEP_EVALUATIONS: u16 = 28 + 70;
 
 fn better(best: Option<SubEnsemble>, e: SubEnsemble) -> Option<SubEnsemble> {
     match best {
@@ -216,6 +257,7 @@ pub(crate) fn search(
     ens: &mut Ensemble<'_, '_>,
     forced: u8,
     rails: u8,
+    resume: Progress,
     trackers: &mut Trackers,
 ) -> Decision {
     let f = forced.count_ones() as u8;
@@ -263,6 +305,7 @@ pub(crate) fn search(
                     hyp_score,
                     influence: 0.0,
                     step: 0.0,
+                    progress: Progress::DONE,
                 };
             }
             held = Some(e);
@@ -277,10 +320,54 @@ pub(crate) fn search(
     let mut alarm = false;
     let mut nominal_mean = None;
     let mut step_score = 0.0;
-    // Stages f + 2 ..= 5 (f ≤ 4 here; with f = 4 no stage is left beyond `forced`'s own).
+    // Stages f + 2 ..= 5 (f ≤ 4 here; with f = 4 no stage is left beyond `forced`'s own):
+    // the first, then from `resume` on (the ones between found nothing consistent on the
+    // steps before), at most `MAX_DEEPER_STAGES` of them on this step.
+    let mut deeper = 0u8;
     for &stage in Stage::ALL.iter().skip(usize::from(f)) {
         let m = stage.get();
-        let in_context = m == f + 2 && tracker.is_some();
+        let first = m == f + 2;
+        if !first && m < resume.next {
+            continue;
+        }
+        if !first {
+            if deeper >= MAX_DEEPER_STAGES {
+                // Carried on at this stage next step; meanwhile no one is blamed. Where the
+                // last search that went this deep blamed no one either, nothing excluded, the
+                // estimate stays nominal for this sample (the weighted stage-2 pose): a
+                // persistent condition does not alternate between that verdict and
+                // `unreliable`, and the first stage is still searched on every sample.
+                let progress = Progress {
+                    next: m,
+                    blameless: resume.blameless,
+                };
+                if let Some(mean) = nominal_mean.filter(|_| f == 0 && resume.blameless) {
+                    let mut chosen = whole(Stage::S2, &all_s, &all_ss, all_ratio, &context);
+                    chosen.mean = mean;
+                    return Decision {
+                        verdict: if distrust {
+                            Verdict::Unreliable
+                        } else {
+                            Verdict::Nominal
+                        },
+                        chosen,
+                        faulty: forced,
+                        hyp_score,
+                        influence: influence_score,
+                        step: step_score,
+                        progress,
+                    };
+                }
+                let mut d = unreliable(least, forced, hyp_score);
+                d.faulty = forced;
+                d.influence = influence_score;
+                d.step = step_score;
+                d.progress = progress;
+                return d;
+            }
+            deeper += 1;
+        }
+        let in_context = first && tracker.is_some();
         let mut best: Option<SubEnsemble> = None;
         let mut second = f32::INFINITY;
         let mut passing = 0u8;
@@ -368,6 +455,7 @@ pub(crate) fn search(
                         hyp_score,
                         influence: t.score,
                         step: step_score,
+                        progress: Progress::DONE,
                     };
                 }
             }
@@ -381,8 +469,11 @@ pub(crate) fn search(
                     // disagreement alone is too large to trust. Where the influence test
                     // detects a fault it cannot pin, the pose comes from the context's
                     // sub-ensembles, weighted away from the suspects, as with nothing
-                    // excluded (`H = F`'s models read them all).
-                    if t.score >= 1.0 {
+                    // excluded (`H = F`'s models read them all). So too while only a sensor at
+                    // its rail is excluded: no fault is established, and a fault below the
+                    // detection level moves `H = F`'s pose by its full share, the weighted
+                    // pose by less (fifth round).
+                    if t.score >= 1.0 || saturated_only {
                         e = whole(stage, &all_s, &all_ss, all_ratio, &context);
                         e.mean = weighted_mean(
                             &context,
@@ -400,6 +491,7 @@ pub(crate) fn search(
                         hyp_score,
                         influence: influence_score,
                         step: step_score,
+                        progress: Progress::DONE,
                     };
                 }
             }
@@ -418,6 +510,7 @@ pub(crate) fn search(
                 hyp_score,
                 influence: influence_score,
                 step: step_score,
+                progress: Progress::DONE,
             };
         }
         // Only sensors at their rails excluded, and the influence test, which reads every other
@@ -455,6 +548,7 @@ pub(crate) fn search(
                 hyp_score,
                 influence: influence_score,
                 step: step_score,
+                progress: Progress::DONE,
             };
         }
         // Consistent sub-ensembles, none standing out: no sensor to blame (e.g. the whole
@@ -481,6 +575,10 @@ pub(crate) fn search(
                 hyp_score,
                 influence: influence_score,
                 step: step_score,
+                progress: Progress {
+                    next: 0,
+                    blameless: f == 0 && !first,
+                },
             };
         }
         return Decision {
@@ -490,6 +588,7 @@ pub(crate) fn search(
             hyp_score,
             influence: influence_score,
             step: step_score,
+            progress: Progress::DONE,
         };
     }
     unreliable(least, forced, hyp_score)
@@ -526,6 +625,7 @@ pub(crate) fn unreliable(
         hyp_score,
         influence: 0.0,
         step: 0.0,
+        progress: Progress::DONE,
     }
 }
 

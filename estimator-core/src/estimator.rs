@@ -4,7 +4,7 @@
 use heapless::Deque;
 
 use crate::blob::{Header, ModelSet};
-use crate::detector::{influence_alone, search, Trackers, Verdict};
+use crate::detector::{influence_alone, search, Progress, Trackers, Verdict};
 use crate::ensemble::{Ensemble, StageCache};
 use crate::features::N_DOF;
 use crate::masks::{Stage, N_SENSORS, N_STAGES};
@@ -120,6 +120,12 @@ pub struct Estimate {
     pub sample: u32,
     /// Models evaluated in this step.
     pub evaluations: u16,
+    /// The stage the fault search continues at on the next sample (0: it ended at this one).
+    /// A step searches the first stage of its excluded sensors and at most one deeper stage
+    /// ([`crate::MAX_DEEPER_STAGES`]); while a search carries on, the estimate is
+    /// `unreliable` and this says why (or `nominal`, nothing excluded, where the last search
+    /// that went as deep blamed no one).
+    pub search_stage: u8,
 }
 
 /// The fault-tolerant estimator. Fixed-size state; `step` allocates nothing. `Clone` takes a
@@ -145,6 +151,8 @@ pub struct Estimator<'s, 'a> {
     resets: u32,
     reference: Option<[f32; N_DOF]>,
     trackers: Trackers,
+    /// The search to continue: the excluded sensors it ran with, and where it stands.
+    search: (u8, Progress),
     events: Deque<Event, EVENT_CAPACITY>,
     dropped: u32,
 }
@@ -197,6 +205,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
             resets: 0,
             reference: None,
             trackers: Trackers::new(set, config.sample_period_s()),
+            search: (0, Progress::DONE),
             events: Deque::new(),
             dropped: 0,
         }
@@ -235,6 +244,20 @@ impl<'s, 'a> Estimator<'s, 'a> {
         let _ = self.events.push_back(e);
     }
 
+    /// Steps a reading held still until the fault search has ended: at most four steps, the
+    /// search going one stage deeper on each ([`crate::MAX_DEEPER_STAGES`]). What a static
+    /// pose gives once the search has run (the static accuracy of `eval` and `report`).
+    pub fn settle(&mut self, readings: &[f32; N_SENSORS]) -> Estimate {
+        let mut e = self.step(readings);
+        for _ in 0..3 {
+            if e.search_stage == 0 {
+                break;
+            }
+            e = self.step(readings);
+        }
+        e
+    }
+
     /// One estimation step: call once per sample with the 8 readings (mm; NaN allowed).
     pub fn step(&mut self, readings: &[f32; N_SENSORS]) -> Estimate {
         let sample = self.sample;
@@ -269,7 +292,18 @@ impl<'s, 'a> Estimator<'s, 'a> {
             cache: StageCache::new(),
             evaluations: 0,
         };
-        let decision = search(&mut ens, forced, not_fault & forced, &mut self.trackers);
+        let decision = search(
+            &mut ens,
+            forced,
+            not_fault & forced,
+            if self.search.0 == forced {
+                self.search.1
+            } else {
+                Progress::DONE
+            },
+            &mut self.trackers,
+        );
+        self.search = (forced, decision.progress);
         let chosen = decision.chosen;
         // A blob whose finite coefficients still overflow f32 (or a pathological threshold)
         // makes the statistics non-finite: such an estimate is never reported as trusted.
@@ -362,6 +396,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
             reset_count: self.resets,
             sample,
             evaluations,
+            search_stage: decision.progress.next,
         }
     }
 

@@ -87,6 +87,7 @@ mod testkit;
 #[cfg(feature = "host")]
 pub use blob::{encode, n_coefficients, n_model_coefficients, Header, Layout};
 pub use blob::{AlignedBlob, ModelSet, FORMAT_VERSION};
+pub use detector::{MAX_DEEPER_STAGES, MAX_STEP_EVALUATIONS};
 pub use error::{Error, Result};
 pub use estimator::{
     Config, Estimate, Estimator, Event, FaultKind, Status, EVENT_CAPACITY, MIN_READMIT_SAMPLES,

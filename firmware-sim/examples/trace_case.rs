@@ -4,7 +4,8 @@
 //!
 //! `cargo run --release -p firmware-sim --example trace_case -- DESIGN RATE SEED SENSOR KIND SIZE ONSET`
 //! with SENSOR 0-based, KIND `step`, `drift` or `zero`, SIZE in mm (or mm/s), ONSET in s, e.g.
-//! `-- default 300 1 4 step 8 7.2233` (the rows of `sweep.csv`).
+//! `-- default 300 1 4 step 8 7.2233` (the rows of `sweep.csv`); an optional ninth argument is
+//! the number of calibration poses the blob is fitted on (20, as the sweep's default).
 use estimator_core::Estimator;
 use firmware_sim::design::Design;
 use firmware_sim::faults::{Fault, FaultMode};
@@ -14,8 +15,8 @@ use firmware_sim::stream::Stream;
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();
-    if a.len() != 8 {
-        eprintln!("usage: trace_case DESIGN RATE SEED SENSOR KIND SIZE ONSET");
+    if a.len() != 8 && a.len() != 9 {
+        eprintln!("usage: trace_case DESIGN RATE SEED SENSOR KIND SIZE ONSET [TRAIN_ROWS]");
         std::process::exit(2);
     }
     let design = Design::from_name(&a[1]).unwrap();
@@ -29,7 +30,8 @@ fn main() {
         "drift" => FaultMode::Drift(size),
         _ => FaultMode::Zero,
     };
-    let b = bench_at(design.params(), seed, 20, rate, 12.0);
+    let rows: usize = a.get(8).map_or(20, |r| r.parse().unwrap());
+    let b = bench_at(design.params(), seed, rows, rate, 12.0);
     let set = b.blob.models(std::path::Path::new("m")).unwrap();
     let faults = [Fault {
         sensor,

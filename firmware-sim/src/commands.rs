@@ -190,7 +190,7 @@ pub(crate) fn matrix_cmd(
 pub(crate) fn sweep_cmd(
     design: &str,
     rate: f64,
-    (seeds, onsets, clean_seconds, left_out): (Vec<u64>, usize, f64, Option<u8>),
+    (seeds, onsets, clean_seconds, train_rows, left_out): (Vec<u64>, usize, f64, usize, Option<u8>),
     out: Option<&Path>,
     quiet: bool,
 ) -> Result<(), SimError> {
@@ -216,10 +216,16 @@ pub(crate) fn sweep_cmd(
             "--clean-seconds must be in [0, 36000], got {clean_seconds}"
         )));
     }
+    if !(3..=200).contains(&train_rows) {
+        return Err(usage(format!(
+            "--train-rows must be in 3..=200, got {train_rows}"
+        )));
+    }
     let opts = SweepOptions {
         seeds,
         onsets,
         clean_seconds,
+        train_rows,
         ..SweepOptions::full(design, rate)
     }
     .with_left_out(left_out.map(|s| usize::from(s) - 1));

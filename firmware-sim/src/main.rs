@@ -166,6 +166,9 @@ enum Command {
         /// Seconds of extra clean motion per seed, counted for false flags.
         #[arg(long, default_value_t = 0.0)]
         clean_seconds: f64,
+        /// Calibration poses (of 200 per seed) each blob is fitted on.
+        #[arg(long, default_value_t = 20)]
+        train_rows: usize,
         /// A sensor (1..=8) that reads NaN throughout, as one resting at its rail: the
         /// faults go on the others.
         #[arg(long, value_parser = clap::value_parser!(u8).range(1..=8))]
@@ -262,13 +265,14 @@ fn main() -> ExitCode {
             seeds,
             onsets,
             clean_seconds,
+            train_rows,
             left_out,
             out,
             quiet,
         } => sweep_cmd(
             &design,
             rate,
-            (seeds, onsets, clean_seconds, left_out),
+            (seeds, onsets, clean_seconds, train_rows, left_out),
             out.as_deref(),
             quiet,
         ),

@@ -18,7 +18,8 @@ pub struct Accuracy {
     pub mask_correct: usize,
 }
 
-/// Estimates every pose of `test` with a fresh estimator (static poses are independent);
+/// Estimates every pose of `test` with a fresh estimator (static poses are independent),
+/// held until the search has ended ([`Estimator::settle`]);
 /// the sensors in `masked` read NaN, as a failed sensor would.
 pub fn static_accuracy(models: &ModelSet<'_>, test: &Calibration, masked: u8) -> Accuracy {
     let mut pos = Vec::with_capacity(test.len());
@@ -31,7 +32,7 @@ pub fn static_accuracy(models: &ModelSet<'_>, test: &Calibration, masked: u8) ->
                 *v = f32::NAN;
             }
         }
-        let e = Estimator::new(models).step(&readings);
+        let e = Estimator::new(models).settle(&readings);
         let est = e.pose.map(f64::from);
         let (p, a) = pose_error(&est, truth);
         pos.push(p);

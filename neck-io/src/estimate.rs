@@ -8,7 +8,7 @@ use estimator_core::{Estimate, Status};
 use crate::write::{CsvWriter, Record};
 
 /// The columns of the estimate CSV, in order.
-pub const ESTIMATE_COLUMNS: [&str; 23] = [
+pub const ESTIMATE_COLUMNS: [&str; 24] = [
     "t",
     "x_mm",
     "y_mm",
@@ -32,12 +32,13 @@ pub const ESTIMATE_COLUMNS: [&str; 23] = [
     "saturated_mask",
     "influence_score",
     "step_score",
+    "search_stage",
 ];
 
 /// Header of the estimate CSV (the columns joined by `,`).
 pub const ESTIMATE_HEADER: &str = "t,x_mm,y_mm,z_mm,rx_deg,ry_deg,rz_deg,faulty_mask,stage,status,\
 std_x_mm,std_y_mm,std_z_mm,std_rx_deg,std_ry_deg,std_rz_deg,test_ratio,invalid_mask,stale_mask,reset_count,\
-saturated_mask,influence_score,step_score";
+saturated_mask,influence_score,step_score,search_stage";
 
 /// The `status` word of the estimate CSV.
 pub fn status_word(s: Status) -> &'static str {
@@ -66,7 +67,8 @@ pub fn estimate_record(rec: &mut Record, t: f64, e: &Estimate) {
         .cell(e.reset_count)
         .cell(e.saturated)
         .fixed(e.influence_score, 4)
-        .fixed(e.step_score, 4);
+        .fixed(e.step_score, 4)
+        .cell(e.search_stage);
 }
 
 /// Writes estimate rows after the header.

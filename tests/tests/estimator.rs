@@ -244,3 +244,68 @@ fn with_one_sensor_out_a_bias_on_another_is_isolated_and_the_pose_stays_good() {
         "trusted error from 0.5 s after the onset {fp:.2} mm / {fo:.2}°, clean max {cp:.2} mm / {co:.2}°"
     );
 }
+
+#[test]
+fn a_search_that_finds_nothing_consistent_carries_on_over_the_next_steps() {
+    let set = models();
+    let h = set.header().clone();
+    let base = stream(&[])[100];
+    // Offsets of several sensors at once, in a fraction of their calibrated range, until one
+    // leaves every stage-2 and stage-3 sub-ensemble inconsistent (the host-check image's
+    // worst case is found the same way).
+    let mut patterns = Vec::new();
+    let mut x: u32 = 0x2545_f491;
+    for _ in 0..200 {
+        let mut p = [0.0f32; 8];
+        for v in p.iter_mut() {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            *v = (x % 2001) as f32 / 1000.0 - 1.0;
+        }
+        patterns.push(p);
+    }
+    let mut found = None;
+    'search: for k in 1..=50 {
+        for &pattern in &patterns {
+            let mut r = base;
+            for (i, v) in r.iter_mut().enumerate() {
+                *v += pattern[i] * 0.02 * k as f32 * (h.range_hi[i] - h.range_lo[i]);
+            }
+            let mut est = Estimator::new(&set);
+            if est.step(&r).search_stage == 4 {
+                found = Some(r);
+                break 'search;
+            }
+        }
+    }
+    let r = found.expect("a reading whose search goes past stage 3");
+    let mut est = Estimator::new(&set);
+    let steps: Vec<_> = (0..4).map(|_| est.step(&r)).collect();
+    // Stage 3 on the first step, nothing consistent: `unreliable` while the search carries on
+    // at stage 4 on the second step, where several sub-ensembles are consistent and none
+    // stands out: no one to blame, nominal (as a search in one step found). From stage 3
+    // again on the third step, nominal meanwhile since the last search that went as deep
+    // blamed no one (no alternating verdict on a condition that persists).
+    let stages: Vec<u8> = steps.iter().map(|e| e.search_stage).collect();
+    assert_eq!(stages, [4, 0, 4, 0], "{steps:?}");
+    let status: Vec<Status> = steps.iter().map(|e| e.status).collect();
+    use Status::{Nominal, Unreliable};
+    assert_eq!(status, [Unreliable, Nominal, Nominal, Nominal]);
+    for e in &steps {
+        assert_eq!(e.faulty, 0, "{e:?}");
+        assert!(e.pose.iter().all(|v| v.is_finite()));
+    }
+    // Settled, the same verdict and pose as the second step.
+    let settled = Estimator::new(&set).settle(&r);
+    assert_eq!(
+        (settled.status, settled.pose, settled.search_stage),
+        (Nominal, steps[1].pose, 0)
+    );
+    // 28 stage-2 models on every step, then the 56 of stage 3 or the 70 of stage 4.
+    let cost: Vec<u16> = steps.iter().map(|e| e.evaluations).collect();
+    assert_eq!(cost, [28 + 56, 28 + 70, 28 + 56, 28 + 70]);
+    assert!(cost
+        .iter()
+        .all(|&c| c <= estimator_core::MAX_STEP_EVALUATIONS));
+}

@@ -6,7 +6,7 @@
 mod common;
 
 use common::{fixture, linear, quadratic};
-use estimator_core::{Estimate, Estimator, ModelSet, Status};
+use estimator_core::{Estimate, Estimator, ModelSet, Status, MAX_STEP_EVALUATIONS};
 use proptest::prelude::*;
 use proptest::test_runner::Config as PtConfig;
 
@@ -117,6 +117,9 @@ proptest! {
             prop_assert!(e.std.iter().all(|s| s.is_nan() || *s >= 0.0), "negative std {:?}", e.std);
             prop_assert!((2..=5).contains(&e.stage));
             prop_assert_eq!(e.invalid & !e.faulty, 0);
+            // A bounded step: never the whole search at once.
+            prop_assert!(e.evaluations <= MAX_STEP_EVALUATIONS, "{} models", e.evaluations);
+            prop_assert!(e.search_stage == 0 || e.status != Status::Degraded);
         }
     }
 

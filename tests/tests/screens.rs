@@ -141,7 +141,9 @@ fn a_sensor_at_its_rail_is_excluded_but_not_a_fault() {
         })
         .collect();
     let (mut a, mut b) = (Estimator::new(&set), Estimator::new(&set));
-    for (ra, rb) in railed.iter().zip(&nan) {
+    let (mut worst_a, mut worst_b) = ((0.0f64, 0.0f64), (0.0f64, 0.0f64));
+    let truth = &fixture().trajectory_truth;
+    for ((ra, rb), truth) in railed.iter().zip(&nan).zip(truth) {
         let (ea, eb) = (a.step(ra), b.step(rb));
         // At its rail for 4 s while the others move: saturated, never stale nor faulty.
         assert_eq!(
@@ -150,10 +152,22 @@ fn a_sensor_at_its_rail_is_excluded_but_not_a_fault() {
         );
         assert_eq!(ea.status, Status::Nominal, "{ea:?}");
         assert_eq!((eb.faulty, eb.status), (1 << 2, Status::Degraded));
-        // The same models, the same pose.
-        assert_eq!((ea.pose, ea.std, ea.stage), (eb.pose, eb.std, eb.stage));
-        assert_eq!(ea.test_ratio, eb.test_ratio);
+        // Not read by any model used: the pose comes from the 21 stage-3 models that do not
+        // read l3 (weighted by the influence test), that of a NaN from the 7 of stage 2.
+        assert_eq!((ea.stage, eb.stage), (3, 2));
+        for (w, e) in [(&mut worst_a, &ea), (&mut worst_b, &eb)] {
+            let (p, o) = host_trainer::metrics::pose_error(&e.pose.map(f64::from), truth);
+            *w = (w.0.max(p), w.1.max(o));
+        }
     }
+    // About as accurate as with the reading missing: measured 0.213 mm / 0.347° at the rail,
+    // 0.184 mm / 0.331° for NaN (the 21 models read one sensor less each; in exchange a fault
+    // below the detection level on another sensor moves the weighted pose less:
+    // docs/detection.md, fifth round).
+    assert!(
+        worst_a.0 <= 1.25 * worst_b.0 && worst_a.1 <= 1.25 * worst_b.1,
+        "at the rail {worst_a:?}, NaN {worst_b:?}"
+    );
     assert_eq!(a.latched(), 0);
     assert_eq!(a.pop_event(), None, "no fault event");
     // Off the rail again, l3 is used at once (nothing to re-admit).

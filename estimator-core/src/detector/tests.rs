@@ -14,7 +14,7 @@ fn run(kind: ModelKind, readings: &[f32; N_SENSORS], forced: u8) -> (Decision, [
     let set = b.set();
     let mut ens = ensemble(&set, readings);
     let mut tracker = Trackers::new(&set, 1.0 / 300.0);
-    let d = search(&mut ens, forced, 0, &mut tracker);
+    let d = search(&mut ens, forced, 0, Progress::DONE, &mut tracker);
     let mut q = ens.reference;
     for (q, m) in q.iter_mut().zip(&d.chosen.mean) {
         *q += m;
@@ -141,7 +141,7 @@ fn with_one_sensor_excluded_a_bias_the_variances_miss_is_isolated_by_its_influen
                        // Clean readings: no new fault, the pose of the models that do not read l2.
     let mut trackers = Trackers::new(&set, 1.0 / 300.0);
     let mut ens = ensemble(&set, &readings(0.3));
-    let d = search(&mut ens, forced, 0, &mut trackers);
+    let d = search(&mut ens, forced, 0, Progress::DONE, &mut trackers);
     assert_eq!((d.verdict, d.faulty), (Verdict::Isolated, forced), "{d:?}");
     assert!(d.influence < 1.0, "{d:?}");
     // A bias of 0.1 (standardised) on l6: every sub-ensemble's variance stays below its
@@ -149,7 +149,7 @@ fn with_one_sensor_excluded_a_bias_the_variances_miss_is_isolated_by_its_influen
     for g in [0usize, 5, 7] {
         let mut trackers = Trackers::new(&set, 1.0 / 300.0);
         let mut ens = ensemble(&set, &biased(0.3, g, 0.1));
-        let d = search(&mut ens, forced, 0, &mut trackers);
+        let d = search(&mut ens, forced, 0, Progress::DONE, &mut trackers);
         assert_eq!(d.verdict, Verdict::Isolated, "l{}: {d:?}", g + 1);
         assert_eq!(d.faulty, forced | 1 << g, "l{}: {d:?}", g + 1);
         assert_eq!((d.chosen.h, d.chosen.stage), (forced | 1 << g, 3));
@@ -165,7 +165,7 @@ fn with_one_sensor_excluded_a_bias_the_variances_miss_is_isolated_by_its_influen
     let set = b.set();
     let mut trackers = Trackers::new(&set, 1.0 / 300.0);
     let mut ens = ensemble(&set, &biased(0.3, 5, 0.1));
-    let d = search(&mut ens, forced, 0, &mut trackers);
+    let d = search(&mut ens, forced, 0, Progress::DONE, &mut trackers);
     assert_eq!((d.verdict, d.faulty), (Verdict::Isolated, forced), "{d:?}");
 }
 

@@ -111,7 +111,7 @@ fn run_seed(
         let mut errs = Errors::default();
         let mut status = [0usize; 3];
         for s in &d.test {
-            let e = Estimator::new(&set).step(&f32s(&s.readings));
+            let e = Estimator::new(&set).settle(&f32s(&s.readings));
             errs.push(&e.pose.map(f64::from), &s.true_pose);
             status[e.status as usize] += 1;
         }

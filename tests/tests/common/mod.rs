@@ -20,6 +20,8 @@ pub struct Fixture {
     pub test_poses: Vec<[f32; 8]>,
     /// Readings of a clean, moving trajectory at 300 Hz.
     pub trajectory: Vec<[f32; 8]>,
+    /// Its true poses.
+    pub trajectory_truth: Vec<[f64; 6]>,
 }
 
 pub fn fixture() -> &'static Fixture {
@@ -35,6 +37,7 @@ pub fn fixture() -> &'static Fixture {
             linear: blob(ModelKind::Linear),
             test_poses: test.readings.iter().map(f32s).collect(),
             trajectory: sim.trajectory.iter().map(|s| f32s(&s.readings)).collect(),
+            trajectory_truth: sim.trajectory.iter().map(|s| s.true_pose).collect(),
         }
     })
 }

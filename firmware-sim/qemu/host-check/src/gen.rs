@@ -169,8 +169,13 @@ pub fn run(a: &Args) -> Result<()> {
         format!("nominal.csv row {NOMINAL_ROW} with l5 = NaN on this step (as FaultMode::Nan)"),
         (p, s),
     ));
+    // The search over all stages, as long as it takes: the same reading on consecutive steps,
+    // each step searching one stage more (detector::MAX_DEEPER_STAGES).
     let (step, what) = worst_case(&set, nominal.row(NOMINAL_ROW)?)?;
-    g.push(Gen::new("worst", what, (vec![], step)));
+    for (k, &name) in WORST.iter().enumerate() {
+        let what = format!("{what}; step {} of the search", k + 1);
+        g.push(Gen::new(name, what, (vec![step; k], step)));
+    }
 
     for sc in &g {
         let (before, e) = run_scenario(&set, &sc.prefix, &sc.step);
@@ -189,6 +194,11 @@ pub fn run(a: &Args) -> Result<()> {
     println!("wrote {} ({} scenarios)", a.out.display(), g.len());
     Ok(())
 }
+
+/// The worst-case scenarios: one reading, repeated, on the first two steps of a staged search
+/// (stage 3, then 4, beside the 28 stage-2 models on every step; stage 5, if reached, has the
+/// fewest multiply-adds).
+const WORST: [&str; 2] = ["worst", "worst_next"];
 
 /// Worst case: the first step after power-up (the reference pose costs one more model) with
 /// sensors biased inside their valid range, the bias that makes the step evaluate the most
@@ -221,15 +231,17 @@ fn worst_case(set: &estimator_core::ModelSet<'_>, base: [f32; 8]) -> Result<([f3
             for (i, v) in s.iter_mut().enumerate() {
                 *v += pattern[i] * frac * (h.range_hi[i] - h.range_lo[i]);
             }
-            let (_, e) = run_scenario(set, &[], &s);
-            if worst.as_ref().is_none_or(|w| e.evaluations > w.3) {
-                worst = Some((s, frac, pattern, e.evaluations));
+            // The models of the whole search, over the steps it takes.
+            let mut est = estimator_core::Estimator::new(set);
+            let evaluations = (0..WORST.len()).map(|_| est.step(&s).evaluations).sum();
+            if worst.as_ref().is_none_or(|w| evaluations > w.3) {
+                worst = Some((s, frac, pattern, evaluations));
             }
         }
     }
     let (s, frac, pattern, evaluations) = worst.ok_or(Error::NoWorstCase)?;
     let pattern = pattern.map(|v| format!("{v:.2}")).join(", ");
-    Ok((s, format!("nominal.csv row {NOMINAL_ROW}, first step after power-up, sensors offset by {frac:.2} × ({pattern}) of their calibrated range: the most models of any offset tried ({evaluations})")))
+    Ok((s, format!("nominal.csv row {NOMINAL_ROW}, from power-up, sensors offset by {frac:.2} × ({pattern}) of their calibrated range: the most models over 3 steps of any offset tried ({evaluations})")))
 }
 
 /// The scenarios as the source of `src/scenarios.rs`.

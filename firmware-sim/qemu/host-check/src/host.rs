@@ -80,10 +80,11 @@ pub fn property(name: &'static str, before: Option<&Estimate>, e: &Estimate) -> 
         "three_faults" => n == 3 && e.status == Status::Degraded,
         "four_faults" => n == 4 && e.status == Status::Degraded,
         "nan_reading" => e.invalid != 0,
-        // The heaviest step gen found: the influence test ends grossly inconsistent steps after
-        // the 28 stage-2 models, so the staged search over all 210 is no longer what offsets
-        // of the readings reach; at least five times the nominal models.
-        "worst" => usize::from(e.evaluations) >= 5 * stage2,
+        // The heaviest search gen found, step by step: each step searches one stage beyond
+        // stage 2 (detector::MAX_DEEPER_STAGES): stage 3, twice the nominal models more, and
+        // the search carries on at stage 4 on the next step.
+        "worst" => usize::from(e.evaluations) >= 3 * stage2 && e.search_stage == 4,
+        "worst_next" => before.is_some_and(|b| b.search_stage == 4),
         _ => true,
     };
     if ok {

@@ -333,6 +333,7 @@ mod tests {
             hypothesis_score: [0.0; 8],
             influence_score: 0.0,
             step_score: 0.0,
+            search_stage: 0,
             reset_count: 0,
             sample: 0,
             evaluations: 210,
