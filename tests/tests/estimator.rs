@@ -250,24 +250,22 @@ fn a_search_that_finds_nothing_consistent_carries_on_over_the_next_steps() {
     let set = models();
     let h = set.header().clone();
     let base = stream(&[])[100];
-    // Offsets of several sensors at once, in a fraction of their calibrated range, until one
-    // leaves every stage-2 and stage-3 sub-ensemble inconsistent (the host-check image's
-    // worst case is found the same way).
-    let mut patterns = Vec::new();
-    let mut x: u32 = 0x2545_f491;
-    for _ in 0..200 {
-        let mut p = [0.0f32; 8];
-        for v in p.iter_mut() {
-            x ^= x << 13;
-            x ^= x >> 17;
-            x ^= x << 5;
-            *v = (x % 2001) as f32 / 1000.0 - 1.0;
-        }
-        patterns.push(p);
-    }
+    // Offsets of all sensors at once (each −1, ½ or 1 times a fraction of its calibrated
+    // range), until one leaves every stage-2 and stage-3 sub-ensemble inconsistent (the
+    // host-check image's worst case is found the same way).
+    let patterns: Vec<[f32; 8]> = (0..6561u32)
+        .map(|mut n| {
+            let mut p = [0.0f32; 8];
+            for v in p.iter_mut() {
+                *v = [-1.0, 0.5, 1.0][(n % 3) as usize];
+                n /= 3;
+            }
+            p
+        })
+        .collect();
     let mut found = None;
-    'search: for k in 1..=50 {
-        for &pattern in &patterns {
+    'search: for k in 1..=10 {
+        for pattern in &patterns {
             let mut r = base;
             for (i, v) in r.iter_mut().enumerate() {
                 *v += pattern[i] * 0.02 * k as f32 * (h.range_hi[i] - h.range_lo[i]);
