@@ -93,14 +93,14 @@ pub const SCENARIOS: [Scenario; 9] = [
     },
     Scenario {
         name: "worst",
-        what: "nominal.csv row 1001, from power-up, sensors offset by 0.06 × (-0.72, -0.49, -0.97, -1.00, -0.72, -0.13, -0.20, 1.00) of their calibrated range: the most models over 3 steps of any offset tried (182); step 1 of the search",
+        what: "nominal.csv row 1001, from power-up, sensors offset by 0.06 × (-0.72, -0.49, -0.97, -1.00, -0.72, -0.13, -0.20, 1.00) of their calibrated range: the most models over 2 steps of any offset tried (182); step 1 of the search",
         prefix: &[
         ],
         step: [116.16412, 119.27335, 79.74563, 75.33665, 119.87041, 97.37546, 83.191475, 103.94268],
     },
     Scenario {
         name: "worst_next",
-        what: "nominal.csv row 1001, from power-up, sensors offset by 0.06 × (-0.72, -0.49, -0.97, -1.00, -0.72, -0.13, -0.20, 1.00) of their calibrated range: the most models over 3 steps of any offset tried (182); step 2 of the search",
+        what: "nominal.csv row 1001, from power-up, sensors offset by 0.06 × (-0.72, -0.49, -0.97, -1.00, -0.72, -0.13, -0.20, 1.00) of their calibrated range: the most models over 2 steps of any offset tried (182); step 2 of the search",
         prefix: &[
             [116.16412, 119.27335, 79.74563, 75.33665, 119.87041, 97.37546, 83.191475, 103.94268],
         ],

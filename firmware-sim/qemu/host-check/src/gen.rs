@@ -200,10 +200,10 @@ pub fn run(a: &Args) -> Result<()> {
 /// fewest multiply-adds).
 const WORST: [&str; 2] = ["worst", "worst_next"];
 
-/// Worst case: the first step after power-up (the reference pose costs one more model) with
-/// sensors biased inside their valid range, the bias that makes the step evaluate the most
-/// models (all 210 only when no sub-ensemble of any stage is consistent while the influence
-/// test stays below the level at which it makes the estimate unreliable).
+/// Worst case: the first steps after power-up with sensors biased inside their valid range,
+/// the bias whose search evaluates the most models over the steps of [`WORST`] (one stage
+/// beyond stage 2 per step: the most when stage 3 has nothing consistent and the influence
+/// test stays below the level at which it ends the search).
 fn worst_case(set: &estimator_core::ModelSet<'_>, base: [f32; 8]) -> Result<([f32; 8], String)> {
     let h = set.header();
     // Patterns: a few by hand, then deterministic pseudo-random ones (signs and weights).
@@ -241,7 +241,7 @@ fn worst_case(set: &estimator_core::ModelSet<'_>, base: [f32; 8]) -> Result<([f3
     }
     let (s, frac, pattern, evaluations) = worst.ok_or(Error::NoWorstCase)?;
     let pattern = pattern.map(|v| format!("{v:.2}")).join(", ");
-    Ok((s, format!("nominal.csv row {NOMINAL_ROW}, from power-up, sensors offset by {frac:.2} × ({pattern}) of their calibrated range: the most models over 3 steps of any offset tried ({evaluations})")))
+    Ok((s, format!("nominal.csv row {NOMINAL_ROW}, from power-up, sensors offset by {frac:.2} × ({pattern}) of their calibrated range: the most models over {} steps of any offset tried ({evaluations})", WORST.len())))
 }
 
 /// The scenarios as the source of `src/scenarios.rs`.
