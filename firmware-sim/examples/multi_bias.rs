@@ -37,7 +37,7 @@ fn main() {
         for (i, row) in st.readings.iter().enumerate() {
             let e = est.step(&row.map(|v| v as f32));
             let t = st.t[i];
-            if faults.is_empty() || (t >= ONSET_S && t < ONSET_S + 1.0) {
+            if faults.is_empty() || (ONSET_S..ONSET_S + 1.0).contains(&t) {
                 n += 1;
                 match e.status {
                     Status::Unreliable => unreliable += 1,
