@@ -1,5 +1,5 @@
 //! Several biases at once (docs/detection.md, fifth round): every pair and every triple of
-//! sensors biased together, one sign pattern per set, from a hold onset; per number of
+//! sensors biased together (signs alternating over the set) from 5 s on; per number of
 //! sensors and bias size, how the second after the onset is reported and the worst trusted
 //! error (samples `nominal` or `degraded`) against the clean stream's worst.
 //!
@@ -13,7 +13,7 @@ use firmware_sim::replay::config_at;
 use firmware_sim::stream::Stream;
 use host_trainer::metrics::pose_error;
 
-/// Onset (s): a hold of the sweep's trajectory is not needed; any time after the start-up.
+/// Onset of the biases (s), well after the start-up.
 const ONSET_S: f64 = 5.0;
 
 fn main() {
