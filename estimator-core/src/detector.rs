@@ -318,7 +318,10 @@ pub(crate) fn search(
     let mut influence_best: Option<[f32; N_SENSORS]> = None;
     let mut distrust = false;
     let mut alarm = false;
-    let mut nominal_mean = None;
+    // The weights of the context's sub-ensembles for a pose that leans away from suspects
+    // (point 8 of docs/detection.md), where the influence test ran; the pose itself is made
+    // only where it is used.
+    let mut nominal_weights = None;
     let mut step_score = 0.0;
     // Stages f + 2 ..= 5 (f ≤ 4 here; with f = 4 no stage is left beyond `forced`'s own):
     // the first, then from `resume` on (the ones between found nothing consistent on the
@@ -341,9 +344,9 @@ pub(crate) fn search(
                     next: m,
                     blameless: resume.blameless,
                 };
-                if let Some(mean) = nominal_mean.filter(|_| f == 0 && resume.blameless) {
+                if let Some(w) = nominal_weights.filter(|_| f == 0 && resume.blameless) {
                     let mut chosen = whole(Stage::S2, &all_s, &all_ss, all_ratio, &context);
-                    chosen.mean = mean;
+                    chosen.mean = weighted_mean(&context, &w);
                     return Decision {
                         verdict: if distrust {
                             Verdict::Unreliable
@@ -428,10 +431,8 @@ pub(crate) fn search(
             influence_score = t.score;
             influence_best = Some(t.explained);
             step_score = obs.step;
-            nominal_mean = Some(weighted_mean(
-                &context,
-                &influence::weights(&t, &variance_penalty(&hyp_score, forced)),
-            ));
+            let weights = influence::weights(&t, &variance_penalty(&hyp_score, forced));
+            nominal_weights = Some(weights);
             let isolated = if t.score < 1.0 {
                 obs.step_sensor.map(|g| (g, CONFIRMATION))
             } else if t.gap >= ISOLATION_GAP {
@@ -475,10 +476,7 @@ pub(crate) fn search(
                     // pose by less (fifth round).
                     if t.score >= 1.0 || saturated_only {
                         e = whole(stage, &all_s, &all_ss, all_ratio, &context);
-                        e.mean = weighted_mean(
-                            &context,
-                            &influence::weights(&t, &variance_penalty(&hyp_score, forced)),
-                        );
+                        e.mean = weighted_mean(&context, &weights);
                     }
                     return Decision {
                         verdict: if distrust {
@@ -558,9 +556,9 @@ pub(crate) fn search(
         // from the 21 of the context so weighted where that test detects a fault or where
         // only rails are excluded and nothing is consistent (above), else (as with more
         // excluded) from the least inconsistent sub-ensemble.
-        if let Some(mean) = nominal_mean.filter(|_| f == 0 || influence_score >= 1.0 || blind) {
+        if let Some(w) = nominal_weights.filter(|_| f == 0 || influence_score >= 1.0 || blind) {
             let mut chosen = whole(stage, &all_s, &all_ss, all_ratio, &context);
-            chosen.mean = mean;
+            chosen.mean = weighted_mean(&context, &w);
             return Decision {
                 // Nothing isolated, but this sample's disagreement is too large to trust.
                 verdict: if distrust {

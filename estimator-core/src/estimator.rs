@@ -249,7 +249,8 @@ impl<'s, 'a> Estimator<'s, 'a> {
     /// pose gives once the search has run (the static accuracy of `eval` and `report`).
     pub fn settle(&mut self, readings: &[f32; N_SENSORS]) -> Estimate {
         let mut e = self.step(readings);
-        for _ in 0..3 {
+        // One step per stage at most.
+        for _ in 1..N_STAGES {
             if e.search_stage == 0 {
                 break;
             }

@@ -5,7 +5,7 @@
 mod common;
 
 use common::{fixture, quadratic};
-use estimator_core::{encode, Config, Estimator, Header, ModelSet, Status};
+use estimator_core::{encode, Config, Estimate, Estimator, Header, ModelSet, Status};
 use host_trainer::BlobBuf;
 
 /// The fixture's quadratic blob with its header edited (and re-encoded, valid CRC).
@@ -19,30 +19,30 @@ fn with_header(edit: impl FnOnce(&mut Header)) -> BlobBuf {
     BlobBuf::new(&out[..n])
 }
 
-/// First sample at which `sensor` is flagged faulty (any kind), replaying `stream`.
-fn first_flag(
+/// First sample of `stream` at which `sensor` is in the mask `of` reads from the estimator
+/// and its estimate.
+fn first(
     set: &ModelSet<'_>,
     config: Config,
     stream: &[[f32; 8]],
     sensor: usize,
+    of: fn(&Estimator<'_, '_>, &Estimate) -> u8,
 ) -> Option<usize> {
     let mut est = Estimator::with_config(set, config);
-    stream
-        .iter()
-        .position(|r| (est.step(r).faulty | est.latched()) & (1 << sensor) != 0)
+    stream.iter().position(|r| {
+        let e = est.step(r);
+        of(&est, &e) & (1 << sensor) != 0
+    })
+}
+
+/// First sample at which `sensor` is flagged faulty (any kind), replaying `stream`.
+fn first_flag(set: &ModelSet<'_>, config: Config, stream: &[[f32; 8]], s: usize) -> Option<usize> {
+    first(set, config, stream, s, |est, e| e.faulty | est.latched())
 }
 
 /// First sample at which `sensor` is stale, replaying `stream`.
-fn first_stale(
-    set: &ModelSet<'_>,
-    config: Config,
-    stream: &[[f32; 8]],
-    sensor: usize,
-) -> Option<usize> {
-    let mut est = Estimator::with_config(set, config);
-    stream
-        .iter()
-        .position(|r| est.step(r).stale & (1 << sensor) != 0)
+fn first_stale(set: &ModelSet<'_>, config: Config, stream: &[[f32; 8]], s: usize) -> Option<usize> {
+    first(set, config, stream, s, |_, e| e.stale)
 }
 
 #[test]
