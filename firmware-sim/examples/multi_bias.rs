@@ -32,7 +32,8 @@ fn main() {
     let run = |faults: &[Fault]| {
         let st = Stream::from_samples(&b.trajectory, faults, &units, seed);
         let mut est = Estimator::with_config(&set, config_at(rate).unwrap());
-        let (mut worst, mut unreliable, mut isolated, mut n) = ((0.0f64, 0.0f64), 0, 0, 0);
+        let (mut worst, mut late, mut unreliable, mut isolated, mut n) =
+            ((0.0f64, 0.0f64), (0.0f64, 0.0f64), 0, 0, 0);
         let mask: u8 = faults.iter().map(|f| 1u8 << f.sensor).sum();
         for (i, row) in st.readings.iter().enumerate() {
             let e = est.step(&row.map(|v| v as f32));
@@ -44,24 +45,28 @@ fn main() {
                     _ => {
                         let (p, o) = pose_error(&e.pose.map(f64::from), &st.true_pose[i]);
                         worst = (worst.0.max(p), worst.1.max(o));
+                        if t >= ONSET_S + 0.5 {
+                            late = (late.0.max(p), late.1.max(o));
+                        }
                         isolated += usize::from(e.faulty == mask && e.status == Status::Degraded);
                     }
                 }
             }
         }
-        (worst, unreliable, isolated, n)
+        (worst, late, unreliable, isolated, n)
     };
     let (clean, ..) = run(&[]);
     println!(
         "{} at {rate} Hz, seed {seed}, {rows} poses; clean max {:.3} mm / {:.3} deg",
         a[1], clean.0, clean.1
     );
-    println!("| sensors at once | bias (mm) | cases | all isolated within 1 s | share unreliable | worst trusted (mm / deg) | its sensors | cases trusted > 2x clean max |");
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("| sensors at once | bias (mm) | cases | all isolated within 1 s | share unreliable | worst trusted 0–1 s (mm / deg) | its sensors | cases trusted > 2x clean max 0–1 s | the same 0.5–1 s | worst trusted 0.5–1 s (mm / deg) |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     for k in [2u32, 3] {
         for size in [1.0, 2.0, 4.0] {
-            let (mut cases, mut iso, mut unrel, mut samples, mut bad) = (0, 0, 0, 0, 0);
-            let mut worst = (0.0f64, 0.0f64);
+            let (mut cases, mut iso, mut unrel, mut samples, mut bad, mut bad_late) =
+                (0, 0, 0, 0, 0, 0);
+            let (mut worst, mut worst_late) = ((0.0f64, 0.0f64), (0.0f64, 0.0f64));
             let mut worst_set = 0u8;
             for set_mask in 0u8..=255 {
                 if set_mask.count_ones() != k {
@@ -78,7 +83,7 @@ fn main() {
                         end: None,
                     })
                     .collect();
-                let (w, u, i, n) = run(&faults);
+                let (w, l, u, i, n) = run(&faults);
                 cases += 1;
                 iso += usize::from(i > 0);
                 unrel += u;
@@ -87,18 +92,23 @@ fn main() {
                     worst_set = set_mask;
                 }
                 worst = (worst.0.max(w.0), worst.1.max(w.1));
-                bad += usize::from(w.0 > 2.0 * clean.0 || w.1 > 2.0 * clean.1);
+                let over = |e: (f64, f64)| e.0 > 2.0 * clean.0 || e.1 > 2.0 * clean.1;
+                bad += usize::from(over(w));
+                bad_late += usize::from(over(l));
+                worst_late = (worst_late.0.max(l.0), worst_late.1.max(l.1));
             }
             let names: Vec<String> = (0..8)
                 .filter(|s| worst_set & (1 << s) != 0)
                 .map(|s| format!("l{}", s + 1))
                 .collect();
             println!(
-                "| {k} | {size} | {cases} | {iso} | {:.1} % | {:.2} / {:.2} | {} | {bad} |",
+                "| {k} | {size} | {cases} | {iso} | {:.1} % | {:.2} / {:.2} | {} | {bad} | {bad_late} | {:.2} / {:.2} |",
                 100.0 * unrel as f64 / samples as f64,
                 worst.0,
                 worst.1,
-                names.join(", ")
+                names.join(", "),
+                worst_late.0,
+                worst_late.1,
             );
         }
     }

@@ -3,7 +3,8 @@
 //! to 1 s after it.
 //!
 //! `cargo run --release -p firmware-sim --example trace_case -- DESIGN RATE SEED SENSOR KIND SIZE ONSET`
-//! with SENSOR 0-based, KIND `step`, `drift` or `zero`, SIZE in mm (or mm/s), ONSET in s, e.g.
+//! with SENSOR 0-based (or several, comma-separated, biased with alternating signs as in
+//! `multi_bias`: `0,2`), KIND `step`, `drift` or `zero`, SIZE in mm (or mm/s), ONSET in s, e.g.
 //! `-- default 300 1 4 step 8 7.2233` (the rows of `sweep.csv`); an optional ninth argument is
 //! the number of calibration poses the blob is fitted on (20, as the sweep's default).
 use estimator_core::Estimator;
@@ -22,23 +23,30 @@ fn main() {
     let design = Design::from_name(&a[1]).unwrap();
     let rate: f64 = a[2].parse().unwrap();
     let seed: u64 = a[3].parse().unwrap();
-    let sensor: usize = a[4].parse().unwrap();
+    let sensors: Vec<usize> = a[4].split(',').map(|s| s.parse().unwrap()).collect();
     let size: f64 = a[6].parse().unwrap();
     let onset: f64 = a[7].parse().unwrap();
-    let kind = match a[5].as_str() {
-        "step" => FaultMode::Bias(size),
-        "drift" => FaultMode::Drift(size),
-        _ => FaultMode::Zero,
+    let kind = |j: usize| {
+        let size = if j % 2 == 0 { size } else { -size };
+        match a[5].as_str() {
+            "step" => FaultMode::Bias(size),
+            "drift" => FaultMode::Drift(size),
+            _ => FaultMode::Zero,
+        }
     };
     let rows: usize = a.get(8).map_or(20, |r| r.parse().unwrap());
     let b = bench_at(design.params(), seed, rows, rate, 12.0);
     let set = b.blob.models(std::path::Path::new("m")).unwrap();
-    let faults = [Fault {
-        sensor,
-        kind,
-        start: onset,
-        end: None,
-    }];
+    let faults: Vec<Fault> = sensors
+        .iter()
+        .enumerate()
+        .map(|(j, &sensor)| Fault {
+            sensor,
+            kind: kind(j),
+            start: onset,
+            end: None,
+        })
+        .collect();
     let st = Stream::from_samples(&b.trajectory, &faults, &b.neck.units(), seed);
     let mut est = Estimator::with_config(&set, config_at(rate).unwrap());
     for (i, row) in st.readings.iter().enumerate() {
