@@ -78,7 +78,7 @@ fn main() {
                     .enumerate()
                     .map(|(j, sensor)| Fault {
                         sensor,
-                        kind: FaultMode::Bias(if j % 2 == 0 { size } else { -size }),
+                        kind: FaultMode::Bias(if j.is_multiple_of(2) { size } else { -size }),
                         start: ONSET_S,
                         end: None,
                     })

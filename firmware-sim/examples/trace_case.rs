@@ -27,7 +27,7 @@ fn main() {
     let size: f64 = a[6].parse().unwrap();
     let onset: f64 = a[7].parse().unwrap();
     let kind = |j: usize| {
-        let size = if j % 2 == 0 { size } else { -size };
+        let size = if j.is_multiple_of(2) { size } else { -size };
         match a[5].as_str() {
             "step" => FaultMode::Bias(size),
             "drift" => FaultMode::Drift(size),
