@@ -9,6 +9,7 @@ pub use neck_sim::{design, faults, neck, trajectory};
 pub mod baseline;
 pub mod error;
 pub mod matrix;
+pub mod multi;
 pub mod pipeline;
 pub mod plot;
 pub mod progress;
