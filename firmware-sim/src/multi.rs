@@ -110,7 +110,7 @@ impl MultiBias {
             &self.bench.neck.units(),
             self.seed,
         );
-        let mut est = Estimator::with_config(set, self.config.clone());
+        let mut est = Estimator::with_config(set, self.config);
         let mut out = Outcome {
             sensors,
             ..Outcome::default()
