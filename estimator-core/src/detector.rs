@@ -59,7 +59,10 @@ pub const CONFIRMATION: f32 = 2.0;
 /// estimate stays nominal, its pose weighted away from the suspected sensors
 /// ([`influence::weights`]): where the models extrapolate, their disagreement reaches the
 /// detection level on clean data now and then, and a controller should not lose its pose
-/// for that.
+/// for that. The same for the step test's score, where no sensor is isolated on that sample:
+/// a step that large is a fault (the baseline learns only from clean samples, so it stands
+/// while the fault does), and where one sensor does not explain it, several biased at once
+/// may read like a motion of the neck (docs/detection.md, sixth round).
 pub const UNRELIABLE_SCORE: f32 = 4.0;
 /// The same for the disagreement's size alone ([`influence`]'s raw score): a fault too large
 /// for the linearised signatures leaves much unexplained, which must not hide it.
@@ -427,6 +430,9 @@ pub(crate) fn search(
             // not trusted for the few samples the smoothed level takes to reach it.
             distrust = influence::test(sig, &rho).raw >= UNRELIABLE_RAW;
             let obs = tracker.observe(&rho);
+            // A large step that isolates no sensor below (several faults at once, or one the
+            // variances do not confirm): not trusted while it stands.
+            distrust |= obs.step >= UNRELIABLE_SCORE;
             let t = obs.level;
             influence_score = t.score;
             influence_best = Some(t.explained);

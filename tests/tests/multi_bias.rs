@@ -17,9 +17,9 @@ use firmware_sim::replay::config_at;
 /// (design, ceiling of the 28 pairs, ceiling of the 56 triples) over 2× the clean max late.
 const CEILINGS: [(Design, usize, usize); 4] = [
     (Design::Default, 3, 0),
-    (Design::Variant, 10, 12),
-    (Design::IncrementalAdc, 10, 21),
-    (Design::WeakTorsion, 18, 34),
+    (Design::Variant, 4, 8),
+    (Design::IncrementalAdc, 6, 17),
+    (Design::WeakTorsion, 14, 30),
 ];
 
 #[test]
