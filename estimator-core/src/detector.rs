@@ -586,7 +586,11 @@ pub(crate) fn search(
             };
         }
         return Decision {
-            verdict: Verdict::Isolated,
+            verdict: if distrust {
+                Verdict::Unreliable
+            } else {
+                Verdict::Isolated
+            },
             chosen: best,
             faulty: forced,
             hyp_score,

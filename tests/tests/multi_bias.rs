@@ -18,7 +18,7 @@ use firmware_sim::replay::config_at;
 const CEILINGS: [(Design, usize, usize); 4] = [
     (Design::Default, 3, 0),
     (Design::Variant, 4, 8),
-    (Design::IncrementalAdc, 6, 17),
+    (Design::IncrementalAdc, 5, 13),
     (Design::WeakTorsion, 14, 30),
 ];
 

@@ -1,7 +1,8 @@
 //! The staged search on a synthetic blob (influence test inert: the paper's variance test
 //! decides): nominal on consistent readings, isolation of a biased sensor, excluded sensors,
 //! too many faults, and the fallback of a search that saw nothing; then, with one live
-//! influence table for an excluded sensor, a bias the variances miss isolated by it.
+//! influence table for an excluded sensor, a bias the variances miss isolated by it, and a
+//! step of two biases at once that isolates nothing not trusted.
 
 use super::*;
 use crate::detector::Trackers;
@@ -211,4 +212,34 @@ fn the_variances_shift_the_nominal_weights_towards_consistent_sub_ensembles() {
     assert!(variance_penalty(&[f32::INFINITY; N_SENSORS], 0)
         .iter()
         .all(|v| v.is_nan()));
+}
+
+#[test]
+fn a_large_step_that_isolates_no_sensor_is_not_trusted() {
+    // l2 excluded, its live table; l6 and l8 biased at once by ±0.14 (standardised) after a
+    // second of clean samples at 300 Hz: no single sensor explains the step, the sub-ensemble
+    // masking l6 is consistent (it reads l8). The step test's score grows as its smoothed level
+    // moves away from the baseline; from UNRELIABLE_SCORE on the estimate is unreliable.
+    let b = blob_with_live_l2_table();
+    let set = b.set();
+    let forced = 0b10;
+    let mut trackers = Trackers::new(&set, 1.0 / 300.0);
+    for _ in 0..300 {
+        let mut ens = ensemble(&set, &readings(0.3));
+        let d = search(&mut ens, forced, 0, Progress::DONE, &mut trackers);
+        assert_eq!((d.verdict, d.faulty), (Verdict::Isolated, forced), "{d:?}");
+    }
+    let mut r = readings(0.3);
+    r[5] += crate::testkit::scale(5) * 0.14;
+    r[7] -= crate::testkit::scale(7) * 0.14;
+    let mut steps = [0.0f32; 20];
+    for s in steps.iter_mut() {
+        let mut ens = ensemble(&set, &r);
+        let d = search(&mut ens, forced, 0, Progress::DONE, &mut trackers);
+        assert_eq!(d.faulty, forced, "nothing new isolated: {d:?}");
+        let trusted = d.verdict != Verdict::Unreliable;
+        assert_eq!(trusted, d.step < UNRELIABLE_SCORE, "{d:?}");
+        *s = d.step;
+    }
+    assert!(steps[19] >= UNRELIABLE_SCORE, "the step is seen: {steps:?}");
 }
