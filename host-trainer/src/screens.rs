@@ -6,7 +6,11 @@
 //!   values at `m ± FENCE_K · σ`; the range is the min/max of the values inside the fence. A
 //!   value outside it does not widen the range (one absurd value, 1e30, would otherwise
 //!   switch the screen off) and is reported ([`TrainWarning::RangeOutlier`]). A column whose
-//!   MAD is 0 (more than half its values identical) is not fenced.
+//!   MAD is 0 (more than half its values identical) is not fenced. The median and MAD are
+//!   those of the values inside the sensor's [rails](rails): readings at a rail are censored
+//!   (the value is beyond it), and a rail that holds a quarter of the rows would otherwise
+//!   shrink the MAD until the sensor's other end of travel is fenced off as outliers (a
+//!   trajectory there was then flagged invalid on clean data).
 //! - **Absurd rows**: a row with a value the default core would itself reject as invalid
 //!   (outside the range widened by [`estimator_core::Config::range_margin`]'s default) cannot
 //!   be a calibration pose: it is left out of the fit as well.
@@ -143,9 +147,18 @@ pub fn range_screen(file: &std::path::Path, readings: &[[f64; 8]], lines: &[usiz
     let mut lo = [0.0; N_SENSORS];
     let mut hi = [0.0; N_SENSORS];
     let mut outside: Vec<(usize, usize)> = Vec::new();
+    let (rail_lo, rail_hi) = rails(readings);
     for s in 0..N_SENSORS {
         let col: Vec<f64> = readings.iter().map(|r| r[s]).collect();
-        let (a, b) = fence(&col);
+        // The fence from the values inside the rails: a reading at a rail says only that the
+        // value is beyond it (censored), and where a rail holds many rows their common value
+        // would make the MAD small and fence off the sensor's genuine other end.
+        let free: Vec<f64> = col
+            .iter()
+            .copied()
+            .filter(|&v| v > rail_lo[s] && v < rail_hi[s])
+            .collect();
+        let (a, b) = fence(if free.len() >= 2 { &free } else { &col });
         let inside = col.iter().copied().filter(|v| (a..=b).contains(v));
         (lo[s], hi[s]) = inside.fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(v), h.max(v)));
         outside.extend(
@@ -250,6 +263,25 @@ mod tests {
         col.push(1e30);
         let (a, b) = fence(&col);
         assert!(a < 100.0 && b > 119.0 && b < 1e3, "{a} {b}");
+    }
+
+    #[test]
+    fn a_busy_rail_does_not_fence_off_the_other_end() {
+        // 12-bit counts: 8 of 20 rows at the upper rail, the others spread down to 2400.
+        let r: Vec<[f64; 8]> = (0..20)
+            .map(|i| {
+                let mut v = [1.0 + i as f64; 8];
+                v[4] = if i < 8 {
+                    4095.0
+                } else {
+                    2400.0 + 130.0 * (i - 8) as f64
+                };
+                v
+            })
+            .collect();
+        let s = range_screen(std::path::Path::new("c.csv"), &r, &[]);
+        assert_eq!((s.lo[4], s.hi[4]), (2400.0, 4095.0));
+        assert!(s.outliers.is_empty(), "{:?}", s.outliers);
     }
 
     #[test]

@@ -18,15 +18,23 @@ pub enum Design {
     /// subsets without several tendons are nearly blind to torsion; a 10-bit ADC (20
     /// counts/mm), five times the default noise.
     WeakTorsion,
+    /// Tendon friction and soft sensors: every reading lags its length through a play
+    /// (0.1 mm on the tendons, 0.05 mm on the extra sensors), so a pose reads differently by
+    /// the direction it was reached from, in calibration as in use; extra sensors read by a
+    /// 12-bit ADC (60 counts/mm, a saturating quadratic term) resting near its ceiling, which up
+    /// to a quarter of the workspace reaches; a short neck with strong tendon skew; three times
+    /// the default noise, on the readings and on the tracked calibration poses.
+    Hysteresis,
 }
 
 impl Design {
     /// Every design, default first.
-    pub const ALL: [Design; 4] = [
+    pub const ALL: [Design; 5] = [
         Design::Default,
         Design::Variant,
         Design::IncrementalAdc,
         Design::WeakTorsion,
+        Design::Hysteresis,
     ];
 
     /// Name on the command line and in tables.
@@ -36,6 +44,7 @@ impl Design {
             Design::Variant => "variant",
             Design::IncrementalAdc => "incremental-adc",
             Design::WeakTorsion => "weak-torsion",
+            Design::Hysteresis => "hysteresis",
         }
     }
 
@@ -93,6 +102,31 @@ impl Design {
                 },
                 ..d
             },
+            Design::Hysteresis => NeckParams {
+                rest_height: 80.0,
+                tendon_base_radius: 45.0,
+                tendon_top_radius: 40.0,
+                tendon_skew_deg: 30.0,
+                sensor_base_radius: 32.0,
+                sensor_top_radius: 36.0,
+                sensor_skew_deg: 12.0,
+                k_bend: 5500.0,
+                k_torsion: 9000.0,
+                head_mass_kg: 0.6,
+                reading_noise_mm: d.reading_noise_mm * 3.0,
+                track_pos_noise_mm: d.track_pos_noise_mm * 3.0,
+                track_ang_noise_deg: d.track_ang_noise_deg * 3.0,
+                tendon_play_mm: 0.1,
+                sensor_play_mm: 0.05,
+                sensor_offset_std: 1.0,
+                sensor_readout: SensorReadout::Adc {
+                    bits: 12,
+                    counts_per_mm: 60.0,
+                    rest_counts: 3800.0,
+                    quad_counts_per_mm2: -0.6,
+                },
+                ..d
+            },
         }
     }
 }
@@ -108,6 +142,7 @@ mod tests {
     use super::*;
     use crate::neck::Neck;
     use crate::trajectory::calibration_poses;
+    use rand::SeedableRng;
 
     /// Share of 200 calibration poses with sensor `s` at a rail, and its range.
     fn column(d: Design, s: usize) -> (f64, f64, f64) {
@@ -122,6 +157,32 @@ mod tests {
         let lo = v.iter().cloned().fold(f64::MAX, f64::min);
         let hi = v.iter().cloned().fold(f64::MIN, f64::max);
         (railed as f64 / v.len() as f64, lo, hi)
+    }
+
+    #[test]
+    fn with_play_a_pose_reads_by_the_direction_it_was_reached_from() {
+        let mut neck = Neck::with_params(Design::Hysteresis.params(), 1);
+        let (lo, hi) = neck.tension_range();
+        let mid = [0.5 * (lo + hi); 4];
+        let mut bent = mid;
+        bent[0] = hi;
+        let q_mid = neck.equilibrium(mid);
+        let q_bent = neck.equilibrium(bent);
+        let mut quiet = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+        // The same pose, read first (no history) and after a bend: the tendon readings differ,
+        // by no more than the play (encoder scales are within a few ‰ of 1).
+        let mut p = Design::Hysteresis.params();
+        p.reading_noise_mm = 0.0;
+        let mut n = Neck::with_params(p.clone(), 1);
+        let from_rest = n.read(&q_mid, &mut quiet);
+        let mut n = Neck::with_params(p.clone(), 1);
+        n.read(&q_bent, &mut quiet);
+        let from_bend = n.read(&q_mid, &mut quiet);
+        let gap: Vec<f64> = (0..4)
+            .map(|i| (from_rest[i] - from_bend[i]).abs())
+            .collect();
+        assert!(gap.iter().any(|&g| g > 0.05), "{gap:?}");
+        assert!(gap.iter().all(|&g| g <= 1.01 * p.tendon_play_mm), "{gap:?}");
     }
 
     #[test]
@@ -142,6 +203,13 @@ mod tests {
         let (railed, lo, _) = column(Design::Default, 4);
         assert_eq!(railed, 0.0);
         assert!(lo > 50.0 && lo.fract() != 0.0);
+        // Near its ceiling: every extra sensor reaches it, two of them in about a quarter of the
+        // workspace (seed 1: 23, 4, 25, 6 %).
+        for s in 4..8 {
+            let (railed, lo, hi) = column(Design::Hysteresis, s);
+            assert!(railed > 0.02 && railed < 0.5, "l{}: {railed}", s + 1);
+            assert!(lo >= 0.0 && hi <= 4095.0 && lo.fract() == 0.0);
+        }
         assert_eq!(Design::from_name("weak-torsion"), Some(Design::WeakTorsion));
         assert_eq!(Design::from_name("nope"), None);
     }

@@ -21,7 +21,7 @@ pub struct Sample {
     pub true_pose: Pose,
 }
 
-fn sample(neck: &Neck, t: f64, q: Pose, rng: &mut ChaCha8Rng) -> Sample {
+fn sample(neck: &mut Neck, t: f64, q: Pose, rng: &mut ChaCha8Rng) -> Sample {
     Sample {
         t,
         readings: neck.read(&q, rng),
@@ -35,6 +35,7 @@ fn sample(neck: &Neck, t: f64, q: Pose, rng: &mut ChaCha8Rng) -> Sample {
 pub fn calibration_poses(neck: &mut Neck, n: usize, seed: u64) -> Vec<Sample> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (lo, hi) = neck.tension_range();
+    neck.reset_play();
     let mut strata: [Vec<f64>; 4] = Default::default();
     for s in strata.iter_mut() {
         *s = (0..n)
@@ -84,6 +85,7 @@ pub fn trajectory(neck: &mut Neck, duration_s: f64, rate_hz: f64, seed: u64) -> 
         hold = !hold;
     }
     neck.reset_warm_start();
+    neck.reset_play();
     let mut seg = 0;
     (0..n)
         .map(|k| {

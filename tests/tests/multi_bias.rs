@@ -15,11 +15,12 @@ use firmware_sim::multi::{MultiBias, Outcome};
 use firmware_sim::replay::config_at;
 
 /// (design, ceiling of the 28 pairs, ceiling of the 56 triples) over 2× the clean max late.
-const CEILINGS: [(Design, usize, usize); 4] = [
+const CEILINGS: [(Design, usize, usize); 5] = [
     (Design::Default, 3, 0),
     (Design::Variant, 4, 8),
     (Design::IncrementalAdc, 5, 13),
     (Design::WeakTorsion, 14, 30),
+    (Design::Hysteresis, 16, 33),
 ];
 
 #[test]

@@ -26,12 +26,13 @@ fn sweep(design: Design, rate_hz: f64) -> Sweep {
     run(&opts, config_at(rate_hz).expect("a valid rate"))
 }
 
-/// Share of the steps of at least `min_mm` isolated within `samples`.
+/// Share of the steps of at least `min_mm` isolated within `samples` of being due (a step that
+/// keeps its sensor at a converter's rail is screened as saturated and never due).
 fn isolated(s: &Sweep, min_mm: f64, samples: usize) -> f64 {
     let steps: Vec<_> = s
         .cases
         .iter()
-        .filter(|c| matches!(c.kind, Kind::Step(v) if v.abs() >= min_mm))
+        .filter(|c| matches!(c.kind, Kind::Step(v) if v.abs() >= min_mm) && c.due.is_some())
         .collect();
     let k = steps
         .iter()
@@ -42,7 +43,7 @@ fn isolated(s: &Sweep, min_mm: f64, samples: usize) -> f64 {
 
 /// (design, rate, floor of steps ≥ 2 mm isolated within 10 samples, largest number of cases
 /// that may flag another sensor)
-const FLOORS: [(Design, f64, f64, usize); 8] = [
+const FLOORS: [(Design, f64, f64, usize); 10] = [
     (Design::Default, 300.0, 0.80, 0),
     (Design::Variant, 300.0, 0.65, 0),
     (Design::IncrementalAdc, 300.0, 0.60, 4),
@@ -51,6 +52,8 @@ const FLOORS: [(Design, f64, f64, usize); 8] = [
     (Design::Variant, 10.0, 0.75, 0),
     (Design::IncrementalAdc, 10.0, 0.70, 4),
     (Design::WeakTorsion, 10.0, 0.70, 10),
+    (Design::Hysteresis, 300.0, 0.60, 1),
+    (Design::Hysteresis, 10.0, 0.65, 1),
 ];
 
 #[test]
@@ -119,11 +122,12 @@ fn large_steps_on_the_default_neck_do_not_reach_the_trusted_pose() {
 /// same way), faults on the others must still be isolated: the influence test runs on the 21
 /// models that do not read it. (design, floor of steps ≥ 2 mm isolated within 10 samples,
 /// largest number of cases that may flag another sensor; l5 left out, 300 Hz.)
-const LEFT_OUT_FLOORS: [(Design, f64, usize); 4] = [
+const LEFT_OUT_FLOORS: [(Design, f64, usize); 5] = [
     (Design::Default, 0.85, 0),
     (Design::Variant, 0.65, 0),
     (Design::IncrementalAdc, 0.55, 2),
     (Design::WeakTorsion, 0.50, 12),
+    (Design::Hysteresis, 0.45, 2),
 ];
 
 #[test]

@@ -170,10 +170,14 @@ pub struct CaseResult {
     pub onset_s: f64,
     /// The neck was moving at the onset.
     pub moving: bool,
-    /// Samples from the onset (or, for a freeze, from when it is due) to the first sample
-    /// with exactly the faulty sensor flagged and status `degraded`.
+    /// Samples from when the fault is due to the first sample with exactly the faulty sensor
+    /// flagged and status `degraded`.
     pub latency: Option<usize>,
-    /// For a freeze: samples from the onset until it is due (`None`: never in the window).
+    /// Samples from the onset until the fault is due (`None`: never in the window): for a
+    /// freeze, until the true reading is [`FREEZE_DUE_MM`] from the frozen value; for a step or
+    /// a drift, until the faulty reading lies inside its converter's rails (at a rail it is
+    /// screened as saturated and left out of the pose, and the fault cannot be seen: a step
+    /// that pushes a sensor resting at its rail further is never due); a zero at once.
     pub due: Option<usize>,
     /// Worst trusted error over the window (mm, deg).
     pub trusted_max: (f64, f64),
@@ -381,12 +385,19 @@ fn run_seed(opts: &SweepOptions, seed: u64, config: Config, progress: &Progress<
                 let fault = Fault::new(sensor, kind.fault(), tw[0]);
                 let (faulty, _) = inject(tw, &clean[*onset..onset + n], &[fault], &units, seed);
                 let frozen = clean[*onset][sensor];
+                let (rail_lo, rail_hi) = units[sensor].rail;
                 let due = match kind {
                     Kind::Freeze => (0..n).find(|&k| {
                         (b.trajectory[onset + k].readings[sensor] - frozen).abs()
                             >= FREEZE_DUE_MM * units[sensor].per_mm
                     }),
-                    _ => Some(0),
+                    // A reading at its converter's rail is screened as saturated and left out
+                    // of the pose, fault or not: the fault shows once it reads inside them.
+                    Kind::Step(_) | Kind::Drift(_) => (0..n).find(|&k| {
+                        let v = faulty[k][sensor];
+                        v > rail_lo && v < rail_hi
+                    }),
+                    Kind::Zero => Some(0),
                 };
                 let mut e = snap.clone();
                 let late = (LATE_S * opts.rate_hz).round() as usize;

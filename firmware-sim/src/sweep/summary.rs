@@ -17,7 +17,7 @@ pub struct Row {
     pub within_1_5_s: usize,
     /// Isolated in the window.
     pub isolated: usize,
-    /// Cases that became due (freezes), for the latency shares.
+    /// Cases that became due ([`CaseResult::due`]).
     pub due: usize,
     /// Median and max latency (s) of the isolated cases.
     pub latency_s: (f64, f64),
@@ -144,8 +144,9 @@ impl Sweep {
                 .filter(|c| matches!(c.kind, Kind::Step(s) if s.abs() >= min))
                 .collect()
         };
+        // Of the cases that became due (a fault hidden at a rail throughout is not).
         let share = |cs: &[&CaseResult], within: f64| -> (usize, usize) {
-            let n = cs.len();
+            let n = cs.iter().filter(|c| c.due.is_some()).count();
             let k = cs
                 .iter()
                 .filter(|c| c.latency.is_some_and(|l| l as f64 <= within))
@@ -153,17 +154,37 @@ impl Sweep {
             (k, n)
         };
         let pct = |(k, n): (usize, usize)| 100.0 * k as f64 / n.max(1) as f64;
+        let hidden = |cs: &[&CaseResult]| {
+            let h = cs.iter().filter(|c| c.due.is_none()).count();
+            if h == 0 {
+                String::new()
+            } else {
+                format!("; {h} more at a rail throughout")
+            }
+        };
         let mut g = Vec::new();
         let s2 = share(&steps(2.0), 10.0);
         g.push((
             "steps ≥ 2 mm isolated within 10 samples in ≥ 95 %".to_string(),
-            format!("{} / {} ({:.1} %)", s2.0, s2.1, pct(s2)),
+            format!(
+                "{} / {} ({:.1} %){}",
+                s2.0,
+                s2.1,
+                pct(s2),
+                hidden(&steps(2.0))
+            ),
             pct(s2) >= 95.0,
         ));
         let s1 = share(&steps(1.0), 0.5 * rate);
         g.push((
             "steps ≥ 1 mm isolated within 0.5 s in ≥ 90 %".to_string(),
-            format!("{} / {} ({:.1} %)", s1.0, s1.1, pct(s1)),
+            format!(
+                "{} / {} ({:.1} %){}",
+                s1.0,
+                s1.1,
+                pct(s1),
+                hidden(&steps(1.0))
+            ),
             pct(s1) >= 90.0,
         ));
         let late = self
@@ -203,7 +224,7 @@ impl Sweep {
             let d = share(&drifts, 1.5 * rate);
             g.push((
                 "drift 1 mm/s isolated within 1.5 s in ≥ 90 %".to_string(),
-                format!("{} / {} ({:.1} %)", d.0, d.1, pct(d)),
+                format!("{} / {} ({:.1} %){}", d.0, d.1, pct(d), hidden(&drifts)),
                 pct(d) >= 90.0,
             ));
         }

@@ -32,7 +32,10 @@
 //! quadratic pulley-wrap term, with encoder/pulley scale `s_i ≈ 1`. Sensor readings follow a
 //! mildly nonlinear version of eq. 4: `reading = gain·l + quad·(l − l_ref)² + offset`. Lengths are
 //! the straight-line distances of eq. 5 on the TRUE geometry, which differs from the NOMINAL one
-//! by seeded manufacturing offsets of all attachment points.
+//! by seeded manufacturing offsets of all attachment points. Where a design has play
+//! (`tendon_play_mm`, `sensor_play_mm`), each reading sees the length through a backlash
+//! operator: it follows the length only once the length has moved more than the play from it,
+//! so the same pose reads differently depending on the direction it was reached from.
 
 use nalgebra::{Matrix3, Matrix6, Rotation3, Vector3, Vector6};
 use rand::Rng;
@@ -190,6 +193,8 @@ pub struct Neck {
     geometry: Geometry,
     maps: [SensorMap; 8],
     warm: Vector6<f64>,
+    /// The lengths the readings last saw through the play (`None`: from rest, no history).
+    play: Option<[f64; 8]>,
 }
 
 const GRAD_TOL: f64 = 1e-6;
@@ -274,6 +279,7 @@ impl Neck {
             geometry,
             maps,
             warm: Vector6::zeros(),
+            play: None,
         }
     }
 
@@ -307,6 +313,11 @@ impl Neck {
         self.warm = Vector6::zeros();
     }
 
+    /// Forget the play's history: the next reading sees the length itself (a new recording).
+    pub fn reset_play(&mut self) {
+        self.play = None;
+    }
+
     /// Noise-free true pose at equilibrium for the 4 tendon tensions (N), warm-started.
     pub fn equilibrium(&mut self, tensions: [f64; 4]) -> Pose {
         self.solve(tensions).pose
@@ -336,10 +347,25 @@ impl Neck {
         s
     }
 
-    /// Readings as delivered: Gaussian sensor noise (`reading_noise_mm`, in each sensor's
-    /// units), then quantisation and rails ([`Neck::units`]).
-    pub fn read(&self, q: &Pose, rng: &mut impl Rng) -> [f64; 8] {
-        let mut s = self.sensor_values(q);
+    /// Readings as delivered: the lengths through the play (if any; the state is the last
+    /// call's), Gaussian sensor noise (`reading_noise_mm`, in each sensor's units), then
+    /// quantisation and rails ([`Neck::units`]).
+    pub fn read(&mut self, q: &Pose, rng: &mut impl Rng) -> [f64; 8] {
+        let l = self.geometry.lengths(q);
+        let seen = match self.play {
+            Some(prev) => std::array::from_fn(|i| {
+                let h = if i < 4 {
+                    self.params.tendon_play_mm
+                } else {
+                    self.params.sensor_play_mm
+                }
+                .max(0.0);
+                prev[i].clamp(l[i] - h, l[i] + h)
+            }),
+            None => l,
+        };
+        self.play = Some(seen);
+        let mut s: [f64; 8] = std::array::from_fn(|i| self.maps[i].apply(seen[i]));
         let n = Normal::new(0.0, self.params.reading_noise_mm.max(0.0)).expect("noise std");
         let units = self.units();
         for (v, u) in s.iter_mut().zip(&units) {

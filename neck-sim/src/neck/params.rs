@@ -61,6 +61,13 @@ pub struct NeckParams {
     pub track_pos_noise_mm: f64,
     /// Std of the tracking-system angle noise (deg).
     pub track_ang_noise_deg: f64,
+    /// Half-width of the play of the tendon readings (mm of length): tendon friction in its
+    /// routing and backlash between pulley and encoder, a backlash (play) operator on the true
+    /// length, so that a reading lags the length by up to this much against the last direction
+    /// of motion. 0: none.
+    pub tendon_play_mm: f64,
+    /// The same for the extra sensors (l5..l8): a soft sensor's hysteresis.
+    pub sensor_play_mm: f64,
     /// How the tendon encoders (l1..l4) report.
     pub tendon_readout: TendonReadout,
     /// How the extra sensors (l5..l8) report.
@@ -185,6 +192,8 @@ impl Default for NeckParams {
             reading_noise_mm: 0.02,
             track_pos_noise_mm: 0.03,
             track_ang_noise_deg: 0.03,
+            tendon_play_mm: 0.0,
+            sensor_play_mm: 0.0,
             tendon_readout: TendonReadout::Absolute,
             sensor_readout: SensorReadout::Length,
         }
