@@ -126,7 +126,7 @@ pub(crate) fn matrix_cmd(
     seeds: &[u64],
     clean_seconds: f64,
     train_rows: usize,
-    variant: bool,
+    design: &str,
     out: Option<&Path>,
     quiet: bool,
 ) -> Result<(), SimError> {
@@ -136,12 +136,8 @@ pub(crate) fn matrix_cmd(
         )));
     }
     use firmware_sim::matrix::{bench_with, clean_run_on, markdown, run_bench, summarize};
-    use firmware_sim::neck::NeckParams;
-    let params = if variant {
-        NeckParams::variant()
-    } else {
-        NeckParams::default()
-    };
+    let design = design_named(design)?;
+    let params = design.params();
     let mut results = Vec::new();
     let mut text = String::new();
     let bar = progress(Some(2 * seeds.len() as u64), quiet, "matrix");
@@ -163,8 +159,7 @@ pub(crate) fn matrix_cmd(
         }
     }
     text.push_str(&format!(
-        "{} neck design; blobs fitted on {train_rows} of 200 calibration poses.\n",
-        if variant { "Variant" } else { "Default" }
+        "Neck design `{design}`; blobs fitted on {train_rows} of 200 calibration poses.\n"
     ));
     text.push_str(&markdown(&summarize(&results), seeds));
     let (mut samples, mut flagged) = (0, 0);
@@ -187,6 +182,18 @@ pub(crate) fn matrix_cmd(
     Ok(())
 }
 
+/// The design of a `--design` name, or a usage error listing the names.
+fn design_named(name: &str) -> Result<firmware_sim::design::Design, SimError> {
+    use firmware_sim::design::Design;
+    Design::from_name(name).ok_or_else(|| {
+        let names: Vec<&str> = Design::ALL.iter().map(|d| d.name()).collect();
+        usage(format!(
+            "--design must be one of {}, got {name:?}",
+            names.join(", ")
+        ))
+    })
+}
+
 pub(crate) fn sweep_cmd(
     design: &str,
     rate: f64,
@@ -194,15 +201,8 @@ pub(crate) fn sweep_cmd(
     out: Option<&Path>,
     quiet: bool,
 ) -> Result<(), SimError> {
-    use firmware_sim::design::Design;
     use firmware_sim::sweep::{run_with_progress, SweepOptions};
-    let design = Design::from_name(design).ok_or_else(|| {
-        let names: Vec<&str> = Design::ALL.iter().map(|d| d.name()).collect();
-        usage(format!(
-            "--design must be one of {}, got {design:?}",
-            names.join(", ")
-        ))
-    })?;
+    let design = design_named(design)?;
     if !(rate.is_finite() && (1.0..=10_000.0).contains(&rate)) {
         return Err(usage(format!(
             "--rate must be in [1, 10000] Hz, got {rate}"

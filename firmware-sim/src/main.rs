@@ -118,9 +118,12 @@ enum Command {
         #[arg(long, default_value_t = 20)]
         train_rows: usize,
         /// Use the second neck design (taller, wider, less skew, heavier head, noisier) that
-        /// nothing was tuned on.
-        #[arg(long)]
+        /// nothing was tuned on: the same as `--design variant`.
+        #[arg(long, conflicts_with = "design")]
         variant: bool,
+        /// Neck design: default, variant, incremental-adc, weak-torsion, hysteresis.
+        #[arg(long, default_value = "default")]
+        design: String,
         /// Also write the table to this file (replaced if it exists).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -151,7 +154,7 @@ enum Command {
     /// latency and the worst pose error on samples reported nominal or degraded, next to the
     /// clean stream's worst.
     Sweep {
-        /// Neck design: default, variant, incremental-adc, weak-torsion.
+        /// Neck design: default, variant, incremental-adc, weak-torsion, hysteresis.
         #[arg(long, default_value = "default")]
         design: String,
         /// Sample rate of the streams (Hz).
@@ -242,13 +245,14 @@ fn main() -> ExitCode {
             clean_seconds,
             train_rows,
             variant,
+            design,
             out,
             quiet,
         } => matrix_cmd(
             &seeds,
             clean_seconds,
             train_rows,
-            variant,
+            if variant { "variant" } else { &design },
             out.as_deref(),
             quiet,
         ),

@@ -1,0 +1,50 @@
+//! The fault scenario matrix on every neck design (`firmware-sim matrix --design NAME`; the
+//! full tables are in docs/detection.md, seventh round).
+//!
+//! GIVEN a blob fitted on 20 static poses of each design (seed 1), WHEN the matrix's single
+//! faults (zero, freeze, NaN, a 5 mm bias, a 2 mm/s drift) are injected on each sensor of a
+//! moving neck, THEN no healthy sensor is ever flagged, every NaN is isolated at the sample it
+//! appears, every bias is flagged, and two minutes of clean motion raise no flag. (On
+//! `hysteresis` the matrix command's longer clean streams do flag samples, where the neck goes
+//! beyond what 20 calibration poses covered: docs/detection.md.)
+
+use firmware_sim::design::Design;
+use firmware_sim::matrix::{bench_with, clean_run_on, run_bench, Group};
+
+#[test]
+fn single_faults_on_every_design() {
+    let mut failures = Vec::new();
+    let mut report = String::new();
+    for design in Design::ALL {
+        let seed = 1;
+        let results = run_bench(&bench_with(design.params(), seed, 20), seed);
+        for (g, sc, r) in &results {
+            let Group::Single(kind) = g else { continue };
+            if r.false_flags != 0 {
+                failures.push(format!(
+                    "{design} {}: {} samples flag a healthy sensor",
+                    sc.name, r.false_flags
+                ));
+            }
+            let flagged = r.latency.iter().all(|(_, l)| l.is_some());
+            match *kind {
+                "nan" if r.latency.iter().any(|(_, l)| *l != Some(0)) => {
+                    failures.push(format!("{design} {}: {:?}", sc.name, r.latency));
+                }
+                "bias" if !flagged => {
+                    failures.push(format!("{design} {}: not flagged", sc.name));
+                }
+                _ => {}
+            }
+        }
+        let (n, flagged) = clean_run_on(bench_with(design.params(), seed, 20), seed, 120.0);
+        report.push_str(&format!(
+            "{design}: clean {flagged} of {n} samples flagged\n"
+        ));
+        if flagged > 0 {
+            failures.push(format!("{design}: clean stream {flagged} of {n} flagged"));
+        }
+    }
+    println!("{report}");
+    assert!(failures.is_empty(), "{failures:#?}\n{report}");
+}
