@@ -7,7 +7,7 @@
 //!   value outside it does not widen the range (one absurd value, 1e30, would otherwise
 //!   switch the screen off) and is reported ([`TrainWarning::RangeOutlier`]). A column whose
 //!   MAD is 0 (more than half its values identical) is not fenced. The median and MAD are
-//!   those of the values inside the sensor's [rails](rails): readings at a rail are censored
+//!   those of the values inside the sensor's [rails]: readings at a rail are censored
 //!   (the value is beyond it), and a rail that holds a quarter of the rows would otherwise
 //!   shrink the MAD until the sensor's other end of travel is fenced off as outliers (a
 //!   trajectory there was then flagged invalid on clean data).
