@@ -182,6 +182,40 @@ pub(crate) fn matrix_cmd(
     Ok(())
 }
 
+/// `simulate`: a calibration set and the demo's fault streams of a design at a rate.
+pub(crate) fn simulate_cmd(
+    out: &Path,
+    seed: u64,
+    poses: usize,
+    duration: f64,
+    design: &str,
+    rate: f64,
+) -> Result<(), SimError> {
+    use firmware_sim::pipeline::{simulate_with, write_simulation};
+    if poses < 3 || !(duration > 0.0 && duration <= 3600.0) {
+        return Err(usage(format!(
+            "--poses must be ≥ 3 and --duration in (0, 3600] s, got {poses} and {duration}"
+        )));
+    }
+    if !(rate.is_finite() && (1.0..=10_000.0).contains(&rate)) {
+        return Err(usage(format!(
+            "--rate must be in [1, 10000] Hz, got {rate}"
+        )));
+    }
+    let d = design_named(design)?;
+    let sim = simulate_with(d.params(), seed, poses, duration, rate);
+    write_simulation(&sim, out)?;
+    say!(
+        "wrote {}/calib.csv ({poses} static poses of the `{d}` neck) and {} streams of {duration} s at {rate} Hz:",
+        out.display(),
+        sim.streams.len()
+    );
+    for (sc, _) in &sim.streams {
+        say!("  {}/{}.csv", out.display(), sc.name);
+    }
+    Ok(())
+}
+
 /// The design of a `--design` name, or a usage error listing the names.
 fn design_named(name: &str) -> Result<firmware_sim::design::Design, SimError> {
     use firmware_sim::design::Design;

@@ -3,13 +3,11 @@
 //! Exit codes: 0 success (also when standard output is a closed pipe), 1 runtime failure
 //! (writing standard output or drawing a plot failed), 2 bad input or usage.
 
-use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use firmware_sim::error::SimError;
-use firmware_sim::pipeline::{demo, simulate, write_simulation, STREAM_SECONDS};
+use firmware_sim::pipeline::{demo, STREAM_SECONDS};
 use firmware_sim::replay::ReplayFiles;
 use neck_io::read::ReadOptions;
 
@@ -40,7 +38,7 @@ fn closed_stdout(e: &std::io::Error) -> ! {
 
 mod commands;
 
-use commands::{matrix_cmd, print_demo, replay_cmd, report_cmd, sweep_cmd, usage};
+use commands::{matrix_cmd, print_demo, replay_cmd, report_cmd, simulate_cmd, sweep_cmd};
 
 #[derive(Parser)]
 #[command(
@@ -70,6 +68,12 @@ enum Command {
         /// Length of each stream (s).
         #[arg(long, default_value_t = STREAM_SECONDS)]
         duration: f64,
+        /// Neck design: default, variant, incremental-adc, weak-torsion, hysteresis.
+        #[arg(long, default_value = "default")]
+        design: String,
+        /// Sample rate of the streams (Hz).
+        #[arg(long, default_value_t = 300.0)]
+        rate: f64,
     },
     /// Run the estimator core on a sensor stream, sample by sample, as the firmware does.
     #[command(after_help = AFTER_HELP)]
@@ -205,21 +209,9 @@ fn main() -> ExitCode {
             seed,
             poses,
             duration,
-        } => {
-            if poses < 3 || !(duration > 0.0 && duration <= 3600.0) {
-                Err(usage(format!(
-                    "--poses must be ≥ 3 and --duration in (0, 3600] s, got {poses} and {duration}"
-                )))
-            } else {
-                let sim = simulate(seed, poses, duration);
-                write_simulation(&sim, &out).map_err(SimError::from).map(|()| {
-                    say!("wrote {}/calib.csv ({poses} static poses) and {} streams of {duration} s at 300 Hz:", out.display(), sim.streams.len());
-                    for (sc, _) in &sim.streams {
-                        say!("  {}/{}.csv", out.display(), sc.name);
-                    }
-                })
-            }
-        }
+            design,
+            rate,
+        } => simulate_cmd(&out, seed, poses, duration, &design, rate),
         Command::Replay {
             models,
             input,

@@ -12,7 +12,7 @@ use rand::seq::SliceRandom;
 use rand::SeedableRng;
 
 use crate::error::SimError;
-use crate::neck::Neck;
+use crate::neck::{Neck, NeckParams};
 use crate::plot::{fault_figure, EstimatePoint};
 use crate::replay::{replay, sim_config};
 use crate::scenario::{demo_scenarios, evaluate, Grace, Scenario, ScenarioResult};
@@ -47,12 +47,25 @@ pub struct Simulation {
     pub streams: Vec<(Scenario, Stream)>,
 }
 
-/// Simulates `poses` calibration poses and the demo scenarios on one trajectory.
+/// Simulates `poses` calibration poses and the demo scenarios on one trajectory of the
+/// default neck at 300 Hz.
 pub fn simulate(seed: u64, poses: usize, seconds: f64) -> Simulation {
-    let mut neck = Neck::new(seed);
+    simulate_with(NeckParams::default(), seed, poses, seconds, RATE_HZ)
+}
+
+/// The same for a neck of parameters `params` (a [`crate::design::Design`]'s) sampled at
+/// `rate_hz`.
+pub fn simulate_with(
+    params: NeckParams,
+    seed: u64,
+    poses: usize,
+    seconds: f64,
+    rate_hz: f64,
+) -> Simulation {
+    let mut neck = Neck::with_params(params, seed);
     let calib = calibration_poses(&mut neck, poses, seed);
     neck.reset_warm_start();
-    let traj = trajectory(&mut neck, seconds, RATE_HZ, seed.wrapping_add(1));
+    let traj = trajectory(&mut neck, seconds, rate_hz, seed.wrapping_add(1));
     let streams = demo_scenarios()
         .into_iter()
         .map(|sc| {

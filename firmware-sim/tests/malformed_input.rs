@@ -450,6 +450,13 @@ fn bad_options_are_usage_errors() {
     assert!(msg.contains("--poses"), "{msg}");
     let msg = fails(&[&"simulate", &"--out", &d, &"--duration=-1"]);
     assert!(msg.contains("--duration"), "{msg}");
+    let msg = fails(&[&"simulate", &"--out", &d, &"--design", &"nope"]);
+    assert!(
+        msg.contains("--design must be one of default, variant"),
+        "{msg}"
+    );
+    let msg = fails(&[&"simulate", &"--out", &d, &"--rate", &"0"]);
+    assert!(msg.contains("--rate"), "{msg}");
     let (code, _) = run(&[&"replay", &"--models"]);
     assert_eq!(code, Some(2));
 }

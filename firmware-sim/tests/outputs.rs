@@ -196,3 +196,50 @@ fn usage_errors_exit_2() {
         );
     }
 }
+
+#[test]
+fn simulate_writes_the_design_and_rate_asked_for() {
+    // GIVEN `simulate --design incremental-adc --rate 10`, THEN the calibration's extra
+    // sensors read whole ADC counts within 12 bits, its encoders read both signs around rest,
+    // and the streams are sampled every 0.1 s.
+    let d = scratch("simulate-design");
+    let status = Command::new(BIN)
+        .args([
+            "simulate",
+            "--design",
+            "incremental-adc",
+            "--rate",
+            "10",
+            "--poses",
+            "30",
+        ])
+        .args(["--duration", "2", "--out"])
+        .arg(&d)
+        .output()
+        .unwrap();
+    assert!(status.status.success(), "{status:?}");
+    let calib = std::fs::read_to_string(d.join("calib.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = calib
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 30);
+    for r in &rows {
+        assert!(
+            r[4..8]
+                .iter()
+                .all(|&c| c.fract() == 0.0 && (0.0..=4095.0).contains(&c)),
+            "{r:?}"
+        );
+    }
+    assert!(rows.iter().any(|r| r[0] < 0.0) && rows.iter().any(|r| r[0] > 0.0));
+    let stream = std::fs::read_to_string(d.join("nominal.csv")).unwrap();
+    let t: Vec<f64> = stream
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(t.len(), 20);
+    assert!((t[1] - t[0] - 0.1).abs() < 1e-9, "{:?}", &t[..2]);
+}
