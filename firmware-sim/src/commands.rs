@@ -107,7 +107,8 @@ pub(crate) fn replay_cmd(
         "replayed {} rows of {} at {} Hz -> {}: {} nominal, {} degraded, {} unreliable; faulty at the end: {}",
         s.rows,
         files.input.display(),
-        s.rate_hz,
+        // Rounded to a micro-hertz: a rate found from `t` reads 9, not 8.999999999999998.
+        (s.rate_hz * 1e6).round() / 1e6,
         files.output.display(),
         s.status[0],
         s.status[1],
