@@ -2,8 +2,10 @@
 //! two models", measured on static accuracy before any of it goes into the core.
 //!
 //! For every design and seed: 200 calibration poses, a blob fitted on 20, the other 180 as
-//! test poses. The nominal pose from the 28 stage-2 models (today's equal-weight mean) against
-//! the mean of 8 sub-ensembles of 2 models each, chosen two ways: the two models masking each
+//! test poses, of which those with no sensor at a converter's rail (the estimator excludes a
+//! railed sensor, so only these reach the nominal pose; their number follows the design). The nominal pose from the 28 stage-2 models (today's equal-weight mean) against
+//! the same 28 each weighted by its inverse leave-one-out error, and the mean of 8
+//! sub-ensembles of 2 models each, chosen two ways: the two models masking each
 //! sensor with the smallest leave-one-out error on the training rows (`best two`; their union
 //! is what a step would evaluate), or a fixed cycle `{l1,l2}, {l2,l3}, …, {l8,l1}` (8 models).
 //! Then one sensor left out (NaN), averaged over the sensors: the 7 models that do not read it
@@ -25,11 +27,12 @@ fn main() {
     let seeds: u64 = std::env::args()
         .nth(1)
         .map_or(4, |s| s.parse().expect("a seed count"));
-    println!("| design | nominal: 28 models | best two (models) | cycle (8 models) | one left out: its 7 models | best two | cycle |");
-    println!("|---|---|---|---|---|---|---|");
+    println!("| design (test poses) | nominal: 28 models | 28 weighted by their leave-one-out error | best two (models) | cycle (8 models) | one left out: its 7 models | best two | cycle |");
+    println!("|---|---|---|---|---|---|---|---|");
     for design in Design::ALL {
-        let mut acc = [[0.0f64; 2]; 6];
+        let mut acc = [[0.0f64; 2]; 7];
         let mut union = 0usize;
+        let mut poses = 0usize;
         for seed in 1..=seeds {
             let mut neck = Neck::with_params(design.params(), seed);
             let calib = calibration_poses(&mut neck, 200, seed);
@@ -83,8 +86,14 @@ fn main() {
             u.sort_unstable();
             u.dedup();
             union += u.len();
+            // The poses the nominal step sees: a reading at its rail is excluded (stage 3).
+            let (rail_lo, rail_hi) = set.rails();
             for (r, truth) in test.readings.iter().zip(&test.poses) {
                 let raw: [f32; 8] = r.map(|v| v as f32);
+                if (0..N_SENSORS).any(|i| raw[i] <= rail_lo[i] || raw[i] >= rail_hi[i]) {
+                    continue;
+                }
+                poses += 1;
                 let z = set.standardise(&raw);
                 let p: Vec<[f64; 6]> = (0..STAGE_START[1])
                     .map(|m| set.predict(m, &z).map(f64::from))
@@ -106,6 +115,18 @@ fn main() {
                 add(0, mean(&stage2), 1.0);
                 add(1, mean_of_pairs(&best_two), 1.0);
                 add(2, mean_of_pairs(&cycle), 1.0);
+                // All 28, each weighted by its inverse leave-one-out error.
+                let inv: Vec<f64> = err.iter().map(|e| 1.0 / e).collect();
+                let total: f64 = inv.iter().sum();
+                let weighted: [f64; 6] = std::array::from_fn(|d| {
+                    stage2
+                        .iter()
+                        .zip(&inv)
+                        .map(|(&m, w)| w * p[m][d])
+                        .sum::<f64>()
+                        / total
+                });
+                add(6, weighted, 1.0);
                 for g in 0..N_SENSORS {
                     let seven: Vec<usize> = stage2
                         .iter()
@@ -119,11 +140,12 @@ fn main() {
                 }
             }
         }
-        let n = (180 * seeds) as f64;
+        let n = poses.max(1) as f64;
         let cell = |k: usize| format!("{:.3} mm / {:.3}°", acc[k][0] / n, acc[k][1] / n);
         println!(
-            "| {design} | {} | {} ({:.1}) | {} | {} | {} | {} |",
+            "| {design} ({poses}) | {} | {} | {} ({:.1}) | {} | {} | {} | {} |",
             cell(0),
+            cell(6),
             cell(1),
             union as f64 / seeds as f64,
             cell(2),
