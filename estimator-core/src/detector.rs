@@ -148,6 +148,10 @@ pub(crate) struct Progress {
     /// consistent sub-ensembles at a deeper stage, none standing out: nominal, as where the
     /// whole ensemble extrapolates beyond the calibrated workspace).
     pub(crate) blameless: bool,
+    /// With two or more sensors excluded (no influence test, the paper's variances alone), the
+    /// sensors the last step's search would have blamed (0: none): a blame stands only when
+    /// two consecutive samples make it ([`search`]).
+    pub(crate) pending: u8,
 }
 
 impl Progress {
@@ -155,6 +159,7 @@ impl Progress {
     pub(crate) const DONE: Progress = Progress {
         next: 0,
         blameless: false,
+        pending: 0,
     };
 }
 
@@ -346,6 +351,7 @@ pub(crate) fn search(
                 let progress = Progress {
                     next: m,
                     blameless: resume.blameless,
+                    pending: 0,
                 };
                 if let Some(w) = nominal_weights.filter(|_| f == 0 && resume.blameless) {
                     let mut chosen = whole(Stage::S2, &all_s, &all_ss, all_ratio, &context);
@@ -544,7 +550,16 @@ pub(crate) fn search(
                     .is_some_and(|&e| e >= 0.5 * top)
             });
         if inconsistent && agreed && !quiet && second >= SEPARATION * best.score {
-            // One hypothesis explains the inconsistency far better than any other.
+            // One hypothesis explains the inconsistency far better than any other. With two or
+            // more sensors excluded the variances decide alone, and on one sample the noise can
+            // carry a tight threshold (20 calibration poses) over 1: the blame must be the
+            // same on two consecutive samples; on the first, the estimate is not trusted.
+            if f >= 2 && resume.pending != best.h {
+                let mut d = unreliable(Some(best), forced, hyp_score);
+                d.faulty = forced;
+                d.progress.pending = best.h;
+                return d;
+            }
             return Decision {
                 verdict: Verdict::Isolated,
                 chosen: best,
@@ -582,6 +597,7 @@ pub(crate) fn search(
                 progress: Progress {
                     next: 0,
                     blameless: f == 0 && !first,
+                    pending: 0,
                 },
             };
         }

@@ -3,8 +3,9 @@
 //!
 //! GIVEN a blob fitted on 20 static poses of each design (seed 1), WHEN the matrix's single
 //! faults (zero, freeze, NaN, a 5 mm bias, a 2 mm/s drift) are injected on each sensor of a
-//! moving neck, THEN no healthy sensor is ever flagged, every NaN is isolated at the sample it
-//! appears, every bias is flagged, and two minutes of clean motion raise no flag. (On
+//! moving neck, and its 2 to 4 faults in sequence and at once, THEN no healthy sensor is ever
+//! flagged, every NaN is isolated at the sample it appears, every bias is flagged, and two
+//! minutes of clean motion raise no flag. (On
 //! `hysteresis` the matrix command's longer clean streams do flag samples, where the neck goes
 //! beyond what 20 calibration poses covered: docs/detection.md.)
 
@@ -19,6 +20,16 @@ fn single_faults_on_every_design() {
         let seed = 1;
         let results = run_bench(&bench_with(design.params(), seed, 20), seed);
         for (g, sc, r) in &results {
+            // Several faults, in sequence or at once: with two or more excluded the variances
+            // decide alone, and a healthy sensor must not be blamed on one noisy sample
+            // (`weak-torsion` blamed l5 for 3.9 s with l1 frozen and l4 NaN before the
+            // two-sample rule, docs/detection.md seventh round).
+            if matches!(g, Group::Sequence(_) | Group::AtOnce(_)) && r.false_flags != 0 {
+                failures.push(format!(
+                    "{design} {}: {} samples flag a healthy sensor",
+                    sc.name, r.false_flags
+                ));
+            }
             let Group::Single(kind) = g else { continue };
             if r.false_flags != 0 {
                 failures.push(format!(
