@@ -149,8 +149,8 @@ pub(crate) struct Progress {
     /// whole ensemble extrapolates beyond the calibrated workspace).
     pub(crate) blameless: bool,
     /// With two or more sensors excluded (no influence test, the paper's variances alone), the
-    /// sensors the last step's search would have blamed (0: none): a blame stands only when
-    /// two consecutive samples make it ([`search`]).
+    /// hypothesis the last step's search would have blamed (0: none; `next` is then its
+    /// stage): a blame stands only when two consecutive samples make it ([`search`]).
     pub(crate) pending: u8,
 }
 
@@ -557,7 +557,13 @@ pub(crate) fn search(
             if f >= 2 && resume.pending != best.h {
                 let mut d = unreliable(Some(best), forced, hyp_score);
                 d.faulty = forced;
-                d.progress.pending = best.h;
+                // The search is not over: it goes on at this stage on the next sample (the
+                // estimate's `search_stage` says so, and `Estimator::settle` steps on).
+                d.progress = Progress {
+                    next: m,
+                    blameless: false,
+                    pending: best.h,
+                };
                 return d;
             }
             return Decision {
