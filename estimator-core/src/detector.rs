@@ -140,7 +140,7 @@ pub(crate) struct Decision {
 }
 
 /// Where the staged search stands between two steps ([`MAX_DEEPER_STAGES`]).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) struct Progress {
     /// The stage the search continues at on the next step (0: it ended).
     pub(crate) next: u8,

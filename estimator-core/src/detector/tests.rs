@@ -171,6 +171,53 @@ fn with_one_sensor_excluded_a_bias_the_variances_miss_is_isolated_by_its_influen
 }
 
 #[test]
+fn with_two_excluded_a_blame_needs_two_consecutive_samples() {
+    // GIVEN l2 and l4 excluded (the variances decide alone) and a bias on l7 that the
+    // stage-4 search pins on it, WHEN the search runs once, THEN nothing new is blamed yet:
+    // unreliable, the search going on at stage 4 with l7 pending; WHEN the next sample's
+    // search makes the same blame, THEN l7 is isolated; a different pending blame starts over.
+    let b = blob(ModelKind::Linear);
+    let set = b.set();
+    let forced = 0b1010;
+    let reading = biased(0.0, 6, 2.0);
+    let step = |resume: Progress| {
+        let mut ens = ensemble(&set, &reading);
+        let mut trackers = Trackers::new(&set, 1.0 / 300.0);
+        search(&mut ens, forced, 0, resume, &mut trackers)
+    };
+    let first = step(Progress::DONE);
+    assert_eq!(
+        (first.verdict, first.faulty),
+        (Verdict::Unreliable, forced),
+        "{first:?}"
+    );
+    let pending = forced | 1 << 6;
+    assert_eq!((first.progress.pending, first.progress.next), (pending, 4));
+    let second = step(first.progress);
+    assert_eq!(
+        (second.verdict, second.faulty),
+        (Verdict::Isolated, pending),
+        "{second:?}"
+    );
+    assert_eq!(second.progress, Progress::DONE);
+    let other = step(Progress {
+        pending: forced | 1 << 5,
+        ..first.progress
+    });
+    assert_eq!(
+        (other.verdict, other.progress.pending),
+        (Verdict::Unreliable, pending)
+    );
+    // With one sensor excluded the influence test's context decides at once (test above).
+    let (d, _) = run(ModelKind::Linear, &reading, 0b10);
+    assert_eq!(
+        (d.verdict, d.faulty),
+        (Verdict::Isolated, 0b100_0010),
+        "{d:?}"
+    );
+}
+
+#[test]
 fn the_weighted_pose_ignores_an_excluded_sensors_empty_slot() {
     // Seven sub-ensembles whose members all predict pose p, the excluded sensor's slot empty:
     // whatever weight that slot got, the pose is p, not pulled towards zero.
