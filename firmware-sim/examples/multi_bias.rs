@@ -9,14 +9,7 @@
 use firmware_sim::design::Design;
 use firmware_sim::multi::{MultiBias, Outcome};
 use firmware_sim::replay::config_at;
-
-fn names(mask: u8) -> String {
-    let n: Vec<String> = (0..8)
-        .filter(|s| mask & (1 << s) != 0)
-        .map(|s| format!("l{}", s + 1))
-        .collect();
-    n.join(", ")
-}
+use host_trainer::train::mask_names;
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();
@@ -61,7 +54,7 @@ fn main() {
                 100.0 * unreliable as f64 / samples as f64,
                 worst.0,
                 worst.1,
-                names(worst_set),
+                mask_names(worst_set),
                 count(&|c| Outcome::over(c.worst, &clean)),
                 count(&|c| Outcome::over(c.late, &clean)),
                 late.0,

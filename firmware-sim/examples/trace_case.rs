@@ -9,8 +9,9 @@
 //! the number of calibration poses the blob is fitted on (20, as the sweep's default).
 use estimator_core::Estimator;
 use firmware_sim::design::Design;
-use firmware_sim::faults::{Fault, FaultMode};
+use firmware_sim::faults::FaultMode;
 use firmware_sim::matrix::bench_at;
+use firmware_sim::multi::alternating;
 use firmware_sim::replay::config_at;
 use firmware_sim::stream::Stream;
 
@@ -26,27 +27,15 @@ fn main() {
     let sensors: Vec<usize> = a[4].split(',').map(|s| s.parse().unwrap()).collect();
     let size: f64 = a[6].parse().unwrap();
     let onset: f64 = a[7].parse().unwrap();
-    let kind = |j: usize| {
-        let size = if j.is_multiple_of(2) { size } else { -size };
-        match a[5].as_str() {
-            "step" => FaultMode::Bias(size),
-            "drift" => FaultMode::Drift(size),
-            _ => FaultMode::Zero,
-        }
+    let mode: fn(f64) -> FaultMode = match a[5].as_str() {
+        "step" => FaultMode::Bias,
+        "drift" => FaultMode::Drift,
+        _ => |_| FaultMode::Zero,
     };
     let rows: usize = a.get(8).map_or(20, |r| r.parse().unwrap());
     let b = bench_at(design.params(), seed, rows, rate, 12.0);
     let set = b.blob.models(std::path::Path::new("m")).unwrap();
-    let faults: Vec<Fault> = sensors
-        .iter()
-        .enumerate()
-        .map(|(j, &sensor)| Fault {
-            sensor,
-            kind: kind(j),
-            start: onset,
-            end: None,
-        })
-        .collect();
+    let faults = alternating(sensors, size, mode, onset);
     let st = Stream::from_samples(&b.trajectory, &faults, &b.neck.units(), seed);
     let mut est = Estimator::with_config(&set, config_at(rate).unwrap());
     for (i, row) in st.readings.iter().enumerate() {

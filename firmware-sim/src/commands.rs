@@ -198,11 +198,7 @@ pub(crate) fn simulate_cmd(
             "--poses must be ≥ 3 and --duration in (0, 3600] s, got {poses} and {duration}"
         )));
     }
-    if !(rate.is_finite() && (1.0..=10_000.0).contains(&rate)) {
-        return Err(usage(format!(
-            "--rate must be in [1, 10000] Hz, got {rate}"
-        )));
-    }
+    check_rate(rate)?;
     let d = design_named(design)?;
     let sim = simulate_with(d.params(), seed, poses, duration, rate);
     write_simulation(&sim, out)?;
@@ -215,6 +211,17 @@ pub(crate) fn simulate_cmd(
         say!("  {}/{}.csv", out.display(), sc.name);
     }
     Ok(())
+}
+
+/// A `--rate` the simulator runs at, or a usage error.
+fn check_rate(rate: f64) -> Result<(), SimError> {
+    if rate.is_finite() && (1.0..=10_000.0).contains(&rate) {
+        Ok(())
+    } else {
+        Err(usage(format!(
+            "--rate must be in [1, 10000] Hz, got {rate}"
+        )))
+    }
 }
 
 /// The design of a `--design` name, or a usage error listing the names.
@@ -238,11 +245,7 @@ pub(crate) fn sweep_cmd(
 ) -> Result<(), SimError> {
     use firmware_sim::sweep::{run_with_progress, SweepOptions};
     let design = design_named(design)?;
-    if !(rate.is_finite() && (1.0..=10_000.0).contains(&rate)) {
-        return Err(usage(format!(
-            "--rate must be in [1, 10000] Hz, got {rate}"
-        )));
-    }
+    check_rate(rate)?;
     if seeds.is_empty() || onsets == 0 {
         return Err(usage("--seeds and --onsets must not be empty or zero"));
     }

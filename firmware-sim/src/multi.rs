@@ -22,6 +22,26 @@ pub const ONSET_S: f64 = 5.0;
 /// Length of each stream (s).
 const SECONDS: f64 = 12.0;
 
+/// Faults of `mode(±size)` on `sensors` from `start` on, the sign alternating over them
+/// (`+size` on the first).
+pub fn alternating(
+    sensors: impl IntoIterator<Item = usize>,
+    size: f64,
+    mode: fn(f64) -> FaultMode,
+    start: f64,
+) -> Vec<Fault> {
+    sensors
+        .into_iter()
+        .enumerate()
+        .map(|(j, sensor)| Fault {
+            sensor,
+            kind: mode(if j.is_multiple_of(2) { size } else { -size }),
+            start,
+            end: None,
+        })
+        .collect()
+}
+
 /// Position (mm) and orientation (deg) errors.
 pub type PoseError = (f64, f64);
 
@@ -90,20 +110,12 @@ impl MultiBias {
     }
 
     fn stream(&self, set: &ModelSet<'_>, sensors: u8, size_mm: f64) -> Result<Outcome, SimError> {
-        let faults: Vec<Fault> = (0..8)
-            .filter(|s| sensors & (1 << s) != 0)
-            .enumerate()
-            .map(|(j, sensor)| Fault {
-                sensor,
-                kind: FaultMode::Bias(if j.is_multiple_of(2) {
-                    size_mm
-                } else {
-                    -size_mm
-                }),
-                start: ONSET_S,
-                end: None,
-            })
-            .collect();
+        let faults = alternating(
+            (0..8).filter(|s| sensors & (1 << s) != 0),
+            size_mm,
+            FaultMode::Bias,
+            ONSET_S,
+        );
         let st = Stream::from_samples(
             &self.bench.trajectory,
             &faults,
