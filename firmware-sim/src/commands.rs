@@ -236,42 +236,127 @@ fn design_named(name: &str) -> Result<firmware_sim::design::Design, SimError> {
     })
 }
 
+/// What `sweep` runs on.
+pub(crate) enum SweepOn {
+    /// Simulated necks of a design.
+    Design {
+        name: String,
+        seeds: Vec<u64>,
+        clean_seconds: f64,
+        train_rows: usize,
+    },
+    /// A recording and the blob fitted on its neck's calibration.
+    Recording { models: PathBuf, data: PathBuf },
+}
+
 pub(crate) fn sweep_cmd(
-    design: &str,
-    rate: f64,
-    (seeds, onsets, clean_seconds, train_rows, left_out): (Vec<u64>, usize, f64, usize, Option<u8>),
+    on: SweepOn,
+    rate: Option<f64>,
+    (steps, onsets, left_out): (Option<Vec<f64>>, Option<usize>, Option<u8>),
     out: Option<&Path>,
     quiet: bool,
 ) -> Result<(), SimError> {
-    use firmware_sim::sweep::{run_with_progress, SweepOptions};
-    let design = design_named(design)?;
-    check_rate(rate)?;
-    if seeds.is_empty() || onsets == 0 {
-        return Err(usage("--seeds and --onsets must not be empty or zero"));
+    use firmware_sim::sweep::{run_recorded, run_with_progress, Recording, SweepOptions};
+    if let Some(r) = rate {
+        check_rate(r)?;
     }
-    if !(clean_seconds.is_finite() && (0.0..=36_000.0).contains(&clean_seconds)) {
-        return Err(usage(format!(
-            "--clean-seconds must be in [0, 36000], got {clean_seconds}"
-        )));
+    if onsets == Some(0) {
+        return Err(usage("--onsets must not be zero"));
     }
-    if !(3..=200).contains(&train_rows) {
-        return Err(usage(format!(
-            "--train-rows must be in 3..=200, got {train_rows}"
-        )));
+    if let Some(s) = &steps {
+        if s.is_empty() || s.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+            return Err(usage(format!("--steps must be sizes > 0, got {s:?}")));
+        }
     }
-    let opts = SweepOptions {
-        seeds,
-        onsets,
-        clean_seconds,
-        train_rows,
-        ..SweepOptions::full(design, rate)
-    }
-    .with_left_out(left_out.map(|s| usize::from(s) - 1));
-    let config =
-        firmware_sim::replay::config_at(rate).map_err(|e| usage(format!("--rate {rate}: {e}")))?;
-    let bar = progress(Some(opts.work()), quiet, "sweep");
-    let sweep = run_with_progress(&opts, config, Some(&bar_callback(&bar)));
-    bar.finish_and_clear();
+    let finish = |mut opts: SweepOptions| {
+        if let Some(s) = steps.clone() {
+            opts.steps = s;
+        }
+        if let Some(n) = onsets {
+            opts.onsets = n;
+        }
+        opts.with_left_out(left_out.map(|s| usize::from(s) - 1))
+    };
+    let sweep = match on {
+        SweepOn::Design {
+            name,
+            seeds,
+            clean_seconds,
+            train_rows,
+        } => {
+            let design = design_named(&name)?;
+            let rate = rate.unwrap_or(firmware_sim::replay::DEFAULT_RATE_HZ);
+            if seeds.is_empty() {
+                return Err(usage("--seeds must not be empty"));
+            }
+            if !(clean_seconds.is_finite() && (0.0..=36_000.0).contains(&clean_seconds)) {
+                return Err(usage(format!(
+                    "--clean-seconds must be in [0, 36000], got {clean_seconds}"
+                )));
+            }
+            if !(3..=200).contains(&train_rows) {
+                return Err(usage(format!(
+                    "--train-rows must be in 3..=200, got {train_rows}"
+                )));
+            }
+            let opts = finish(SweepOptions {
+                seeds,
+                clean_seconds,
+                train_rows,
+                ..SweepOptions::full(design, rate)
+            });
+            let bar = progress(Some(opts.work()), quiet, "sweep");
+            let sweep = run_with_progress(&opts, config_for(rate)?, Some(&bar_callback(&bar)));
+            bar.finish_and_clear();
+            sweep
+        }
+        SweepOn::Recording { models, data } => {
+            let buf = BlobBuf::read(&models)?;
+            let set = buf.models(&models)?;
+            let cal = host_trainer::csv::Calibration::read(&data)?;
+            if cal.is_empty() {
+                return Err(usage(format!("{}: no rows to sweep", data.display())));
+            }
+            let rate = match rate {
+                Some(r) => r,
+                None => firmware_sim::replay::stream_rate(&data)?
+                    .unwrap_or(firmware_sim::replay::DEFAULT_RATE_HZ),
+            };
+            check_rate(rate)?;
+            // 2 s of history before the first onset, the longest window after the last.
+            let need = (2.0 + firmware_sim::sweep::SLOW_WINDOW_S) * rate;
+            if (cal.len() as f64) < need + 2.0 {
+                return Err(usage(format!(
+                    "{}: {} rows at {} Hz; the sweep needs more than {need:.0} (2 s before the first onset, {} s after the last)",
+                    data.display(),
+                    cal.len(),
+                    (rate * 1e6).round() / 1e6,
+                    firmware_sim::sweep::SLOW_WINDOW_S
+                )));
+            }
+            let name = |p: &Path| p.display().to_string();
+            let opts = finish(SweepOptions::recorded(
+                name(&data),
+                name(&models),
+                set.train_rows() as usize,
+                rate,
+            ));
+            let rec = Recording {
+                readings: cal.readings,
+                poses: cal.poses,
+            };
+            let bar = progress(Some(opts.work()), quiet, "sweep");
+            let sweep = run_recorded(
+                &opts,
+                &set,
+                &rec,
+                config_for(rate)?,
+                Some(&bar_callback(&bar)),
+            );
+            bar.finish_and_clear();
+            sweep
+        }
+    };
     let md = sweep.markdown();
     say!("{}", md.trim_end());
     if let Some(dir) = out {
@@ -281,6 +366,11 @@ pub(crate) fn sweep_cmd(
         host_trainer::csv::write_file(&dir.join("sweep.csv"), sweep.csv().as_bytes())?;
     }
     Ok(())
+}
+
+/// The default [`Config`] at `rate` Hz, as a usage error if the rate is not one.
+fn config_for(rate: f64) -> Result<Config, SimError> {
+    firmware_sim::replay::config_at(rate).map_err(|e| usage(format!("--rate {rate}: {e}")))
 }
 
 pub(crate) fn print_demo(r: &DemoReport, out: &Path) {

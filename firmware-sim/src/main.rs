@@ -38,7 +38,7 @@ fn closed_stdout(e: &std::io::Error) -> ! {
 
 mod commands;
 
-use commands::{matrix_cmd, print_demo, replay_cmd, report_cmd, simulate_cmd, sweep_cmd};
+use commands::{matrix_cmd, print_demo, replay_cmd, report_cmd, simulate_cmd, sweep_cmd, SweepOn};
 
 #[derive(Parser)]
 #[command(
@@ -159,17 +159,32 @@ enum Command {
     /// clean stream's worst.
     Sweep {
         /// Neck design: default, variant, incremental-adc, weak-torsion, hysteresis.
-        #[arg(long, default_value = "default")]
+        #[arg(long, default_value = "default", conflicts_with = "models")]
         design: String,
-        /// Sample rate of the streams (Hz).
-        #[arg(long, default_value_t = 300.0)]
-        rate: f64,
+        /// Sample rate of the streams (Hz) [default: 300; a recording: from its `t` column,
+        /// else 300].
+        #[arg(long)]
+        rate: Option<f64>,
+        /// Sweep a recording instead of simulated necks: the blob fitted on its neck's
+        /// calibration (with `--data`).
+        #[arg(long, requires = "data", conflicts_with_all = ["seeds", "clean_seconds", "train_rows"])]
+        models: Option<PathBuf>,
+        /// The recording: a clean stream in the calibration CSV's columns (l1..l8 and the
+        /// tracked pose x_mm..rz_deg, every value finite) with an optional `t` (s). Sizes are
+        /// then standard deviations of each channel over the blob's calibration.
+        #[arg(long, requires = "models")]
+        data: Option<PathBuf>,
+        /// Step sizes (both signs) [default: 0.25,0.5,1,2,4,8 mm; a recording:
+        /// 0.05,0.1,0.25,0.5,1,2,3 sd].
+        #[arg(long, value_delimiter = ',')]
+        steps: Option<Vec<f64>>,
         /// Seeds (each: a neck, a calibration set, a blob, a trajectory).
         #[arg(long, default_value = "1,2,3", value_delimiter = ',')]
         seeds: Vec<u64>,
-        /// Onsets per seed during holds (and as many during moves).
-        #[arg(long, default_value_t = 2)]
-        onsets: usize,
+        /// Onsets per seed during holds (and as many during moves) [default: 2; a
+        /// recording: 4].
+        #[arg(long)]
+        onsets: Option<usize>,
         /// Seconds of extra clean motion per seed, counted for false flags.
         #[arg(long, default_value_t = 0.0)]
         clean_seconds: f64,
@@ -258,6 +273,9 @@ fn main() -> ExitCode {
         Command::Sweep {
             design,
             rate,
+            models,
+            data,
+            steps,
             seeds,
             onsets,
             clean_seconds,
@@ -265,13 +283,18 @@ fn main() -> ExitCode {
             left_out,
             out,
             quiet,
-        } => sweep_cmd(
-            &design,
-            rate,
-            (seeds, onsets, clean_seconds, train_rows, left_out),
-            out.as_deref(),
-            quiet,
-        ),
+        } => {
+            let on = match (models, data) {
+                (Some(m), Some(d)) => SweepOn::Recording { models: m, data: d },
+                _ => SweepOn::Design {
+                    name: design,
+                    seeds,
+                    clean_seconds,
+                    train_rows,
+                },
+            };
+            sweep_cmd(on, rate, (steps, onsets, left_out), out.as_deref(), quiet)
+        }
         Command::Demo {
             out,
             seed,

@@ -109,8 +109,8 @@ fn sweep_csv_bytes_are_unchanged() {
 fn sweep_reports_its_progress_up_to_the_total() {
     let opts = SweepOptions {
         seeds: vec![1],
-        steps_mm: vec![4.0],
-        drifts_mm_s: vec![],
+        steps: vec![4.0],
+        drifts: vec![],
         sensors: vec![2],
         onsets: 1,
         clean_seconds: 1.0,
@@ -242,4 +242,72 @@ fn simulate_writes_the_design_and_rate_asked_for() {
         .collect();
     assert_eq!(t.len(), 20);
     assert!((t[1] - t[0] - 0.1).abs() < 1e-9, "{:?}", &t[..2]);
+}
+
+#[test]
+fn sweep_runs_on_a_recording_given_as_files() {
+    // GIVEN a blob file and a recording in the calibration CSV's columns (a simulated neck's
+    // clean 12 s at 10 Hz, without `t`), WHEN `sweep --models --data --rate 10 --out`, THEN
+    // it writes the summary and every case (8 sensors x 18 kinds x 8 onsets), with sizes in
+    // standard deviations of the channel; the options that only make sense for simulated
+    // necks are refused, and so is `--models` without `--data`.
+    let d = scratch("sweep-recording");
+    let b = firmware_sim::matrix::bench_at(
+        Design::Variant.params(),
+        2,
+        20,
+        10.0,
+        firmware_sim::sweep::TRAJECTORY_S,
+    );
+    std::fs::write(d.join("m.bin"), b.blob.bytes()).unwrap();
+    let rec = neck_io::Calibration {
+        readings: b.trajectory.iter().map(|s| s.readings).collect(),
+        poses: b.trajectory.iter().map(|s| s.true_pose).collect(),
+        lines: Vec::new(),
+        file: d.join("rec.csv"),
+    };
+    std::fs::write(d.join("rec.csv"), rec.to_csv()).unwrap();
+    let sweep = |extra: &[&str]| {
+        Command::new(BIN)
+            .arg("sweep")
+            .arg("--models")
+            .arg(d.join("m.bin"))
+            .arg("--data")
+            .arg(d.join("rec.csv"))
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let o = sweep(&[
+        "--rate",
+        "10",
+        "--quiet",
+        "--out",
+        d.join("out").to_str().unwrap(),
+    ]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{o:?}");
+    assert!(out.starts_with("Recording `"), "{out}");
+    assert!(out.contains("at 10 Hz"), "{out}");
+    assert!(
+        out.contains("| step 3 sd |") && out.contains("| drift 0.1 sd/s |"),
+        "{out}"
+    );
+    let csv = std::fs::read_to_string(d.join("out/sweep.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 8 * 18 * 8);
+    assert!(d.join("out/sweep.md").exists());
+    for bad in [
+        &["--seeds", "1"][..],
+        &["--design", "variant"],
+        &["--rate", "0"],
+    ] {
+        let o = sweep(bad);
+        assert_eq!(o.status.code(), Some(2), "{bad:?}: {o:?}");
+    }
+    let o = Command::new(BIN)
+        .args(["sweep", "--models"])
+        .arg(d.join("m.bin"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
 }

@@ -13,13 +13,14 @@
 //! 99.9 % in the full sweep.)
 
 use firmware_sim::design::Design;
+use firmware_sim::matrix::bench_at;
 use firmware_sim::replay::config_at;
-use firmware_sim::sweep::{run, Kind, Sweep, SweepOptions};
+use firmware_sim::sweep::{run, run_recorded, Kind, Recording, Sweep, SweepOptions, TRAJECTORY_S};
 
 fn sweep(design: Design, rate_hz: f64) -> Sweep {
     let opts = SweepOptions {
         seeds: vec![1, 2],
-        steps_mm: vec![1.0, 2.0, 4.0],
+        steps: vec![1.0, 2.0, 4.0],
         onsets: 1,
         ..SweepOptions::full(design, rate_hz)
     };
@@ -137,8 +138,8 @@ fn with_a_sensor_left_out_faults_on_the_others_are_isolated() {
     for (design, floor, others) in LEFT_OUT_FLOORS {
         let opts = SweepOptions {
             seeds: vec![1, 2],
-            steps_mm: vec![2.0, 4.0],
-            drifts_mm_s: vec![],
+            steps: vec![2.0, 4.0],
+            drifts: vec![],
             onsets: 1,
             ..SweepOptions::full(design, 300.0)
         }
@@ -166,4 +167,56 @@ fn with_a_sensor_left_out_faults_on_the_others_are_isolated() {
     }
     eprintln!("{report}");
     assert!(failures.is_empty(), "{}\n{report}", failures.join("\n"));
+}
+
+/// A bench's clean trajectory as a recording: its delivered readings (ADC counts on the
+/// converter sensors) and its poses.
+fn recording(b: &firmware_sim::matrix::Bench) -> Recording {
+    Recording {
+        readings: b.trajectory.iter().map(|s| s.readings).collect(),
+        poses: b.trajectory.iter().map(|s| s.true_pose).collect(),
+    }
+}
+
+#[test]
+fn a_recording_sweeps_like_the_simulated_stream_it_came_from() {
+    // GIVEN the clean trajectory of a simulated `incremental-adc` neck at 10 Hz (encoder
+    // increments and 12-bit ADC counts) and its blob, taken as a recording, WHEN it is swept
+    // with sizes in standard deviations of each channel, THEN its clean pass is the design
+    // sweep's (the same clean max, with and without each sensor, the same flags), a step of
+    // 0.25 sd or more (about 2 mm) is isolated within 10 samples in most due cases, a zero
+    // out of range at once, and no clean sample is flagged.
+    let rate = 10.0;
+    let config = config_at(rate).expect("a valid rate");
+    let design = Design::IncrementalAdc;
+    let by_design = run(
+        &SweepOptions {
+            seeds: vec![1],
+            steps: vec![2.0],
+            drifts: vec![],
+            onsets: 1,
+            ..SweepOptions::full(design, rate)
+        },
+        config,
+    );
+    let b = bench_at(design.params(), 1, 20, rate, TRAJECTORY_S);
+    let set = b.blob.models(std::path::Path::new("m.bin")).unwrap();
+    let opts = SweepOptions::recorded("rec.csv".into(), "m.bin".into(), 20, rate);
+    let rec = run_recorded(&opts, &set, &recording(&b), config, None);
+    assert_eq!(rec.clean_worst(), by_design.clean_worst());
+    assert_eq!(rec.without[0].1, by_design.without[0].1);
+    assert_eq!(rec.clean.samples, by_design.clean.samples);
+    assert_eq!(rec.clean.flagged, 0);
+    // 8 sensors x (7 steps and 1 drift of both signs, freeze, zero) x 8 onsets.
+    assert_eq!(rec.cases.len(), 8 * 18 * 8);
+    let share = isolated(&rec, 0.25, 10);
+    assert!(share >= 0.9, "{share}");
+    assert!(rec
+        .cases
+        .iter()
+        .filter(|c| c.kind == Kind::Zero && c.out_of_range)
+        .all(|c| c.latency == Some(0)));
+    let md = rec.markdown();
+    assert!(md.contains("| step 0.25 sd |"), "{md}");
+    assert!(!md.contains("| goal |"), "the goals are set in mm: {md}");
 }

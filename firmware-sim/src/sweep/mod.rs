@@ -8,14 +8,19 @@
 //! The estimator runs the clean stream once; at each onset its state is cloned (as a
 //! firmware snapshot would be) and each case continues from there with the fault injected,
 //! so that every case sees exactly the history a real stream would have given it.
+//!
+//! It runs on simulated necks of a [`Design`] ([`run`]: sizes in mm of length) or on a
+//! recorded stream with its reference poses and the user's own blob ([`run_recorded`]: sizes
+//! in standard deviations of each channel over the blob's calibration, since a recording's
+//! readings have no known gain in mm).
 
-use estimator_core::{Config, Estimate, Estimator, Status};
+use estimator_core::{Config, Estimate, Estimator, ModelSet, Status};
 use host_trainer::metrics::pose_error;
 
 use crate::design::Design;
 use crate::faults::{inject, Fault, FaultMode};
 use crate::matrix::{bench_at, Bench};
-use crate::neck::Pose;
+use crate::neck::{Pose, Units};
 use crate::progress::{OnProgress, Progress};
 use crate::trajectory::trajectory;
 
@@ -27,6 +32,9 @@ pub const LATE_S: f64 = 0.5;
 pub const SLOW_WINDOW_S: f64 = 3.0;
 /// A frozen sensor is due once its true reading is this far (mm) from the frozen value.
 pub const FREEZE_DUE_MM: f64 = 2.0;
+/// The same on a recording, in standard deviations of the channel (about 2 mm on the
+/// simulated necks, whose tendons' spread over the workspace is 6–10 mm).
+pub const FREEZE_DUE_SD: f64 = 0.25;
 /// Length of each seed's trajectory (s).
 pub const TRAJECTORY_S: f64 = 12.0;
 
@@ -44,11 +52,12 @@ pub enum Kind {
 }
 
 impl Kind {
-    /// Row label; steps and drifts by magnitude (both signs in one row).
-    pub fn label(&self) -> String {
+    /// Row label; steps and drifts by magnitude (both signs in one row), in `unit`
+    /// ([`Source::unit`]).
+    pub fn label(&self, unit: &str) -> String {
         match self {
-            Kind::Step(s) => format!("step {} mm", s.abs()),
-            Kind::Drift(r) => format!("drift {} mm/s", r.abs()),
+            Kind::Step(s) => format!("step {} {unit}", s.abs()),
+            Kind::Drift(r) => format!("drift {} {unit}/s", r.abs()),
             Kind::Freeze => "freeze".into(),
             Kind::Zero => "zero".into(),
         }
@@ -71,22 +80,57 @@ impl Kind {
     }
 }
 
+/// What a sweep runs on.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Source {
+    /// Simulated necks of a design, one per seed; sizes in mm of length (for a count sensor
+    /// the same length change at its gain at rest).
+    Design(Design),
+    /// A recorded stream and a blob ([`run_recorded`]), named for the summary; sizes in
+    /// standard deviations of each channel over the blob's calibration.
+    Recorded {
+        /// The recording (file name).
+        data: String,
+        /// The blob (file name).
+        models: String,
+    },
+}
+
+impl Source {
+    /// Unit of the sizes: `mm`, or `sd` (standard deviations of the channel).
+    pub fn unit(&self) -> &'static str {
+        match self {
+            Source::Design(_) => "mm",
+            Source::Recorded { .. } => "sd",
+        }
+    }
+
+    /// How far (in [`Source::unit`]) a frozen sensor's true reading must move to be due.
+    pub fn freeze_due(&self) -> f64 {
+        match self {
+            Source::Design(_) => FREEZE_DUE_MM,
+            Source::Recorded { .. } => FREEZE_DUE_SD,
+        }
+    }
+}
+
 /// What the sweep runs.
 #[derive(Clone, Debug)]
 pub struct SweepOptions {
-    /// Neck design.
-    pub design: Design,
+    /// What it runs on.
+    pub source: Source,
     /// Sample rate of the streams (Hz).
     pub rate_hz: f64,
-    /// Seeds: each a neck (manufacturing offsets), a calibration set and a trajectory.
+    /// Seeds: each a neck (manufacturing offsets), a calibration set and a trajectory (a
+    /// recording is one, seed 0).
     pub seeds: Vec<u64>,
-    /// Step sizes (mm of length), each injected with both signs.
-    pub steps_mm: Vec<f64>,
-    /// Drift rates (mm/s), both signs.
-    pub drifts_mm_s: Vec<f64>,
+    /// Step sizes ([`Source::unit`]), each injected with both signs.
+    pub steps: Vec<f64>,
+    /// Drift rates ([`Source::unit`] per second), both signs.
+    pub drifts: Vec<f64>,
     /// Onsets per seed during holds, and as many during moves.
     pub onsets: usize,
-    /// Calibration poses (of 200) the blob is fitted on.
+    /// Calibration poses (of 200) the blob is fitted on (a recording: the blob's).
     pub train_rows: usize,
     /// Sensors swept (0-based).
     pub sensors: Vec<usize>,
@@ -101,16 +145,32 @@ impl SweepOptions {
     /// The full sweep of a design at a rate: 3 seeds, steps 0.25 … 8 mm, drifts of 1 mm/s.
     pub fn full(design: Design, rate_hz: f64) -> Self {
         SweepOptions {
-            design,
+            source: Source::Design(design),
             rate_hz,
             seeds: vec![1, 2, 3],
-            steps_mm: vec![0.25, 0.5, 1.0, 2.0, 4.0, 8.0],
-            drifts_mm_s: vec![1.0],
+            steps: vec![0.25, 0.5, 1.0, 2.0, 4.0, 8.0],
+            drifts: vec![1.0],
             onsets: 2,
             train_rows: 20,
             sensors: (0..8).collect(),
             clean_seconds: 0.0,
             left_out: None,
+        }
+    }
+
+    /// The sweep of a recording (`data`) read through a blob (`models`, fitted on
+    /// `train_rows`) at `rate_hz`: steps of 0.05 … 3 standard deviations of the channel (on
+    /// the simulated necks 0.05 is about 0.4 mm, 0.25 about 2 mm), drifts of 0.1 per second,
+    /// freezes and zeros, at 4 onsets where the neck holds nearly still and 4 where it moves.
+    pub fn recorded(data: String, models: String, train_rows: usize, rate_hz: f64) -> Self {
+        SweepOptions {
+            source: Source::Recorded { data, models },
+            seeds: vec![0],
+            steps: vec![0.05, 0.1, 0.25, 0.5, 1.0, 2.0, 3.0],
+            drifts: vec![0.1],
+            onsets: 4,
+            train_rows,
+            ..SweepOptions::full(Design::Default, rate_hz)
         }
     }
 
@@ -138,10 +198,10 @@ impl SweepOptions {
     /// The fault kinds of every sensor and onset: steps and drifts of both signs, freeze, zero.
     pub fn kinds(&self) -> Vec<Kind> {
         let mut kinds = Vec::new();
-        for &s in &self.steps_mm {
+        for &s in &self.steps {
             kinds.extend([Kind::Step(s), Kind::Step(-s)]);
         }
-        for &d in &self.drifts_mm_s {
+        for &d in &self.drifts {
             kinds.extend([Kind::Drift(d), Kind::Drift(-d)]);
         }
         kinds.extend([Kind::Freeze, Kind::Zero]);
@@ -210,30 +270,52 @@ pub struct Sweep {
     pub cases: Vec<CaseResult>,
 }
 
+/// Whether a simulated neck moves at sample `i` (its holds are exactly still).
 fn is_moving(traj: &[Pose], i: usize) -> bool {
     let a = &traj[i.saturating_sub(1)];
     let b = &traj[(i + 1).min(traj.len() - 1)];
     a.iter().zip(b).any(|(x, y)| (x - y).abs() > 1e-9)
 }
 
+/// Where a recorded neck moves: a tracked pose is never exactly still, so a sample "moves"
+/// when its pose changes from its neighbours by more than the stream's median change (in
+/// position, mm, and orientation, deg, whichever is the larger share of its median).
+fn moving_recorded(poses: &[Pose]) -> Vec<bool> {
+    let n = poses.len();
+    let change = |i: usize| {
+        let (a, b) = (&poses[i.saturating_sub(1)], &poses[(i + 1).min(n - 1)]);
+        let d = |r: std::ops::Range<usize>| r.map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt();
+        (d(0..3), d(3..6))
+    };
+    let changes: Vec<(f64, f64)> = (0..n).map(change).collect();
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(|a, b| a.total_cmp(b));
+        v.get(v.len() / 2).copied().unwrap_or(0.0).max(1e-12)
+    };
+    let mp = median(changes.iter().map(|c| c.0).collect());
+    let mo = median(changes.iter().map(|c| c.1).collect());
+    changes
+        .iter()
+        .map(|&(p, o)| (p / mp).max(o / mo) > 1.0)
+        .collect()
+}
+
 /// Onsets (sample indices): `n` during holds and `n` during moves, spread over the stream,
 /// each leaving room for the longest window.
-fn onsets(traj: &[Pose], rate_hz: f64, n: usize) -> Vec<(usize, bool)> {
+fn onsets(moving: &[bool], rate_hz: f64, n: usize) -> Vec<(usize, bool)> {
     let first = (2.0 * rate_hz) as usize;
-    let last = traj
+    let last = moving
         .len()
         .saturating_sub((SLOW_WINDOW_S * rate_hz).ceil() as usize + 1);
     let mut out = Vec::new();
-    for moving in [false, true] {
-        let cands: Vec<usize> = (first..last)
-            .filter(|&i| is_moving(traj, i) == moving)
-            .collect();
+    for m in [false, true] {
+        let cands: Vec<usize> = (first..last).filter(|&i| moving[i] == m).collect();
         for k in 0..n {
             if cands.is_empty() {
                 break;
             }
             let i = cands[(cands.len() * (2 * k + 1)) / (2 * n)];
-            out.push((i, moving));
+            out.push((i, m));
         }
     }
     out
@@ -318,10 +400,29 @@ impl CleanStats {
     }
 }
 
+/// A stream the cases run on: its blob, readings, reference poses and where it moves.
+struct Prepared<'s, 'a> {
+    seed: u64,
+    set: &'s ModelSet<'a>,
+    /// How a fault of one [`Source::unit`] shows on each delivered reading, its quantisation
+    /// and its rails.
+    units: [Units; 8],
+    t: Vec<f64>,
+    clean: Vec<[f64; 8]>,
+    truth: Vec<Pose>,
+    moving: Vec<bool>,
+}
+
 /// Runs one seed: its clean streams and every case.
-fn run_seed(opts: &SweepOptions, seed: u64, config: Config, progress: &Progress<'_>) -> SeedResult {
+fn run_seed(
+    opts: &SweepOptions,
+    design: Design,
+    seed: u64,
+    config: Config,
+    progress: &Progress<'_>,
+) -> SeedResult {
     let mut b: Bench = bench_at(
-        opts.design.params(),
+        design.params(),
         seed,
         opts.train_rows,
         opts.rate_hz,
@@ -331,14 +432,49 @@ fn run_seed(opts: &SweepOptions, seed: u64, config: Config, progress: &Progress<
         .blob
         .models(std::path::Path::new("models.bin"))
         .expect("a blob the trainer wrote is valid");
-    let units = b.neck.units();
-    let t: Vec<f64> = b.trajectory.iter().map(|s| s.t).collect();
-    let clean: Vec<[f64; 8]> = b.trajectory.iter().map(|s| s.readings).collect();
     let truth: Vec<Pose> = b.trajectory.iter().map(|s| s.true_pose).collect();
-    let starts = onsets(&truth, opts.rate_hz, opts.onsets);
+    let prepared = Prepared {
+        seed,
+        set: &set,
+        units: b.neck.units(),
+        t: b.trajectory.iter().map(|s| s.t).collect(),
+        clean: b.trajectory.iter().map(|s| s.readings).collect(),
+        moving: (0..truth.len()).map(|i| is_moving(&truth, i)).collect(),
+        truth,
+    };
+    let mut result = run_cases(opts, &prepared, config, progress);
+    if opts.clean_seconds > 0.0 {
+        b.neck.reset_warm_start();
+        let long = trajectory(
+            &mut b.neck,
+            opts.clean_seconds,
+            opts.rate_hz,
+            seed.wrapping_add(2000),
+        );
+        let mut est = Estimator::with_config(&set, config);
+        for s in &long {
+            result
+                .clean
+                .observe(&est.step(&opts.deliver(&s.readings)), opts.known());
+        }
+        progress.add(1);
+    }
+    result
+}
+
+/// The clean pass of a stream and every case on it.
+fn run_cases(
+    opts: &SweepOptions,
+    p: &Prepared<'_, '_>,
+    config: Config,
+    progress: &Progress<'_>,
+) -> SeedResult {
+    let (seed, set, units) = (p.seed, p.set, &p.units);
+    let (t, clean, truth) = (&p.t, &p.clean, &p.truth);
+    let starts = onsets(&p.moving, opts.rate_hz, opts.onsets);
 
     // Clean pass, with snapshots at the onsets.
-    let mut est = Estimator::with_config(&set, config);
+    let mut est = Estimator::with_config(set, config);
     let mut snaps = Vec::new();
     let mut clean_max = (0.0f64, 0.0f64);
     let mut stats = CleanStats::default();
@@ -355,7 +491,7 @@ fn run_seed(opts: &SweepOptions, seed: u64, config: Config, progress: &Progress<
     // The same clean stream with each swept sensor left out.
     let mut without = [(0.0f64, 0.0f64); 8];
     for &s in &opts.sensors {
-        let mut est = Estimator::with_config(&set, config);
+        let mut est = Estimator::with_config(set, config);
         for (i, r) in clean.iter().enumerate() {
             let mut x = opts.deliver(r);
             x[s] = f32::NAN;
@@ -383,13 +519,13 @@ fn run_seed(opts: &SweepOptions, seed: u64, config: Config, progress: &Progress<
                     ((kind.window_s() * opts.rate_hz).round() as usize).min(clean.len() - onset);
                 let tw = &t[*onset..onset + n];
                 let fault = Fault::new(sensor, kind.fault(), tw[0]);
-                let (faulty, _) = inject(tw, &clean[*onset..onset + n], &[fault], &units, seed);
+                let (faulty, _) = inject(tw, &clean[*onset..onset + n], &[fault], units, seed);
                 let frozen = clean[*onset][sensor];
                 let (rail_lo, rail_hi) = units[sensor].rail;
                 let due = match kind {
                     Kind::Freeze => (0..n).find(|&k| {
-                        (b.trajectory[onset + k].readings[sensor] - frozen).abs()
-                            >= FREEZE_DUE_MM * units[sensor].per_mm
+                        (clean[onset + k][sensor] - frozen).abs()
+                            >= opts.source.freeze_due() * units[sensor].per_mm
                     }),
                     // A reading at its converter's rail is screened as saturated and left out
                     // of the pose, fault or not: the fault shows once it reads inside them.
@@ -449,20 +585,6 @@ fn run_seed(opts: &SweepOptions, seed: u64, config: Config, progress: &Progress<
             }
         }
     }
-    if opts.clean_seconds > 0.0 {
-        b.neck.reset_warm_start();
-        let long = trajectory(
-            &mut b.neck,
-            opts.clean_seconds,
-            opts.rate_hz,
-            seed.wrapping_add(2000),
-        );
-        let mut est = Estimator::with_config(&set, config);
-        for s in &long {
-            stats.observe(&est.step(&opts.deliver(&s.readings)), opts.known());
-        }
-        progress.add(1);
-    }
     SeedResult {
         cases: out,
         clean_max,
@@ -471,7 +593,8 @@ fn run_seed(opts: &SweepOptions, seed: u64, config: Config, progress: &Progress<
     }
 }
 
-/// Runs the sweep (seeds in parallel).
+/// Runs the sweep on a design's simulated necks (seeds in parallel). A recorded source runs
+/// through [`run_recorded`]; here it has no seeds to run and gives no cases.
 pub fn run(opts: &SweepOptions, config: Config) -> Sweep {
     run_with_progress(opts, config, None)
 }
@@ -484,31 +607,99 @@ pub fn run_with_progress(
 ) -> Sweep {
     let progress = Progress::new(opts.work(), progress);
     let progress = &progress;
+    let design = match opts.source {
+        Source::Design(d) => Some(d),
+        Source::Recorded { .. } => None,
+    };
     let results: Vec<_> = std::thread::scope(|scope| {
-        let handles: Vec<_> = opts
-            .seeds
+        let handles: Vec<_> = design
             .iter()
-            .map(|&seed| scope.spawn(move || (seed, run_seed(opts, seed, config, progress))))
+            .flat_map(|&d| opts.seeds.iter().map(move |&seed| (d, seed)))
+            .map(|(d, seed)| scope.spawn(move || (seed, run_seed(opts, d, seed, config, progress))))
             .collect();
         handles
             .into_iter()
             .map(|h| h.join().expect("sweep worker"))
             .collect()
     });
-    let mut sweep = Sweep {
-        options: opts.clone(),
-        clean_max: Vec::new(),
-        without: Vec::new(),
-        clean: CleanStats::default(),
-        cases: Vec::new(),
+    Sweep::gather(opts, results)
+}
+
+/// A recorded stream: readings `l1..l8` as delivered, and the reference pose of each sample
+/// (from a tracking system; the trusted error is measured against it, noise included).
+#[derive(Clone, Debug, Default)]
+pub struct Recording {
+    /// Readings, one row per sample.
+    pub readings: Vec<[f64; 8]>,
+    /// Reference poses (mm, deg).
+    pub poses: Vec<Pose>,
+}
+
+/// How a fault of one standard deviation shows on each channel of `rec` read through `set`:
+/// the blob's standardisation scale (the channel's spread over its calibration), whole-number
+/// steps where every recorded reading is a whole number (converter counts: a bias is rounded
+/// like the converter would), and the blob's rails (a biased reading is clipped at them).
+fn recorded_units(set: &ModelSet<'_>, rec: &Recording) -> [Units; 8] {
+    let scale = set.header().scale;
+    let (lo, hi) = set.rails();
+    std::array::from_fn(|s| {
+        let counts = rec
+            .readings
+            .iter()
+            .all(|r| r[s].is_finite() && r[s].fract() == 0.0);
+        Units {
+            per_mm: f64::from(scale[s]),
+            step: if counts { 1.0 } else { 0.0 },
+            rail: (f64::from(lo[s]), f64::from(hi[s])),
+        }
+    })
+}
+
+/// The sweep on a recording with the blob `set` fitted on its neck's calibration: every case
+/// of `opts` (sizes in standard deviations of each channel, [`Source::Recorded`]) injected on
+/// the recorded readings at onsets spread over the stream, half where the neck holds nearly
+/// still and half where it moves most; the recording itself is the clean stream. Its sample
+/// times are `i / opts.rate_hz`.
+pub fn run_recorded(
+    opts: &SweepOptions,
+    set: &ModelSet<'_>,
+    rec: &Recording,
+    config: Config,
+    progress: Option<OnProgress<'_>>,
+) -> Sweep {
+    let progress = Progress::new(opts.work(), progress);
+    let n = rec.readings.len().min(rec.poses.len());
+    let prepared = Prepared {
+        seed: 0,
+        set,
+        units: recorded_units(set, rec),
+        t: (0..n).map(|i| i as f64 / opts.rate_hz).collect(),
+        clean: rec.readings[..n].to_vec(),
+        truth: rec.poses[..n].to_vec(),
+        moving: moving_recorded(&rec.poses[..n]),
     };
-    for (seed, r) in results {
-        sweep.clean_max.push((seed, r.clean_max));
-        sweep.without.push((seed, r.without));
-        sweep.clean.add(&r.clean);
-        sweep.cases.extend(r.cases);
+    let result = run_cases(opts, &prepared, config, &progress);
+    Sweep::gather(opts, vec![(0, result)])
+}
+
+impl Sweep {
+    /// The sweep of `opts` from each seed's result.
+    fn gather(opts: &SweepOptions, results: Vec<(u64, SeedResult)>) -> Sweep {
+        let mut sweep = Sweep {
+            options: opts.clone(),
+            clean_max: Vec::new(),
+            without: Vec::new(),
+            clean: CleanStats::default(),
+            cases: Vec::new(),
+        };
+        for (seed, r) in results {
+            sweep.clean_max.push((seed, r.clean_max));
+            sweep.without.push((seed, r.without));
+            sweep.clean.add(&r.clean);
+            sweep.cases.extend(r.cases);
+        }
+        sweep
     }
-    sweep
 }
 
 mod summary;

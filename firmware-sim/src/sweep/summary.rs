@@ -74,9 +74,10 @@ impl Sweep {
 
     /// Summary rows, in the order of the options.
     pub fn rows(&self) -> Vec<Row> {
+        let unit = self.options.source.unit();
         let mut labels: Vec<String> = Vec::new();
         for c in &self.cases {
-            let l = c.kind.label();
+            let l = c.kind.label(unit);
             if !labels.contains(&l) {
                 labels.push(l);
             }
@@ -88,7 +89,7 @@ impl Sweep {
                 let cs: Vec<&CaseResult> = self
                     .cases
                     .iter()
-                    .filter(|c| c.kind.label() == label)
+                    .filter(|c| c.kind.label(unit) == label)
                     .collect();
                 let mut r = Row {
                     label,
@@ -135,8 +136,12 @@ impl Sweep {
             .collect()
     }
 
-    /// The goals, each with its verdict: `(goal, measured, met)`.
+    /// The goals, each with its verdict: `(goal, measured, met)`. They are set in mm
+    /// on simulated necks: a recording (sizes in standard deviations) has none.
     pub fn goals(&self) -> Vec<(String, String, bool)> {
+        if self.options.source.unit() != "mm" {
+            return Vec::new();
+        }
         let rate = self.options.rate_hz;
         let steps = |min: f64| -> Vec<&CaseResult> {
             self.cases
@@ -273,10 +278,29 @@ impl Sweep {
                 l + 1
             );
         }
+        // Rounded to a micro-hertz: a rate found from `t` reads 9, not 8.999999999999998.
+        let hz = (o.rate_hz * 1e6).round() / 1e6;
+        let (what, worst) = match &o.source {
+            Source::Design(d) => (
+                format!(
+                    "Design `{d}` at {hz} Hz, seeds {:?}, blobs fitted on {} poses",
+                    o.seeds, o.train_rows
+                ),
+                " (worst seed)",
+            ),
+            Source::Recorded { data, models } => (
+                format!(
+                    "Recording `{data}` ({} samples) at {hz} Hz through `{models}` (fitted on {} rows); sizes in standard deviations (sd) of each channel over the blob's calibration, errors against the recorded poses",
+                    self.clean.samples, o.train_rows
+                ),
+                "",
+            ),
+        };
         let _ = writeln!(
             s,
-            "Design `{}` at {} Hz, seeds {:?}, blobs fitted on {} poses; clean max (worst seed) {:.3} mm / {:.3}°, with one sensor left out (worst seed and sensor) {:.3} mm / {:.3}°; largest influence score on clean streams {:.2} (detection at 1).\n",
-            o.design, o.rate_hz, o.seeds, o.train_rows, cm.0, cm.1, lost.0, lost.1, self.clean.influence_max
+            "{what}; clean max{worst} {:.3} mm / {:.3}°, with one sensor left out (worst{worst_sensor}) {:.3} mm / {:.3}°; largest influence score on clean streams {:.2} (detection at 1).\n",
+            cm.0, cm.1, lost.0, lost.1, self.clean.influence_max,
+            worst_sensor = if worst.is_empty() { " sensor" } else { " seed and sensor" },
         );
         s.push_str("| case | cases | isolated ≤ 10 samples | ≤ 0.5 s | ≤ 1.5 s | latency median / max (s) | trusted max 0–1 s (mm / deg) | 0.5–1 s (mm / deg) | 0.5–1 s ÷ clean max | 0.5–1 s ÷ clean max without the sensor | unreliable (worst case) | cases flagging another sensor |\n");
         s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
@@ -303,8 +327,11 @@ impl Sweep {
                 r.other_flagged,
             );
         }
-        s.push_str("\n| goal | measured | met |\n|---|---|---|\n");
-        for (goal, measured, met) in self.goals() {
+        let goals = self.goals();
+        if !goals.is_empty() {
+            s.push_str("\n| goal | measured | met |\n|---|---|---|\n");
+        }
+        for (goal, measured, met) in goals {
             let _ = writeln!(
                 s,
                 "| {goal} | {measured} | {} |",
