@@ -33,7 +33,7 @@ pub const SLOW_WINDOW_S: f64 = 3.0;
 /// A frozen sensor is due once its true reading is this far (mm) from the frozen value.
 pub const FREEZE_DUE_MM: f64 = 2.0;
 /// The same on a recording, in standard deviations of the channel (about 2 mm on the
-/// simulated necks, whose tendons' spread over the workspace is 6–10 mm).
+/// simulated necks, whose readings spread over 6–12 mm of length across the workspace).
 pub const FREEZE_DUE_SD: f64 = 0.25;
 /// Length of each seed's trajectory (s).
 pub const TRAJECTORY_S: f64 = 12.0;
