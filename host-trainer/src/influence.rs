@@ -269,3 +269,88 @@ fn whitening(poses: &[[f64; N_DOF]]) -> ([f64; N_DOF], [[f64; N_DOF]; N_DOF]) {
     let whiten = std::array::from_fn(|a| std::array::from_fn(|b| l_inv[(a, b)] / sd[b]));
     (centre, whiten)
 }
+
+/// How alike two sensors' faults look to the influence test: for every pair `(f, h)` the
+/// angle (degrees, 0–90) between their normalised signatures `a_f = signature[f]/σ` and
+/// `a_h`, smallest first. At 0° a fault on one moves the test exactly as a fault on the other
+/// (of some size and sign) would, and only the paper's variances can tell them apart; the
+/// isolation gap then decides less often. Sensors with a zero signature (an excluded sensor's
+/// inert row) are left out.
+pub fn look_alikes(table: &Table) -> Vec<(usize, usize, f64)> {
+    let a: Vec<[f64; N_SENSORS]> = table
+        .signature
+        .iter()
+        .map(|row| std::array::from_fn(|g| f64::from(row[g]) / f64::from(table.sigma[g])))
+        .collect();
+    let norm = |v: &[f64; N_SENSORS]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let mut out = Vec::new();
+    for f in 0..N_SENSORS {
+        for h in f + 1..N_SENSORS {
+            let (nf, nh) = (norm(&a[f]), norm(&a[h]));
+            if nf > 0.0 && nh > 0.0 {
+                let cos = a[f].iter().zip(&a[h]).map(|(x, y)| x * y).sum::<f64>() / (nf * nh);
+                out.push((f, h, cos.abs().min(1.0).acos().to_degrees()));
+            }
+        }
+    }
+    out.sort_by(|x, y| x.2.total_cmp(&y.2));
+    out
+}
+
+/// Singular values of the normalised signature matrix (rows `a_f`), largest first: how many
+/// independent directions the single faults span in the test. A neck whose readings move on a
+/// `d`-dimensional family of poses leaves `8 − d` directions in which a fault can show at one
+/// pose; averaged over the calibration poses the matrix has about as many large values.
+pub fn signature_spread(table: &Table) -> Vec<f64> {
+    let m = DMatrix::from_fn(N_SENSORS, N_SENSORS, |f, g| {
+        f64::from(table.signature[f][g]) / f64::from(table.sigma[g])
+    });
+    let mut sv: Vec<f64> = m
+        .svd(false, false)
+        .singular_values
+        .iter()
+        .copied()
+        .collect();
+    sv.sort_by(|a, b| b.total_cmp(a));
+    sv
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn look_alikes_are_the_pairs_with_parallel_signatures() {
+        // l1 and l2 move the test the same way (opposite signs), l3 at right angles to both,
+        // l8 is inert (excluded): the l1–l2 pair comes first at 0°, l8 in no pair.
+        let mut t = Table::INERT;
+        for f in 0..7 {
+            t.signature[f][f] = 1.0;
+        }
+        t.signature[0] = [1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        t.signature[1] = [-2.0, -2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        t.sigma[1] = 1.0;
+        let pairs = look_alikes(&t);
+        assert_eq!((pairs[0].0, pairs[0].1), (0, 1));
+        assert!(pairs[0].2.abs() < 1e-3, "{pairs:?}");
+        let l1_l3 = pairs.iter().find(|p| (p.0, p.1) == (0, 2)).unwrap();
+        assert!((l1_l3.2 - 90.0).abs() < 1e-6, "{pairs:?}");
+        assert!(pairs.iter().all(|p| p.0 != 7 && p.1 != 7));
+        assert_eq!(pairs.len(), 21); // 7 sensors with a signature
+    }
+
+    #[test]
+    fn the_spread_counts_the_directions_the_faults_span() {
+        // Two pairs of parallel signatures and four of their own: 6 directions, the last 2
+        // singular values 0.
+        let mut t = Table::INERT;
+        for f in 0..N_SENSORS {
+            t.signature[f][f] = 1.0;
+        }
+        t.signature[1] = t.signature[0];
+        t.signature[3] = t.signature[2].map(|v| -3.0 * v);
+        let sv = signature_spread(&t);
+        assert_eq!(sv.len(), N_SENSORS);
+        assert!(sv[5] > 0.5 && sv[6] < 1e-9 && sv[7] < 1e-9, "{sv:?}");
+    }
+}

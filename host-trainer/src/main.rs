@@ -442,6 +442,27 @@ fn inspect(models: &Path) -> Result<(), Failure> {
         inf.threshold.sqrt(),
         spreads(&inf.table.sigma, None)
     )?;
+    // The pairs within 45°, at least the closest one.
+    let pairs: Vec<String> = host_trainer::influence::look_alikes(&inf.table)
+        .iter()
+        .enumerate()
+        .take_while(|(i, p)| *i == 0 || p.2 < 45.0)
+        .map(|(_, (f, h, deg))| format!("l{}–l{} {deg:.0}°", f + 1, h + 1))
+        .collect();
+    writeln!(
+        so,
+        "    look-alikes (angle between two sensors' fault signatures, pairs within 45°; at 0° the test cannot tell them apart and the paper's variances must): {}",
+        pairs.join(", ")
+    )?;
+    let sv = host_trainer::influence::signature_spread(&inf.table);
+    let top = sv.first().copied().unwrap_or(0.0);
+    let shown: Vec<String> = sv.iter().map(|v| format!("{v:.1}")).collect();
+    writeln!(
+        so,
+        "    the single faults span {} directions (singular values of the normalised signatures, counted above 10 % of the largest: {})",
+        sv.iter().filter(|&&v| v > 0.1 * top).count(),
+        shown.join(" ")
+    )?;
     for e in 0..estimator_core::masks::N_SENSORS {
         if let Some(t) = set.exclusion_table(e) {
             writeln!(

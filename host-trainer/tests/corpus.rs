@@ -440,6 +440,14 @@ fn stdin_stdout_and_closed_pipes() {
         Some(0),
         "the blob from stdout is valid"
     );
+    // It names the sensors the influence test can hardly tell apart (at least the closest
+    // pair, with its angle).
+    let shown = String::from_utf8_lossy(&inspect.stdout);
+    let line = shown
+        .lines()
+        .find(|l| l.contains("look-alikes"))
+        .unwrap_or_else(|| panic!("{shown}"));
+    assert!(line.contains('–') && line.contains('°'), "{line}");
     // `eval … | head -1`: the reader closes the pipe; no panic, exit 0.
     let data = d.join("c.csv");
     std::fs::write(&data, base()).unwrap();
