@@ -139,7 +139,7 @@ impl Sweep {
     /// The goals, each with its verdict: `(goal, measured, met)`. They are set in mm
     /// on simulated necks: a recording (sizes in standard deviations) has none.
     pub fn goals(&self) -> Vec<(String, String, bool)> {
-        if self.options.source.unit() != "mm" {
+        if matches!(self.options.source, Source::Recorded { .. }) {
             return Vec::new();
         }
         let rate = self.options.rate_hz;
@@ -280,13 +280,14 @@ impl Sweep {
         }
         // Rounded to a micro-hertz: a rate found from `t` reads 9, not 8.999999999999998.
         let hz = (o.rate_hz * 1e6).round() / 1e6;
-        let (what, worst) = match &o.source {
+        let (what, worst, worst_sensor) = match &o.source {
             Source::Design(d) => (
                 format!(
                     "Design `{d}` at {hz} Hz, seeds {:?}, blobs fitted on {} poses",
                     o.seeds, o.train_rows
                 ),
                 " (worst seed)",
+                "seed and sensor",
             ),
             Source::Recorded { data, models } => (
                 format!(
@@ -294,13 +295,13 @@ impl Sweep {
                     self.clean.samples, o.train_rows
                 ),
                 "",
+                "sensor",
             ),
         };
         let _ = writeln!(
             s,
-            "{what}; clean max{worst} {:.3} mm / {:.3}°, with one sensor left out (worst{worst_sensor}) {:.3} mm / {:.3}°; largest influence score on clean streams {:.2} (detection at 1).\n",
-            cm.0, cm.1, lost.0, lost.1, self.clean.influence_max,
-            worst_sensor = if worst.is_empty() { " sensor" } else { " seed and sensor" },
+            "{what}; clean max{worst} {:.3} mm / {:.3}°, with one sensor left out (worst {worst_sensor}) {:.3} mm / {:.3}°; largest influence score on clean streams {:.2} (detection at 1).\n",
+            cm.0, cm.1, lost.0, lost.1, self.clean.influence_max
         );
         s.push_str("| case | cases | isolated ≤ 10 samples | ≤ 0.5 s | ≤ 1.5 s | latency median / max (s) | trusted max 0–1 s (mm / deg) | 0.5–1 s (mm / deg) | 0.5–1 s ÷ clean max | 0.5–1 s ÷ clean max without the sensor | unreliable (worst case) | cases flagging another sensor |\n");
         s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
