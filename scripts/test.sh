@@ -2,7 +2,7 @@
 # The project's test command (README): sets up what it needs on a new machine, then runs
 # formatting and lints of every crate (the host workspace, the MCU image and its host checker,
 # the fuzz targets), the docs with warnings denied, the host tests, the commands that produce
-# the README's figures (demo, a one-seed report), the no_std thumbv7em build of the core, and
+# the README's figures (demo, a one-seed report, the sweep on recordings), the no_std thumbv7em build of the core, and
 # the microcontroller checks.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -41,12 +41,13 @@ cargo test --workspace --release
 step "tests of host-check and qemu-protocol (the MCU check's parsers; their own workspace)"
 env -u CARGO_TARGET_DIR cargo test --release -q --manifest-path firmware-sim/qemu/Cargo.toml -p host-check -p qemu-protocol
 
-step "the commands behind the README's figures: demo, and report on one seed"
+step "the commands behind the README's figures: demo, report on one seed, the sweep on recordings"
 figures="$(mktemp -d)"
 trap 'rm -rf "$figures"' EXIT
 cargo run --release -q -p firmware-sim -- demo --out "$figures/demo" >/dev/null
 cargo run --release -q -p firmware-sim -- report --seeds 1 --dynamic-seconds 5 --out "$figures/report" >/dev/null
-for f in demo/models.bin demo/slack_l3.estimates.csv report/report.md report/table1.csv; do
+[ "$(./scripts/sweep-recordings.sh "$figures/recordings" | grep -c '^| [a-z-]*, ')" = 10 ] || { echo "sweep-recordings.sh: not 10 rows"; exit 1; }
+for f in demo/models.bin demo/slack_l3.estimates.csv report/report.md report/table1.csv recordings/hysteresis/sweep20/sweep.csv; do
   [ -s "$figures/$f" ] || { echo "missing or empty: $f"; exit 1; }
 done
 

@@ -219,4 +219,14 @@ fn a_recording_sweeps_like_the_simulated_stream_it_came_from() {
     let md = rec.markdown();
     assert!(md.contains("| step 0.25 sd |"), "{md}");
     assert!(!md.contains("| goal |"), "the goals are set in mm: {md}");
+    // Its headline figures, at its own sizes and without verdicts.
+    assert!(md.contains("| figure | measured |"), "{md}");
+    assert!(
+        md.contains("| steps ≥ 0.25 sd isolated within 10 samples |"),
+        "{md}"
+    );
+    assert!(
+        md.contains("| clean recording: samples flagged | 0 of "),
+        "{md}"
+    );
 }

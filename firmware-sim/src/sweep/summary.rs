@@ -136,13 +136,17 @@ impl Sweep {
             .collect()
     }
 
-    /// The issue's goals, each with its verdict: `(goal, measured, met)`. They are set in mm
-    /// on simulated necks: a recording (sizes in standard deviations) has none.
-    pub fn goals(&self) -> Vec<(String, String, bool)> {
-        if matches!(self.options.source, Source::Recorded { .. }) {
-            return Vec::new();
-        }
+    /// The headline figures, each with its verdict against the goals of issue 9 where they
+    /// apply: `(what, measured, met)`. The goals are set in mm on simulated necks; a recording
+    /// (sizes in standard deviations) gets the same figures at its own sizes (steps of at
+    /// least 0.25 and 0.1 sd, about 2 and 1 mm on the simulated necks, and every drift), and
+    /// no verdict (`None`).
+    pub fn goals(&self) -> Vec<(String, String, Option<bool>)> {
         let rate = self.options.rate_hz;
+        let recorded = matches!(self.options.source, Source::Recorded { .. });
+        let unit = self.options.source.unit();
+        let (large, small) = if recorded { (0.25, 0.1) } else { (2.0, 1.0) };
+        let verdict = |met: bool| (!recorded).then_some(met);
         let steps = |min: f64| -> Vec<&CaseResult> {
             self.cases
                 .iter()
@@ -167,30 +171,37 @@ impl Sweep {
                 format!("; {h} more at a rail throughout")
             }
         };
+        let shown = |cs: &[&CaseResult], (k, n): (usize, usize)| {
+            format!("{k} / {n} ({:.1} %){}", pct((k, n)), hidden(cs))
+        };
+        // A goal's text on a design, the figure's alone on a recording.
+        let goal = |what: String, target: &str, figure: &str| {
+            if recorded {
+                format!("{what}{figure}")
+            } else {
+                format!("{what} {target}")
+            }
+        };
         let mut g = Vec::new();
-        let s2 = share(&steps(2.0), 10.0);
+        let s2 = share(&steps(large), 10.0);
         g.push((
-            "steps ≥ 2 mm isolated within 10 samples in ≥ 95 %".to_string(),
-            format!(
-                "{} / {} ({:.1} %){}",
-                s2.0,
-                s2.1,
-                pct(s2),
-                hidden(&steps(2.0))
+            goal(
+                format!("steps ≥ {large} {unit} isolated within 10 samples"),
+                "in ≥ 95 %",
+                "",
             ),
-            pct(s2) >= 95.0,
+            shown(&steps(large), s2),
+            verdict(pct(s2) >= 95.0),
         ));
-        let s1 = share(&steps(1.0), 0.5 * rate);
+        let s1 = share(&steps(small), 0.5 * rate);
         g.push((
-            "steps ≥ 1 mm isolated within 0.5 s in ≥ 90 %".to_string(),
-            format!(
-                "{} / {} ({:.1} %){}",
-                s1.0,
-                s1.1,
-                pct(s1),
-                hidden(&steps(1.0))
+            goal(
+                format!("steps ≥ {small} {unit} isolated within 0.5 s"),
+                "in ≥ 90 %",
+                "",
             ),
-            pct(s1) >= 90.0,
+            shown(&steps(small), s1),
+            verdict(pct(s1) >= 90.0),
         ));
         let late = self
             .rows()
@@ -198,12 +209,16 @@ impl Sweep {
             .filter(|r| r.label.starts_with("step"))
             .fold((0.0f64, 0.0f64), |a, r| max2(a, r.late_ratio));
         g.push((
-            "0.5–1 s after any step: trusted error ≤ 2 × clean max".to_string(),
+            goal(
+                "0.5–1 s after any step: trusted error".to_string(),
+                "≤ 2 × clean max",
+                " ÷ clean max",
+            ),
             format!(
                 "worst {:.2} × (position), {:.2} × (orientation)",
                 late.0, late.1
             ),
-            late.0 <= 2.0 && late.1 <= 2.0,
+            verdict(late.0 <= 2.0 && late.1 <= 2.0),
         ));
         let single: Vec<&CaseResult> = self.cases.iter().collect();
         let unrel = single
@@ -212,26 +227,35 @@ impl Sweep {
             .fold(0.0, f64::max);
         let others = single.iter().filter(|c| c.other_flagged > 0).count();
         g.push((
-            "single faults: ≤ 5 % of samples unreliable, no other sensor flagged".to_string(),
+            goal(
+                "single faults:".to_string(),
+                "≤ 5 % of samples unreliable, no other sensor flagged",
+                " samples unreliable, other sensors flagged",
+            ),
             format!(
                 "worst case {:.1} % unreliable; {others} of {} cases flag another sensor",
                 100.0 * unrel,
                 single.len()
             ),
-            unrel <= 0.05 && others == 0,
+            verdict(unrel <= 0.05 && others == 0),
         ));
+        // The goal's drift is 1 mm/s; on a recording every drift counts.
         let drifts: Vec<&CaseResult> = self
             .cases
             .iter()
-            .filter(|c| matches!(c.kind, Kind::Drift(r) if (r.abs() - 1.0).abs() < 1e-9))
+            .filter(|c| match c.kind {
+                Kind::Drift(r) => recorded || (r.abs() - 1.0).abs() < 1e-9,
+                _ => false,
+            })
             .collect();
         if !drifts.is_empty() {
             let d = share(&drifts, 1.5 * rate);
-            g.push((
-                "drift 1 mm/s isolated within 1.5 s in ≥ 90 %".to_string(),
-                format!("{} / {} ({:.1} %){}", d.0, d.1, pct(d), hidden(&drifts)),
-                pct(d) >= 90.0,
-            ));
+            let what = if recorded {
+                "drifts isolated within 1.5 s".to_string()
+            } else {
+                "drift 1 mm/s isolated within 1.5 s in ≥ 90 %".to_string()
+            };
+            g.push((what, shown(&drifts, d), verdict(pct(d) >= 90.0)));
         }
         let freezes: Vec<&CaseResult> = self
             .cases
@@ -240,9 +264,12 @@ impl Sweep {
             .collect();
         let f = share(&freezes, 0.5 * rate);
         g.push((
-            "freeze isolated within 0.5 s of being 2 mm off".to_string(),
+            format!(
+                "freeze isolated within 0.5 s of being {} {unit} off",
+                self.options.source.freeze_due()
+            ),
             format!("{} / {} due cases", f.0, f.1),
-            f.0 == f.1,
+            verdict(f.0 == f.1),
         ));
         let zeros: Vec<&CaseResult> = self
             .cases
@@ -253,18 +280,22 @@ impl Sweep {
         g.push((
             "zero out of range isolated at latency 0".to_string(),
             format!("{} / {}", z.0, z.1),
-            z.0 == z.1,
+            verdict(z.0 == z.1),
         ));
         let (f, n) = (self.clean.flagged, self.clean.samples);
         g.push((
-            "clean streams: no sample flagged".to_string(),
+            if recorded {
+                "clean recording: samples flagged".to_string()
+            } else {
+                "clean streams: no sample flagged".to_string()
+            },
             format!("{f} of {n} samples"),
-            f == 0,
+            verdict(f == 0),
         ));
         g
     }
 
-    /// Markdown: the summary table, then the goals.
+    /// Markdown: the summary table, then the goals (a recording: its headline figures).
     pub fn markdown(&self) -> String {
         use std::fmt::Write;
         let o = &self.options;
@@ -329,15 +360,20 @@ impl Sweep {
             );
         }
         let goals = self.goals();
-        if !goals.is_empty() {
+        if matches!(o.source, Source::Recorded { .. }) {
+            s.push_str("\n| figure | measured |\n|---|---|\n");
+        } else {
             s.push_str("\n| goal | measured | met |\n|---|---|---|\n");
         }
         for (goal, measured, met) in goals {
-            let _ = writeln!(
-                s,
-                "| {goal} | {measured} | {} |",
-                if met { "yes" } else { "**no**" }
-            );
+            let _ = match met {
+                Some(met) => writeln!(
+                    s,
+                    "| {goal} | {measured} | {} |",
+                    if met { "yes" } else { "**no**" }
+                ),
+                None => writeln!(s, "| {goal} | {measured} |"),
+            };
         }
         let causes: Vec<String> = CleanStats::CAUSES
             .iter()
