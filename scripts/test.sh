@@ -46,7 +46,7 @@ figures="$(mktemp -d)"
 trap 'rm -rf "$figures"' EXIT
 cargo run --release -q -p firmware-sim -- demo --out "$figures/demo" >/dev/null
 cargo run --release -q -p firmware-sim -- report --seeds 1 --dynamic-seconds 5 --out "$figures/report" >/dev/null
-[ "$(./scripts/sweep-recordings.sh "$figures/recordings" | grep -c '^| [a-z-]*, ')" = 10 ] || { echo "sweep-recordings.sh: not 10 rows"; exit 1; }
+[ "$(./scripts/sweep-recordings.sh "$figures/recordings" | grep -c '^| [a-z-]*, [0-9]* |')" = 10 ] || { echo "sweep-recordings.sh: not 10 rows"; exit 1; }
 for f in demo/models.bin demo/slack_l3.estimates.csv report/report.md report/table1.csv recordings/hysteresis/sweep20/sweep.csv; do
   [ -s "$figures/$f" ] || { echo "missing or empty: $f"; exit 1; }
 done
