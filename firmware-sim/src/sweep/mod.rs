@@ -161,7 +161,7 @@ impl SweepOptions {
     /// The sweep of a recording (`data`) read through a blob (`models`, fitted on
     /// `train_rows`) at `rate_hz`: steps of 0.05 … 3 standard deviations of the channel (on
     /// the simulated necks 0.05 is about 0.4 mm, 0.25 about 2 mm), drifts of 0.1 per second,
-    /// freezes and zeros, at 4 onsets where the neck holds nearly still and 4 where it moves.
+    /// freezes and zeros, at 4 onsets where the neck holds (or moves slowly) and 4 where it moves.
     pub fn recorded(data: String, models: String, train_rows: usize, rate_hz: f64) -> Self {
         SweepOptions {
             source: Source::Recorded { data, models },
@@ -278,8 +278,9 @@ fn is_moving(traj: &[Pose], i: usize) -> bool {
 }
 
 /// Where a recorded neck moves: a tracked pose is never exactly still, so a sample "moves"
-/// when its pose changes from its neighbours by more than the stream's median change (in
-/// position, mm, and orientation, deg, whichever is the larger share of its median).
+/// when its pose changes from its neighbours by more than twice the stream's median change
+/// (in position, mm, or in orientation, deg): on a recording that mostly holds, the median is
+/// the tracker's jitter.
 fn moving_recorded(poses: &[Pose]) -> Vec<bool> {
     let n = poses.len();
     let change = |i: usize| {
@@ -296,7 +297,7 @@ fn moving_recorded(poses: &[Pose]) -> Vec<bool> {
     let mo = median(changes.iter().map(|c| c.1).collect());
     changes
         .iter()
-        .map(|&(p, o)| (p / mp).max(o / mo) > 1.0)
+        .map(|&(p, o)| (p / mp).max(o / mo) > 2.0)
         .collect()
 }
 
@@ -657,8 +658,8 @@ fn recorded_units(set: &ModelSet<'_>, rec: &Recording) -> [Units; 8] {
 
 /// The sweep on a recording with the blob `set` fitted on its neck's calibration: every case
 /// of `opts` (sizes in standard deviations of each channel, [`Source::Recorded`]) injected on
-/// the recorded readings at onsets spread over the stream, half where the neck holds nearly
-/// still and half where it moves most; the recording itself is the clean stream. Its sample
+/// the recorded readings at onsets spread over the stream, half where the neck holds (or
+/// moves slowly) and half where it moves; the recording itself is the clean stream. Its sample
 /// times are `i / opts.rate_hz`.
 pub fn run_recorded(
     opts: &SweepOptions,
@@ -704,3 +705,31 @@ impl Sweep {
 
 mod summary;
 pub use summary::{Row, SWEEP_COLUMNS};
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_recording_moves_where_its_tracked_pose_changes_most() {
+        // GIVEN tracked poses that jitter by up to 0.01 mm / 0.01° while holding and move by
+        // 1 mm and 1° per sample in between, THEN exactly the moving samples are flagged as
+        // moving (the first and last of the move by their neighbours).
+        let mut poses = Vec::new();
+        for i in 0..30 {
+            let j = 0.01 * (1.7 * i as f64).sin();
+            let m = if (10..20).contains(&i) {
+                (i - 9) as f64
+            } else if i >= 20 {
+                10.0
+            } else {
+                0.0
+            };
+            poses.push([m + j, 0.0, 100.0, j, 0.0, m]);
+        }
+        let moving = moving_recorded(&poses);
+        for (i, &m) in moving.iter().enumerate() {
+            assert_eq!(m, (9..=19).contains(&i), "sample {i}");
+        }
+    }
+}
