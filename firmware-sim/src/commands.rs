@@ -107,8 +107,7 @@ pub(crate) fn replay_cmd(
         "replayed {} rows of {} at {} Hz -> {}: {} nominal, {} degraded, {} unreliable; faulty at the end: {}",
         s.rows,
         files.input.display(),
-        // Rounded to a micro-hertz: a rate found from `t` reads 9, not 8.999999999999998.
-        (s.rate_hz * 1e6).round() / 1e6,
+        firmware_sim::replay::shown_hz(s.rate_hz),
         files.output.display(),
         s.status[0],
         s.status[1],
@@ -131,11 +130,7 @@ pub(crate) fn matrix_cmd(
     out: Option<&Path>,
     quiet: bool,
 ) -> Result<(), SimError> {
-    if !(3..=200).contains(&train_rows) {
-        return Err(usage(format!(
-            "--train-rows must be in 3..=200, got {train_rows}"
-        )));
-    }
+    check_train_rows(train_rows)?;
     use firmware_sim::matrix::{bench_with, clean_run_on, markdown, run_bench, summarize};
     let design = design_named(design)?;
     let params = design.params();
@@ -224,6 +219,17 @@ fn check_rate(rate: f64) -> Result<(), SimError> {
     }
 }
 
+/// A `--train-rows` the simulator's 200 calibration poses allow, or a usage error.
+fn check_train_rows(train_rows: usize) -> Result<(), SimError> {
+    if (3..=200).contains(&train_rows) {
+        Ok(())
+    } else {
+        Err(usage(format!(
+            "--train-rows must be in 3..=200, got {train_rows}"
+        )))
+    }
+}
+
 /// The design of a `--design` name, or a usage error listing the names.
 fn design_named(name: &str) -> Result<firmware_sim::design::Design, SimError> {
     use firmware_sim::design::Design;
@@ -294,11 +300,7 @@ pub(crate) fn sweep_cmd(
                     "--clean-seconds must be in [0, 36000], got {clean_seconds}"
                 )));
             }
-            if !(3..=200).contains(&train_rows) {
-                return Err(usage(format!(
-                    "--train-rows must be in 3..=200, got {train_rows}"
-                )));
-            }
+            check_train_rows(train_rows)?;
             let opts = finish(SweepOptions {
                 seeds,
                 clean_seconds,
@@ -317,12 +319,16 @@ pub(crate) fn sweep_cmd(
             if cal.is_empty() {
                 return Err(usage(format!("{}: no rows to sweep", data.display())));
             }
+            // A given `--rate` was checked above; one found from `t` is checked here.
             let rate = match rate {
                 Some(r) => r,
-                None => firmware_sim::replay::stream_rate(&data)?
-                    .unwrap_or(firmware_sim::replay::DEFAULT_RATE_HZ),
+                None => {
+                    let r = firmware_sim::replay::stream_rate(&data)?
+                        .unwrap_or(firmware_sim::replay::DEFAULT_RATE_HZ);
+                    check_rate(r)?;
+                    r
+                }
             };
-            check_rate(rate)?;
             // 2 s of history before the first onset, the longest window after the last.
             let need = (2.0 + firmware_sim::sweep::SLOW_WINDOW_S) * rate;
             if (cal.len() as f64) < need + 2.0 {
@@ -330,7 +336,7 @@ pub(crate) fn sweep_cmd(
                     "{}: {} rows at {} Hz; the sweep needs more than {need:.0} (2 s before the first onset, {} s after the last)",
                     data.display(),
                     cal.len(),
-                    (rate * 1e6).round() / 1e6,
+                    firmware_sim::replay::shown_hz(rate),
                     firmware_sim::sweep::SLOW_WINDOW_S
                 )));
             }

@@ -46,6 +46,12 @@ pub struct ReplaySummary {
     pub rate_hz: f64,
 }
 
+/// A rate as printed: rounded to a micro-hertz, so that a rate found from `t` reads 9, not
+/// 8.999999999999998.
+pub fn shown_hz(rate_hz: f64) -> f64 {
+    (rate_hz * 1e6).round() / 1e6
+}
+
 /// Rows of `t` whose first differences give the rate of a stream ([`stream_rate`]).
 pub const RATE_ROWS: usize = 64;
 

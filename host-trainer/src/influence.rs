@@ -270,6 +270,13 @@ fn whitening(poses: &[[f64; N_DOF]]) -> ([f64; N_DOF], [[f64; N_DOF]; N_DOF]) {
     (centre, whiten)
 }
 
+/// The signatures in the test's units: `a_f[g] = signature[f][g] / σ_g`.
+fn normalised_signatures(table: &Table) -> [[f64; N_SENSORS]; N_SENSORS] {
+    table
+        .signature
+        .map(|row| std::array::from_fn(|g| f64::from(row[g]) / f64::from(table.sigma[g])))
+}
+
 /// How alike two sensors' faults look to the influence test: for every pair `(f, h)` the
 /// angle (degrees, 0–90) between their normalised signatures `a_f = signature[f]/σ` and
 /// `a_h`, smallest first. At 0° a fault on one moves the test exactly as a fault on the other
@@ -277,11 +284,7 @@ fn whitening(poses: &[[f64; N_DOF]]) -> ([f64; N_DOF], [[f64; N_DOF]; N_DOF]) {
 /// isolation gap then decides less often. Sensors with a zero signature (an excluded sensor's
 /// inert row) are left out.
 pub fn look_alikes(table: &Table) -> Vec<(usize, usize, f64)> {
-    let a: Vec<[f64; N_SENSORS]> = table
-        .signature
-        .iter()
-        .map(|row| std::array::from_fn(|g| f64::from(row[g]) / f64::from(table.sigma[g])))
-        .collect();
+    let a = normalised_signatures(table);
     let norm = |v: &[f64; N_SENSORS]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
     let mut out = Vec::new();
     for f in 0..N_SENSORS {
@@ -302,9 +305,8 @@ pub fn look_alikes(table: &Table) -> Vec<(usize, usize, f64)> {
 /// `d`-dimensional family of poses leaves `8 − d` directions in which a fault can show at one
 /// pose; averaged over the calibration poses the matrix has about as many large values.
 pub fn signature_spread(table: &Table) -> Vec<f64> {
-    let m = DMatrix::from_fn(N_SENSORS, N_SENSORS, |f, g| {
-        f64::from(table.signature[f][g]) / f64::from(table.sigma[g])
-    });
+    let a = normalised_signatures(table);
+    let m = DMatrix::from_fn(N_SENSORS, N_SENSORS, |f, g| a[f][g]);
     let mut sv: Vec<f64> = m
         .svd(false, false)
         .singular_values

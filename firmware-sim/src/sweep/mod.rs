@@ -270,10 +270,17 @@ pub struct Sweep {
     pub cases: Vec<CaseResult>,
 }
 
+/// The poses before and after sample `i` (the sample itself at either end).
+fn neighbours(poses: &[Pose], i: usize) -> (&Pose, &Pose) {
+    (
+        &poses[i.saturating_sub(1)],
+        &poses[(i + 1).min(poses.len() - 1)],
+    )
+}
+
 /// Whether a simulated neck moves at sample `i` (its holds are exactly still).
 fn is_moving(traj: &[Pose], i: usize) -> bool {
-    let a = &traj[i.saturating_sub(1)];
-    let b = &traj[(i + 1).min(traj.len() - 1)];
+    let (a, b) = neighbours(traj, i);
     a.iter().zip(b).any(|(x, y)| (x - y).abs() > 1e-9)
 }
 
@@ -282,13 +289,12 @@ fn is_moving(traj: &[Pose], i: usize) -> bool {
 /// (in position, mm, or in orientation, deg): on a recording that mostly holds, the median is
 /// the tracker's jitter.
 fn moving_recorded(poses: &[Pose]) -> Vec<bool> {
-    let n = poses.len();
     let change = |i: usize| {
-        let (a, b) = (&poses[i.saturating_sub(1)], &poses[(i + 1).min(n - 1)]);
+        let (a, b) = neighbours(poses, i);
         let d = |r: std::ops::Range<usize>| r.map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt();
         (d(0..3), d(3..6))
     };
-    let changes: Vec<(f64, f64)> = (0..n).map(change).collect();
+    let changes: Vec<(f64, f64)> = (0..poses.len()).map(change).collect();
     let median = |mut v: Vec<f64>| {
         v.sort_by(|a, b| a.total_cmp(b));
         v.get(v.len() / 2).copied().unwrap_or(0.0).max(1e-12)

@@ -183,26 +183,22 @@ impl Sweep {
             }
         };
         let mut g = Vec::new();
-        let s2 = share(&steps(large), 10.0);
-        g.push((
-            goal(
-                format!("steps ≥ {large} {unit} isolated within 10 samples"),
-                "in ≥ 95 %",
-                "",
-            ),
-            shown(&steps(large), s2),
-            verdict(pct(s2) >= 95.0),
-        ));
-        let s1 = share(&steps(small), 0.5 * rate);
-        g.push((
-            goal(
-                format!("steps ≥ {small} {unit} isolated within 0.5 s"),
-                "in ≥ 90 %",
-                "",
-            ),
-            shown(&steps(small), s1),
-            verdict(pct(s1) >= 90.0),
-        ));
+        for (min, within, when, floor) in [
+            (large, 10.0, "10 samples", 95.0),
+            (small, 0.5 * rate, "0.5 s", 90.0),
+        ] {
+            let cs = steps(min);
+            let sh = share(&cs, within);
+            g.push((
+                goal(
+                    format!("steps ≥ {min} {unit} isolated within {when}"),
+                    &format!("in ≥ {floor} %"),
+                    "",
+                ),
+                shown(&cs, sh),
+                verdict(pct(sh) >= floor),
+            ));
+        }
         let late = self
             .rows()
             .iter()
@@ -309,8 +305,7 @@ impl Sweep {
                 l + 1
             );
         }
-        // Rounded to a micro-hertz: a rate found from `t` reads 9, not 8.999999999999998.
-        let hz = (o.rate_hz * 1e6).round() / 1e6;
+        let hz = crate::replay::shown_hz(o.rate_hz);
         let (what, worst, worst_sensor) = match &o.source {
             Source::Design(d) => (
                 format!(
