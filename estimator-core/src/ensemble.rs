@@ -10,6 +10,7 @@ use crate::features::N_DOF;
 use heapless::Vec;
 
 use crate::masks::{model_of_mask, Stage, MAX_STAGE_LEN, N_SENSORS, N_STAGES, STAGE_START};
+use crate::sensors::SensorSet;
 
 #[cfg(test)]
 mod tests;
@@ -18,7 +19,7 @@ mod tests;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SubEnsemble {
     /// Hypothesised faulty sensors (not read by any member).
-    pub h: u8,
+    pub h: SensorSet,
     /// Stage: number of sensors each member masks (2..=5, always set from a [`Stage`]). A
     /// `u8`, not the enum: the enum's niche changes the layout of `Option<SubEnsemble>`, and
     /// the copies it then takes cost a fifth more instructions per step on thumbv7em.
@@ -38,7 +39,7 @@ impl SubEnsemble {
     /// infinitely inconsistent (test ratios and variance infinite), so it never passes, and
     /// an estimate made from it is unreliable. Never met on a valid blob: every hypothesis of
     /// 1..=4 sensors has `9 - m` members.
-    pub(crate) const fn inconsistent(h: u8, stage: Stage) -> Self {
+    pub(crate) const fn inconsistent(h: SensorSet, stage: Stage) -> Self {
         SubEnsemble {
             h,
             stage: stage.get(),
@@ -121,8 +122,8 @@ impl Ensemble<'_, '_> {
     /// Sums `(Σd, Σd², n)` over the sub-ensemble of hypothesis `h` at stage `|h| + 1`: the
     /// models masking `h` and one more sensor `j`. A set that is no hypothesis (empty, or of
     /// 5 or more sensors) has no members: `n = 0`.
-    pub(crate) fn sums(&mut self, h: u8) -> ([f32; N_DOF], [f32; N_DOF], u8) {
-        let Some(stage) = Stage::of_hypothesis(h) else {
+    pub(crate) fn sums(&mut self, h: SensorSet) -> ([f32; N_DOF], [f32; N_DOF], u8) {
+        let Some(stage) = Stage::of_hypothesis(h.bits()) else {
             return ([0.0; N_DOF], [0.0; N_DOF], 0);
         };
         self.cache.select(stage);
@@ -131,6 +132,7 @@ impl Ensemble<'_, '_> {
         let mut ss = [0.0; N_DOF];
         let mut n = 0u8;
         // The sensors outside `h`, lowest first: at most 8 rounds (h is a hypothesis, not data).
+        let h = h.bits();
         let mut rest = !h;
         while rest != 0 {
             let bit = rest & rest.wrapping_neg();
@@ -150,8 +152,8 @@ impl Ensemble<'_, '_> {
     /// [`SubEnsemble::inconsistent`]). Not inlined: called from several places of a step,
     /// one copy in flash is enough.
     #[inline(never)]
-    pub(crate) fn evaluate(&mut self, h: u8) -> SubEnsemble {
-        let Some(stage) = Stage::of_hypothesis(h) else {
+    pub(crate) fn evaluate(&mut self, h: SensorSet) -> SubEnsemble {
+        let Some(stage) = Stage::of_hypothesis(h.bits()) else {
             return SubEnsemble::inconsistent(h, Stage::S5);
         };
         let (s, ss, n) = self.sums(h);
@@ -166,7 +168,7 @@ impl Ensemble<'_, '_> {
 /// NaN included.) A NaN sum (a prediction that overflowed) gives an infinite variance and
 /// score: the sub-ensemble reads as inconsistent, never as consistent.
 pub(crate) fn stats(
-    h: u8,
+    h: SensorSet,
     stage: Stage,
     s: &[f32; N_DOF],
     ss: &[f32; N_DOF],

@@ -8,6 +8,7 @@ use crate::detector::{influence_alone, search, Progress, Trackers, Verdict};
 use crate::ensemble::{Ensemble, StageCache};
 use crate::features::N_DOF;
 use crate::masks::{Stage, N_SENSORS, N_STAGES};
+use crate::sensors::SensorSet;
 
 mod config;
 mod screens;
@@ -295,8 +296,8 @@ impl<'s, 'a> Estimator<'s, 'a> {
         };
         let decision = search(
             &mut ens,
-            forced,
-            not_fault & forced,
+            SensorSet::from(forced),
+            SensorSet::from(not_fault & forced),
             if self.search.0 == forced {
                 self.search.1
             } else {
@@ -310,7 +311,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
         // makes the statistics non-finite: such an estimate is never reported as trusted.
         let numeric = chosen.mean.iter().chain(&chosen.var).all(|v| v.is_finite())
             && !chosen.ratio.iter().any(|r| r.is_nan());
-        let faulty = decision.faulty & !not_fault;
+        let faulty = decision.faulty.bits() & !not_fault;
         let status = match decision.verdict {
             _ if !numeric => Status::Unreliable,
             Verdict::Nominal => Status::Nominal,
@@ -437,9 +438,9 @@ impl<'s, 'a> Estimator<'s, 'a> {
             (bad_now & !bit != 0 || influence_alone(ens, self.trackers.signatures()).score < 1.0)
                 && (0..N_SENSORS as u8)
                     .filter(|&i| i != candidate)
-                    .any(|i| ens.evaluate(1 << i).score <= ratio)
+                    .any(|i| ens.evaluate(SensorSet::single(i)).score <= ratio)
         } else if rest.count_ones() < 5 {
-            ens.evaluate(rest).score <= ratio
+            ens.evaluate(SensorSet::from(rest)).score <= ratio
         } else {
             // Five or more latched: no model is left to check it against. A reading that is
             // valid and moves is taken back; once enough sensors are back, the detector

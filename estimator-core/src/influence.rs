@@ -35,6 +35,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::detector::constants::{
+    HYPOTHESIS_WEIGHT, ISOLATION_GAP, RESIDUAL_WEIGHT, STEP_FLOOR, STEP_K2, STEP_MAX_PERIOD_S,
+    TAU_BASE_S, TAU_ENERGY_S, TAU_LEVEL_S,
+};
 use crate::features::N_DOF;
 use crate::masks::N_SENSORS;
 
@@ -230,18 +234,8 @@ pub(crate) struct Test {
     pub(crate) raw: f32,
 }
 
-/// The level test asks the best hypothesis to explain `K²` plus this multiple of what it
-/// leaves unexplained: where the models extrapolate beyond the calibrated workspace they
-/// disagree in every direction at once, and no single sensor explains that; a fault on one
-/// sensor leaves little unexplained.
-pub const RESIDUAL_WEIGHT: f32 = 3.0;
-
-/// The influence test isolates its best hypothesis only if it explains the models'
-/// disagreement better than the runner-up by this share of the detection threshold `K²`.
-pub const ISOLATION_GAP: f32 = 0.25;
-
-/// Weights of the 8 single-fault hypotheses for the nominal pose: `π_g ∝ exp(−4·(E_best −
-/// E_g)/K²)`. With no hypothesis standing out they are nearly equal, and the weighted mean of
+/// Weights of the 8 single-fault hypotheses for the nominal pose: `π_g ∝
+/// exp(−HYPOTHESIS_WEIGHT·(E_best − E_g)/K²)` ([`HYPOTHESIS_WEIGHT`] = 4). With no hypothesis standing out they are nearly equal, and the weighted mean of
 /// the 8 sub-ensembles is the mean of all 28 models; the more one sensor's fault explains the
 /// models' disagreement, the more the pose comes from the 7 models that do not read it (a
 /// hypothesis that explains `K²` more than another weighs `e⁴` ≈ 55 times as much). So a
@@ -257,7 +251,7 @@ pub(crate) fn weights(t: &Test, penalty: &[f32; N_SENSORS]) -> [f32; N_SENSORS] 
     let mut w = [0.0f32; N_SENSORS];
     let mut sum = 0.0f32;
     for ((w, e), p) in w.iter_mut().zip(&t.explained).zip(penalty) {
-        let x = -4.0 * (best - e) - p;
+        let x = -HYPOTHESIS_WEIGHT * (best - e) - p;
         // exp(-88) is already below f32's normal range; NaN or -inf weigh nothing.
         *w = if x > -80.0 { libm::expf(x) } else { 0.0 };
         sum += *w;
@@ -391,22 +385,6 @@ pub(crate) fn test(sig: &Signatures, rho: &[f32; N_SENSORS]) -> Test {
         raw: e_best * sig.inv_threshold,
     }
 }
-
-/// Time constant of the smoothing of the influences before the level test (s): sensor noise
-/// averages out, a fault stays.
-pub const TAU_LEVEL_S: f32 = 0.02;
-/// Time constant of the baseline a step is measured against (s).
-pub const TAU_BASE_S: f32 = 0.5;
-/// Time constant of the mean of what the step test explains on clean samples (s).
-pub const TAU_ENERGY_S: f32 = 1.0;
-/// A step must explain this many times that mean.
-pub const STEP_K2: f32 = 50.0;
-/// Floor of that mean (normalised units): changes of the order of the leave-one-out spread
-/// are never a step.
-pub const STEP_FLOOR: f32 = 1.0;
-/// The step test runs only at sample periods up to this (s): between two samples of a slower
-/// stream the neck moves as much as a fault would (at 10 Hz a move of 0.5 s is 5 samples).
-pub const STEP_MAX_PERIOD_S: f32 = 0.02;
 
 fn alpha(period_s: f32, tau_s: f32) -> f32 {
     let a = period_s / tau_s;

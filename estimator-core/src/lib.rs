@@ -81,6 +81,7 @@ mod influence;
 pub mod masks;
 #[cfg(not(feature = "host"))]
 mod masks;
+mod sensors;
 #[cfg(test)]
 mod testkit;
 
@@ -97,3 +98,4 @@ pub use features::{ModelKind, N_DOF};
 #[cfg(feature = "host")]
 pub use influence::Influence;
 pub use masks::{N_MODELS, N_SENSORS};
+pub use sensors::{Members, SensorSet};

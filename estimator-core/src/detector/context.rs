@@ -1,44 +1,132 @@
-//! The context's sub-ensembles combined (nothing or one sensor excluded): the whole context,
-//! the weighted nominal pose, the influences `Δ_g` the influence test reads, and how far the
-//! context's poses extrapolate.
+//! The influence test's context (our extension of §4.3): the sub-ensembles `F ∪ {g}` of stage
+//! `|F| + 2` with nothing or one sensor excluded. Their sums, how far their poses extrapolate,
+//! the whole context as one sub-ensemble, the weighted nominal pose and the influences `Δ_g`
+//! the influence test reads.
 
-use super::{Stage2, VARIANCE_WEIGHT};
+use super::constants::VARIANCE_WEIGHT;
 use crate::ensemble::{stats, Ensemble, SubEnsemble};
 use crate::features::N_DOF;
 use crate::masks::{Stage, N_SENSORS};
+use crate::sensors::SensorSet;
 
-/// The whole context from the sums `s`, `ss` over its sub-ensembles (each of its models
-/// counted twice: 56 for the 28 stage-2 models, 42 for the 21 of stage 3), with the largest
-/// test ratio of its sub-ensembles.
-pub(super) fn whole(
-    stage: Stage,
-    s: &[f32; N_DOF],
-    ss: &[f32; N_DOF],
-    ratio: [f32; N_DOF],
-    context: &Stage2,
-) -> SubEnsemble {
-    let n = context
-        .iter()
-        .fold(0u8, |a, (_, _, n)| a.saturating_add(*n));
-    let mut chosen = stats(0, stage, s, ss, n, &[0.0; N_DOF]);
-    chosen.ratio = ratio;
-    chosen.score = ratio.iter().fold(0.0f32, |a, &b| if b > a { b } else { a });
-    chosen
+/// Sums `(Σd, Σd², n)` of one sub-ensemble ([`Ensemble::sums`]).
+pub(super) type Sums = ([f32; N_DOF], [f32; N_DOF], u8);
+
+/// Sums of the sub-ensembles `F ∪ {g}` per sensor `g`: the 8 of stage 2 with nothing
+/// excluded, or with `F = {e}` the 7 of stage 3 (`n = 0` at `e`).
+pub(super) type Stage2 = [Sums; N_SENSORS];
+
+/// No sums.
+pub(super) const NO_SUMS: Sums = ([0.0; N_DOF], [0.0; N_DOF], 0);
+
+/// The context of one search.
+pub(super) struct Context {
+    /// Sums of the sub-ensemble `F ∪ {g}` per sensor `g` (empty where `g ∈ F`, and all
+    /// empty where the influence test does not run).
+    pub(super) sums: Stage2,
+    /// How far the context's poses extrapolate: the factor `s ≥ 1` of the influences' spread
+    /// (squared) and of the context stage's variance thresholds (1 outside the context).
+    pub(super) extrapolation: f32,
+    /// `Σd` over the context's sub-ensembles (each of its models twice), filled while its
+    /// stage is scanned.
+    pub(super) s: [f32; N_DOF],
+    /// `Σd²` likewise.
+    pub(super) ss: [f32; N_DOF],
+    /// The largest test ratio of its sub-ensembles per pose component.
+    pub(super) ratio: [f32; N_DOF],
+}
+
+impl Context {
+    /// The context's sums and extrapolation scale where the influence test runs (`live`);
+    /// with more sensors excluded no context: no sums, scale 1.
+    #[inline(always)]
+    pub(super) fn gather(ens: &mut Ensemble<'_, '_>, forced: SensorSet, live: bool) -> Self {
+        let mut sums: Stage2 = [NO_SUMS; N_SENSORS];
+        let extrapolation = if live {
+            for (g, slot) in (0u8..).zip(sums.iter_mut()) {
+                if !forced.contains(g) {
+                    *slot = ens.sums(forced.with(g));
+                }
+            }
+            extrapolation(ens, &sums)
+        } else {
+            1.0
+        };
+        Context {
+            sums,
+            extrapolation,
+            s: [0.0; N_DOF],
+            ss: [0.0; N_DOF],
+            ratio: [0.0; N_DOF],
+        }
+    }
+
+    /// Adds one of the context's sub-ensembles, `sums` with test ratios `ratio`, to the totals.
+    #[inline(always)]
+    pub(super) fn add(&mut self, sums: &Sums, ratio: &[f32; N_DOF]) {
+        add6(&mut self.s, &sums.0);
+        add6(&mut self.ss, &sums.1);
+        for (r, x) in self.ratio.iter_mut().zip(ratio) {
+            if *x > *r {
+                *r = *x;
+            }
+        }
+    }
+
+    /// The whole context as one sub-ensemble of `stage` (each of its models counted twice: 56
+    /// for the 28 stage-2 models, 42 for the 21 of stage 3), with the largest test ratio of
+    /// its sub-ensembles.
+    pub(super) fn whole(&self, stage: Stage) -> SubEnsemble {
+        let n = self
+            .sums
+            .iter()
+            .fold(0u8, |a, (_, _, n)| a.saturating_add(*n));
+        let mut chosen = stats(SensorSet::EMPTY, stage, &self.s, &self.ss, n, &[0.0; N_DOF]);
+        chosen.ratio = self.ratio;
+        chosen.score = self
+            .ratio
+            .iter()
+            .fold(0.0f32, |a, &b| if b > a { b } else { a });
+        chosen
+    }
+
+    /// The whole context at `stage` with its pose the mean weighted by `weights`
+    /// ([`weighted_mean`]): the nominal pose, which leans away from the suspects.
+    pub(super) fn weighted(&self, stage: Stage, weights: &[f32; N_SENSORS]) -> SubEnsemble {
+        let mut chosen = self.whole(stage);
+        chosen.mean = weighted_mean(&self.sums, weights);
+        chosen
+    }
+
+    /// The influences `Δ_g` of the context ([`influences`]).
+    #[inline(always)]
+    pub(super) fn influences(&self) -> [[f32; N_DOF]; N_SENSORS] {
+        influences(&self.sums, &self.s)
+    }
+}
+
+/// `acc += v`, per pose component.
+pub(super) fn add6(acc: &mut [f32; N_DOF], v: &[f32; N_DOF]) {
+    for (a, v) in acc.iter_mut().zip(v) {
+        *a += v;
+    }
 }
 
 /// The variances' part of the nominal weights: `VARIANCE_WEIGHT·(score_g − min score)` for
 /// the context's sub-ensembles (those of excluded sensors, not evaluated, 0).
-pub(super) fn variance_penalty(hyp_score: &[f32; N_SENSORS], forced: u8) -> [f32; N_SENSORS] {
-    let live = |g: usize| forced & (1 << g) == 0;
+pub(super) fn variance_penalty(
+    hyp_score: &[f32; N_SENSORS],
+    forced: SensorSet,
+) -> [f32; N_SENSORS] {
     let mut min = f32::INFINITY;
-    for (g, &s) in hyp_score.iter().enumerate() {
-        if live(g) && s < min {
+    for (g, &s) in (0u8..).zip(hyp_score) {
+        if !forced.contains(g) && s < min {
             min = s;
         }
     }
     let mut p = [0.0f32; N_SENSORS];
-    for (g, (p, &s)) in p.iter_mut().zip(hyp_score).enumerate() {
-        if live(g) {
+    for (g, (p, &s)) in (0u8..).zip(p.iter_mut().zip(hyp_score)) {
+        if !forced.contains(g) {
             *p = VARIANCE_WEIGHT * (s - min);
         }
     }

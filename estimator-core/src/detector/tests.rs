@@ -15,7 +15,13 @@ fn run(kind: ModelKind, readings: &[f32; N_SENSORS], forced: u8) -> (Decision, [
     let set = b.set();
     let mut ens = ensemble(&set, readings);
     let mut tracker = Trackers::new(&set, 1.0 / 300.0);
-    let d = search(&mut ens, forced, 0, Progress::DONE, &mut tracker);
+    let d = search(
+        &mut ens,
+        SensorSet::from(forced),
+        SensorSet::EMPTY,
+        Progress::DONE,
+        &mut tracker,
+    );
     let mut q = ens.reference;
     for (q, m) in q.iter_mut().zip(&d.chosen.mean) {
         *q += m;
@@ -28,9 +34,7 @@ fn the_hypothesis_tables_hold_every_set_of_each_size() {
     for (stage, n) in Stage::ALL.into_iter().zip([8, 28, 56, 70]) {
         let h = hypotheses(stage);
         assert_eq!(h.len(), n);
-        assert!(h
-            .iter()
-            .all(|h| h.count_ones() + 1 == u32::from(stage.get())));
+        assert!(h.iter().all(|h| h.len() + 1 == stage.get()));
         assert!(h.windows(2).all(|w| w[0] < w[1]));
     }
 }
@@ -40,7 +44,10 @@ fn consistent_readings_are_nominal() {
     for kind in [ModelKind::Linear, ModelKind::Quadratic] {
         let (d, q) = run(kind, &readings(-0.5), 0);
         assert_eq!(d.verdict, Verdict::Nominal, "{d:?}");
-        assert_eq!((d.faulty, d.chosen.h, d.chosen.stage), (0, 0, 2));
+        assert_eq!(
+            (d.faulty.bits(), d.chosen.h.bits(), d.chosen.stage),
+            (0, 0, 2)
+        );
         assert!(d.chosen.score <= 1e-3);
         assert!(close(&q, &pose(-0.5), 1e-4), "{q:?}");
     }
@@ -51,8 +58,8 @@ fn a_biased_sensor_is_isolated_and_the_pose_comes_from_the_models_that_avoid_it(
     for sensor in 0..N_SENSORS {
         let (d, q) = run(ModelKind::Linear, &biased(0.5, sensor, 1.0), 0);
         assert_eq!(d.verdict, Verdict::Isolated, "l{}: {d:?}", sensor + 1);
-        assert_eq!(d.faulty, 1 << sensor);
-        assert_eq!(d.chosen.h, 1 << sensor);
+        assert_eq!(d.faulty.bits(), 1 << sensor);
+        assert_eq!(d.chosen.h.bits(), 1 << sensor);
         assert!(close(&q, &pose(0.5), 1e-4), "{q:?}");
         // The hypothesis scores single out the faulty sensor.
         for (i, &s) in d.hyp_score.iter().enumerate() {
@@ -66,7 +73,7 @@ fn excluded_sensors_are_kept_out_without_a_new_fault() {
     for forced in [0b1u8, 0b1000_0100, 0b0110_0001, 0b0101_0101] {
         let (d, q) = run(ModelKind::Quadratic, &readings(0.75), forced);
         assert_eq!(d.verdict, Verdict::Isolated, "{forced:08b}: {d:?}");
-        assert_eq!((d.faulty, d.chosen.h), (forced, forced));
+        assert_eq!((d.faulty.bits(), d.chosen.h.bits()), (forced, forced));
         assert!(close(&q, &pose(0.75), 1e-4));
     }
 }
@@ -75,7 +82,7 @@ fn excluded_sensors_are_kept_out_without_a_new_fault() {
 fn a_new_fault_besides_an_excluded_sensor_is_isolated_at_the_next_stage() {
     let (d, q) = run(ModelKind::Linear, &biased(0.0, 6, 2.0), 0b10);
     assert_eq!(d.verdict, Verdict::Isolated, "{d:?}");
-    assert_eq!((d.faulty, d.chosen.stage), (0b100_0010, 3));
+    assert_eq!((d.faulty.bits(), d.chosen.stage), (0b100_0010, 3));
     assert!(close(&q, &pose(0.0), 1e-4));
 }
 
@@ -92,16 +99,19 @@ fn too_many_faults_are_unreliable() {
     // Five sensors excluded: fewer than 4 left, nothing to check them against.
     let (d, _) = run(ModelKind::Linear, &readings(0.0), 0b1111_1000);
     assert_eq!(d.verdict, Verdict::Unreliable, "{d:?}");
-    assert_eq!(d.faulty & 0b1111_1000, 0b1111_1000);
+    assert_eq!(d.faulty.bits() & 0b1111_1000, 0b1111_1000);
     assert_eq!(d.chosen.stage, 5);
 }
 
 #[test]
 fn a_search_that_saw_no_sub_ensemble_fails_closed() {
-    let d = unreliable(None, 0b1_0001, [0.0; N_SENSORS]);
+    let d = Decision::nothing_consistent(None, SensorSet::from(0b1_0001), [0.0; N_SENSORS]);
     assert_eq!(d.verdict, Verdict::Unreliable);
-    assert_eq!(d.faulty, 0b1_0001);
-    assert_eq!(d.chosen, SubEnsemble::inconsistent(0b1_0001, Stage::S5));
+    assert_eq!(d.faulty.bits(), 0b1_0001);
+    assert_eq!(
+        d.chosen,
+        SubEnsemble::inconsistent(SensorSet::from(0b1_0001), Stage::S5)
+    );
     assert_eq!(d.chosen.score, f32::INFINITY);
 }
 
@@ -142,18 +152,34 @@ fn with_one_sensor_excluded_a_bias_the_variances_miss_is_isolated_by_its_influen
                        // Clean readings: no new fault, the pose of the models that do not read l2.
     let mut trackers = Trackers::new(&set, 1.0 / 300.0);
     let mut ens = ensemble(&set, &readings(0.3));
-    let d = search(&mut ens, forced, 0, Progress::DONE, &mut trackers);
-    assert_eq!((d.verdict, d.faulty), (Verdict::Isolated, forced), "{d:?}");
+    let d = search(
+        &mut ens,
+        SensorSet::from(forced),
+        SensorSet::EMPTY,
+        Progress::DONE,
+        &mut trackers,
+    );
+    assert_eq!(
+        (d.verdict, d.faulty.bits()),
+        (Verdict::Isolated, forced),
+        "{d:?}"
+    );
     assert!(d.influence < 1.0, "{d:?}");
     // A bias of 0.1 (standardised) on l6: every sub-ensemble's variance stays below its
     // threshold (the paper's test alone keeps l6 in), the influence test pins it on l6.
     for g in [0usize, 5, 7] {
         let mut trackers = Trackers::new(&set, 1.0 / 300.0);
         let mut ens = ensemble(&set, &biased(0.3, g, 0.1));
-        let d = search(&mut ens, forced, 0, Progress::DONE, &mut trackers);
+        let d = search(
+            &mut ens,
+            SensorSet::from(forced),
+            SensorSet::EMPTY,
+            Progress::DONE,
+            &mut trackers,
+        );
         assert_eq!(d.verdict, Verdict::Isolated, "l{}: {d:?}", g + 1);
-        assert_eq!(d.faulty, forced | 1 << g, "l{}: {d:?}", g + 1);
-        assert_eq!((d.chosen.h, d.chosen.stage), (forced | 1 << g, 3));
+        assert_eq!(d.faulty.bits(), forced | 1 << g, "l{}: {d:?}", g + 1);
+        assert_eq!((d.chosen.h.bits(), d.chosen.stage), (forced | 1 << g, 3));
         assert!(d.influence >= 1.0, "{d:?}");
         let mut q = ens.reference;
         for (q, m) in q.iter_mut().zip(&d.chosen.mean) {
@@ -166,8 +192,18 @@ fn with_one_sensor_excluded_a_bias_the_variances_miss_is_isolated_by_its_influen
     let set = b.set();
     let mut trackers = Trackers::new(&set, 1.0 / 300.0);
     let mut ens = ensemble(&set, &biased(0.3, 5, 0.1));
-    let d = search(&mut ens, forced, 0, Progress::DONE, &mut trackers);
-    assert_eq!((d.verdict, d.faulty), (Verdict::Isolated, forced), "{d:?}");
+    let d = search(
+        &mut ens,
+        SensorSet::from(forced),
+        SensorSet::EMPTY,
+        Progress::DONE,
+        &mut trackers,
+    );
+    assert_eq!(
+        (d.verdict, d.faulty.bits()),
+        (Verdict::Isolated, forced),
+        "{d:?}"
+    );
 }
 
 #[test]
@@ -183,35 +219,44 @@ fn with_two_excluded_a_blame_needs_two_consecutive_samples() {
     let step = |resume: Progress| {
         let mut ens = ensemble(&set, &reading);
         let mut trackers = Trackers::new(&set, 1.0 / 300.0);
-        search(&mut ens, forced, 0, resume, &mut trackers)
+        search(
+            &mut ens,
+            SensorSet::from(forced),
+            SensorSet::EMPTY,
+            resume,
+            &mut trackers,
+        )
     };
     let first = step(Progress::DONE);
     assert_eq!(
-        (first.verdict, first.faulty),
+        (first.verdict, first.faulty.bits()),
         (Verdict::Unreliable, forced),
         "{first:?}"
     );
     let pending = forced | 1 << 6;
-    assert_eq!((first.progress.pending, first.progress.next), (pending, 4));
+    assert_eq!(
+        (first.progress.pending.bits(), first.progress.next),
+        (pending, 4)
+    );
     let second = step(first.progress);
     assert_eq!(
-        (second.verdict, second.faulty),
+        (second.verdict, second.faulty.bits()),
         (Verdict::Isolated, pending),
         "{second:?}"
     );
     assert_eq!(second.progress, Progress::DONE);
     let other = step(Progress {
-        pending: forced | 1 << 5,
+        pending: SensorSet::from(forced | 1 << 5),
         ..first.progress
     });
     assert_eq!(
-        (other.verdict, other.progress.pending),
+        (other.verdict, other.progress.pending.bits()),
         (Verdict::Unreliable, pending)
     );
     // With one sensor excluded the influence test's context decides at once (test above).
     let (d, _) = run(ModelKind::Linear, &reading, 0b10);
     assert_eq!(
-        (d.verdict, d.faulty),
+        (d.verdict, d.faulty.bits()),
         (Verdict::Isolated, 0b100_0010),
         "{d:?}"
     );
@@ -247,7 +292,7 @@ fn the_variances_shift_the_nominal_weights_towards_consistent_sub_ensembles() {
     let mut scores = [0.5f32; N_SENSORS];
     scores[3] = 0.1;
     scores[5] = 10.0;
-    let p = variance_penalty(&scores, 0b1);
+    let p = variance_penalty(&scores, SensorSet::from(0b1));
     assert_eq!(p[0], 0.0);
     assert_eq!(p[3], 0.0);
     assert!((p[1] - VARIANCE_WEIGHT * 0.4).abs() < 1e-6);
@@ -255,10 +300,12 @@ fn the_variances_shift_the_nominal_weights_towards_consistent_sub_ensembles() {
     // A NaN or infinite score weighs nothing; nothing finite leaves the weights to the
     // influences alone (a NaN exponent weighs nothing, then every weight is equal).
     scores[2] = f32::NAN;
-    assert!(variance_penalty(&scores, 0)[2].is_nan());
-    assert!(variance_penalty(&[f32::INFINITY; N_SENSORS], 0)
-        .iter()
-        .all(|v| v.is_nan()));
+    assert!(variance_penalty(&scores, SensorSet::EMPTY)[2].is_nan());
+    assert!(
+        variance_penalty(&[f32::INFINITY; N_SENSORS], SensorSet::EMPTY)
+            .iter()
+            .all(|v| v.is_nan())
+    );
 }
 
 #[test]
@@ -273,8 +320,18 @@ fn a_large_step_that_isolates_no_sensor_is_not_trusted() {
     let mut trackers = Trackers::new(&set, 1.0 / 300.0);
     for _ in 0..300 {
         let mut ens = ensemble(&set, &readings(0.3));
-        let d = search(&mut ens, forced, 0, Progress::DONE, &mut trackers);
-        assert_eq!((d.verdict, d.faulty), (Verdict::Isolated, forced), "{d:?}");
+        let d = search(
+            &mut ens,
+            SensorSet::from(forced),
+            SensorSet::EMPTY,
+            Progress::DONE,
+            &mut trackers,
+        );
+        assert_eq!(
+            (d.verdict, d.faulty.bits()),
+            (Verdict::Isolated, forced),
+            "{d:?}"
+        );
     }
     let mut r = readings(0.3);
     r[5] += crate::testkit::scale(5) * 0.14;
@@ -282,8 +339,14 @@ fn a_large_step_that_isolates_no_sensor_is_not_trusted() {
     let mut steps = [0.0f32; 20];
     for s in steps.iter_mut() {
         let mut ens = ensemble(&set, &r);
-        let d = search(&mut ens, forced, 0, Progress::DONE, &mut trackers);
-        assert_eq!(d.faulty, forced, "nothing new isolated: {d:?}");
+        let d = search(
+            &mut ens,
+            SensorSet::from(forced),
+            SensorSet::EMPTY,
+            Progress::DONE,
+            &mut trackers,
+        );
+        assert_eq!(d.faulty.bits(), forced, "nothing new isolated: {d:?}");
         let trusted = d.verdict != Verdict::Unreliable;
         assert_eq!(trusted, d.step < UNRELIABLE_SCORE, "{d:?}");
         *s = d.step;

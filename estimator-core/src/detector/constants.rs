@@ -1,0 +1,133 @@
+//! Every number the detector decides by, with what it means and where it was measured.
+//!
+//! "detection.md" is docs/detection.md: "The detector" is its numbered description of the
+//! method, "What was tried" its measurements of the alternatives (each figure there names the
+//! sweep it came from). The detection level `K` itself is not here: the trainer calibrates it
+//! into the blob (`threshold = K²`, `K = 10` by default, `fit --influence-k`; detection.md,
+//! "The detector" point 4 and "Second round: where the reading lies", the table of `K` against
+//! the extrapolation scale), as it does the scale's ceiling (`fit --max-extrapolation`, 4).
+
+// ---- The paper's staged variance search (§4.3) ----
+
+/// The paper's separation: a hypothesis isolates its sensors only if the next best one at its
+/// stage scores at least this many times higher. A fault makes every sub-ensemble that reads
+/// the faulty sensor inconsistent by orders of magnitude, whereas extrapolation beyond the
+/// calibrated workspace raises all of them alike. Also the margin a look-alike's isolation
+/// needs (detection.md, "The detector" point 6).
+pub const SEPARATION: f32 = 10.0;
+
+/// The margin by which the paper's statistic must confirm an isolation by the influence test:
+/// every other sub-ensemble of the context scores at least this many times the isolated
+/// sensor's. Where the models merely extrapolate the variances single no sensor out. With 2×,
+/// the influence-level false alarms on `default` over 4 × 300 s went from 1,233 to 0 of
+/// 374,400 samples at unchanged isolation (detection.md, "What was tried", long clean
+/// streams); 10× instead cost 7–10 points of isolation with one sensor excluded (detection.md,
+/// "Third round: one sensor left out").
+pub const CONFIRMATION: f32 = 2.0;
+
+/// With the influence test running, the paper's rule isolates a sensor only where that
+/// sensor's fault explains at least this share of what the best hypothesis explains (the two
+/// tests must not contradict each other): it removed the clean episodes the variance search
+/// started on `weak-torsion` (961 → 0 of 1,094,400 samples) for 95.6 → 94.3 % of ≥ 2 mm steps
+/// isolated within 10 samples (detection.md, "What was tried", the variance search alone).
+pub const AGREEMENT: f32 = 0.5;
+
+/// Sensors excluded from which the paper's variances decide alone (the influence test runs
+/// with nothing or one sensor excluded). From there a blame stands only when two consecutive
+/// samples make it, the first `unreliable`: on one sample the noise can carry a tight
+/// threshold (20 calibration poses) over 1 (detection.md, "The detector", the staged search
+/// after point 10).
+pub const VARIANCES_ALONE_FROM: u8 = 2;
+
+// ---- Failing closed ----
+
+/// Influence-test score from which a detection that cannot be pinned on one sensor makes the
+/// estimate unreliable (twice the detection level in amplitude). Between 1 and this, the
+/// estimate stays nominal, its pose weighted away from the suspected sensors: where the
+/// models extrapolate, their disagreement reaches the detection level on clean data now and
+/// then, and a controller should not lose its pose for that. From the detection level itself
+/// 1,332 of 374,400 clean samples on `default` were `unreliable`, from twice the level none
+/// (detection.md, "What was tried", unreliable from the detection level). The same for the
+/// step test's score where no sensor is isolated on that sample: a step that large is a fault
+/// (the baseline learns only from clean samples, so it stands while the fault does), and where
+/// one sensor does not explain it, several biased at once may read like a motion of the neck
+/// (detection.md, "Sixth round: several faults at once").
+pub const UNRELIABLE_SCORE: f32 = 4.0;
+
+/// The same for the disagreement's size alone (the influence test's raw score, in `K²`): a
+/// fault too large for the linearised signatures leaves much unexplained, which must not hide
+/// it. Set after an 8 mm step on `default` at 10 Hz stayed `nominal` with 8.7° of error for
+/// 0.9 s (detection.md, "What was tried", the raw-size rule).
+pub const UNRELIABLE_RAW: f32 = 16.0;
+
+// ---- The nominal pose (detection.md, "The detector" point 8) ----
+
+/// How much the influence test's evidence shifts the nominal weights: `π_g ∝
+/// exp(−HYPOTHESIS_WEIGHT·(E_best − E_g)/K²)`, so a hypothesis that explains `K²` more than
+/// another weighs `e⁴` ≈ 55 times as much.
+pub const HYPOTHESIS_WEIGHT: f32 = 4.0;
+
+/// How much the paper's variances shift the nominal weights: a sub-ensemble whose test ratio
+/// is 1 above the lowest weighs `e^-VARIANCE_WEIGHT` as much. Measured at 0, 1, 2 and 4 on
+/// the 8 design × rate sweeps, clean max against worst trusted error after a step
+/// (detection.md, "Fourth round: the pose while a fault is unproven").
+pub const VARIANCE_WEIGHT: f32 = 2.0;
+
+// ---- The influence test (detection.md, "The detector" points 4–6) ----
+
+/// The level test asks the best hypothesis to explain `K²` plus this multiple of what it
+/// leaves unexplained: where the models extrapolate beyond the calibrated workspace they
+/// disagree in every direction at once, and no single sensor explains that; a fault on one
+/// sensor leaves little unexplained. At `K = 10`, 4 × 300 s clean on `default`: weight 1
+/// flagged 36,265 of 374,400 samples, weight 3 10,066 (detection.md, "What was tried").
+pub const RESIDUAL_WEIGHT: f32 = 3.0;
+
+/// The influence test isolates its best hypothesis only if it explains the models'
+/// disagreement better than the runner-up by this share of `K²` (the `K²/4` margin); sensors
+/// within it of the best are look-alikes. `K²` left 2 mm steps `unreliable` on look-alike
+/// sensors, `K²/4` isolated 99.3 % of ≥ 2 mm steps on `default`, `K²/10` mis-isolated
+/// (detection.md, "What was tried", isolation gap).
+pub const ISOLATION_GAP: f32 = 0.25;
+
+/// Time constant of the smoothing of the influences before the level test (s): sensor noise
+/// averages out, a fault stays. It took ≥ 2 mm steps isolated within 10 samples on
+/// `weak-torsion` from 85 to 96.7 % (detection.md, "What was tried", jump test).
+pub const TAU_LEVEL_S: f32 = 0.02;
+/// Time constant of the baseline a step is measured against (s) (detection.md, "The
+/// detector" point 5).
+pub const TAU_BASE_S: f32 = 0.5;
+/// Time constant of the mean of what the step test explains on clean samples (s): the
+/// constant-false-alarm-rate reference that follows noise and speed of motion.
+pub const TAU_ENERGY_S: f32 = 1.0;
+/// A step must explain this many times that mean (the 50× step; detection.md, "The
+/// detector" point 5).
+pub const STEP_K2: f32 = 50.0;
+/// Floor of that mean (normalised units): changes of the order of the leave-one-out spread
+/// are never a step.
+pub const STEP_FLOOR: f32 = 1.0;
+/// The step test runs only at sample periods up to this (s): between two samples of a slower
+/// stream the neck moves as much as a fault would (at 10 Hz a move of 0.5 s is 5 samples; at
+/// 10 Hz the test flagged 120 of 360 clean samples: detection.md, "What was tried").
+pub const STEP_MAX_PERIOD_S: f32 = 0.02;
+
+// ---- The bounded step (docs/mcu.md, "Bounded step") ----
+
+/// Stages a step searches beyond the first one of its excluded set (that stage, the
+/// influence test's context with nothing or one sensor excluded, is searched on every step).
+/// A search that finds nothing consistent there continues on the next step at the stage after
+/// the last one searched, the estimate `unreliable` meanwhile (nominal where the last search
+/// that went as deep blamed no one, nothing excluded): no step evaluates more than
+/// its first stage's models and one deeper stage's (with nothing excluded 28 + 70 at most,
+/// against 210 for the whole search), and a fault of `k` sensors found at stage `k + 1` of a
+/// fresh search is isolated `k − 2` samples later than a search in one step would (up to
+/// 2 samples, 4 faults at once). Only the verdict "nothing consistent at stage m" is carried
+/// from one step to the next (faults persist; the neck moves): every stage is tested on one
+/// sample's readings, and the first stage again on every sample, so that what it decides
+/// (a fault gone, or one it can isolate) ends the search at once.
+pub const MAX_DEEPER_STAGES: u8 = 1;
+
+/// The most models one step evaluates ([`crate::Estimate::evaluations`]): the 28 of stage 2
+/// and the 70 of stage 4, the largest stage. (With one sensor excluded: its 7 stage-2 models,
+/// the 21 of stage 3 and the 35 of stage 4 that do not read it, and the 28 of stage 2 again
+/// when a re-admission needs the influence test: 91.)
+pub const MAX_STEP_EVALUATIONS: u16 = 28 + 70;
