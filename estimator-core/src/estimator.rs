@@ -143,9 +143,9 @@ pub struct Estimator<'s, 'a> {
     stale_samples: u32,
     readmit_samples: u32,
     sensors: [SensorState; N_SENSORS],
-    latched: u8,
+    latched: SensorSet,
     /// Sensors not in use at the previous step (faulty or saturated), for the reset counter.
-    last_faulty: u8,
+    last_faulty: SensorSet,
     unreliable: bool,
     turn: u8,
     sample: u32,
@@ -153,7 +153,7 @@ pub struct Estimator<'s, 'a> {
     reference: Option<[f32; N_DOF]>,
     trackers: Trackers,
     /// The search to continue: the excluded sensors it ran with, and where it stands.
-    search: (u8, Progress),
+    search: (SensorSet, Progress),
     events: Deque<Event, EVENT_CAPACITY>,
     dropped: u32,
 }
@@ -198,15 +198,15 @@ impl<'s, 'a> Estimator<'s, 'a> {
             stale_samples: config.stale_samples(),
             readmit_samples: config.readmit_samples(),
             sensors: [SensorState::default(); N_SENSORS],
-            latched: 0,
-            last_faulty: 0,
+            latched: SensorSet::EMPTY,
+            last_faulty: SensorSet::EMPTY,
             unreliable: false,
             turn: 0,
             sample: 0,
             resets: 0,
             reference: None,
             trackers: Trackers::new(set, config.sample_period_s()),
-            search: (0, Progress::DONE),
+            search: (SensorSet::EMPTY, Progress::DONE),
             events: Deque::new(),
             dropped: 0,
         }
@@ -219,7 +219,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
 
     /// Sensors currently latched as faulty.
     pub fn latched(&self) -> u8 {
-        self.latched
+        self.latched.bits()
     }
 
     /// Takes the oldest pending event.
@@ -274,14 +274,14 @@ impl<'s, 'a> Estimator<'s, 'a> {
         // reads them is used at this sample, and the value cannot overflow anything.
         let mut clean = *readings;
         for (i, (c, o)) in clean.iter_mut().zip(&h.offset).enumerate() {
-            if (invalid | saturated) & (1 << i) != 0 {
+            if invalid.union(saturated).contains(i as u8) {
                 *c = *o;
             }
         }
         let z = self.set.standardised(&clean);
-        let forced = self.latched | invalid | stale | saturated;
+        let forced = self.latched.union(invalid).union(stale).union(saturated);
         // Saturated sensors are excluded like faults but are not faults themselves.
-        let not_fault = saturated & !self.latched;
+        let not_fault = saturated.difference(self.latched);
         let reference = match self.reference {
             Some(r) => r,
             None => finite_or_zero(self.set.prediction(0, &z)),
@@ -296,8 +296,8 @@ impl<'s, 'a> Estimator<'s, 'a> {
         };
         let decision = search(
             &mut ens,
-            SensorSet::from(forced),
-            SensorSet::from(not_fault & forced),
+            forced,
+            not_fault.intersection(forced),
             if self.search.0 == forced {
                 self.search.1
             } else {
@@ -311,50 +311,48 @@ impl<'s, 'a> Estimator<'s, 'a> {
         // makes the statistics non-finite: such an estimate is never reported as trusted.
         let numeric = chosen.mean.iter().chain(&chosen.var).all(|v| v.is_finite())
             && !chosen.ratio.iter().any(|r| r.is_nan());
-        let faulty = decision.faulty.bits() & !not_fault;
+        let faulty = decision.faulty.difference(not_fault);
         let status = match decision.verdict {
             _ if !numeric => Status::Unreliable,
             Verdict::Nominal => Status::Nominal,
-            Verdict::Isolated if faulty == 0 => Status::Nominal,
+            Verdict::Isolated if faulty.is_empty() => Status::Nominal,
             Verdict::Isolated => Status::Degraded,
             Verdict::Unreliable => Status::Unreliable,
         };
 
         // Latch what was excluded; an unreliable search isolates nothing new.
         let newly = if status == Status::Unreliable {
-            forced & !not_fault
+            forced.difference(not_fault)
         } else {
             faulty
-        } & !self.latched;
-        for i in 0..N_SENSORS as u8 {
-            let bit = 1u8 << i;
-            if newly & bit != 0 {
-                let kind = if invalid & bit != 0 {
-                    FaultKind::Invalid
-                } else if stale & bit != 0 {
-                    FaultKind::Stale
-                } else {
-                    FaultKind::Inconsistent
-                };
-                self.push(Event::Fault {
-                    sample,
-                    sensor: i,
-                    kind,
-                    stage: chosen.stage,
-                });
-                if let Some(s) = self.sensors.get_mut(usize::from(i)) {
-                    s.clean_since = None;
-                }
+        }
+        .difference(self.latched);
+        for i in newly {
+            let kind = if invalid.contains(i) {
+                FaultKind::Invalid
+            } else if stale.contains(i) {
+                FaultKind::Stale
+            } else {
+                FaultKind::Inconsistent
+            };
+            self.push(Event::Fault {
+                sample,
+                sensor: i,
+                kind,
+                stage: chosen.stage,
+            });
+            if let Some(s) = self.sensors.get_mut(usize::from(i)) {
+                s.clean_since = None;
             }
         }
-        self.latched |= newly;
-        if newly == 0 {
-            self.readmission(&mut ens, sample, invalid | stale | saturated);
+        self.latched = self.latched.union(newly);
+        if newly.is_empty() {
+            self.readmission(&mut ens, sample, invalid.union(stale).union(saturated));
         }
         let evaluations = ens.evaluations;
 
         // The set of sensors in use changes with faults and with rails alike.
-        let excluded = faulty | saturated;
+        let excluded = faulty.union(saturated);
         if excluded != self.last_faulty {
             self.last_faulty = excluded;
             self.resets = self.resets.wrapping_add(1);
@@ -385,10 +383,10 @@ impl<'s, 'a> Estimator<'s, 'a> {
         Estimate {
             pose,
             std,
-            faulty,
-            invalid,
-            stale,
-            saturated,
+            faulty: faulty.bits(),
+            invalid: invalid.bits(),
+            stale: stale.bits(),
+            saturated: saturated.bits(),
             stage,
             status,
             test_ratio: chosen.ratio,
@@ -405,42 +403,41 @@ impl<'s, 'a> Estimator<'s, 'a> {
     /// Checks one latched sensor per step (round robin) for consistency with the sensors in
     /// use, and re-admits it once it has been consistent for `readmit_samples`
     /// ([`Config::readmit_samples`]).
-    fn readmission(&mut self, ens: &mut Ensemble<'_, '_>, sample: u32, bad_now: u8) {
-        for (i, s) in self.sensors.iter_mut().enumerate() {
-            if bad_now & (1 << i) != 0 {
+    fn readmission(&mut self, ens: &mut Ensemble<'_, '_>, sample: u32, bad_now: SensorSet) {
+        for (i, s) in (0u8..).zip(self.sensors.iter_mut()) {
+            if bad_now.contains(i) {
                 s.clean_since = None;
             }
         }
         let latched = self.latched;
-        let n = latched.count_ones();
+        let n = latched.len();
         if n == 0 {
             return;
         }
         self.turn = self.turn.wrapping_add(1);
-        let Some(candidate) = nth_bit(latched, u32::from(self.turn) % n) else {
+        let Some(candidate) = latched.iter().nth(usize::from(self.turn % n)) else {
             return;
         };
-        let bit = 1u8 << candidate;
-        if bad_now & bit != 0 {
+        if bad_now.contains(candidate) {
             return;
         }
         // A redundant sub-ensemble that reads the candidate must pass the strict test: the one
         // of the other latched sensors (all its models but one read the candidate), or with
         // nothing else latched any stage-2 sub-ensemble `{i}`, `i` ≠ candidate (6 of its 7
         // models read it; a faulty candidate makes all of them fail).
-        let rest = latched & !bit;
+        let rest = latched.difference(SensorSet::single(candidate));
         let ratio = self.config.readmit_ratio();
-        let consistent = if rest == 0 {
+        let consistent = if rest.is_empty() {
             // ... and the influence test, which reads every sensor, must not detect a fault on
             // this unsmoothed sample (the re-admission time is its hysteresis): a bias the
             // variances cannot see keeps the sensor out. (It needs every other reading; with
             // one invalid or saturated the variances decide alone.)
-            (bad_now & !bit != 0 || influence_alone(ens, self.trackers.signatures()).score < 1.0)
+            (!bad_now.difference(SensorSet::single(candidate)).is_empty() || influence_alone(ens, self.trackers.signatures()).score < 1.0)
                 && (0..N_SENSORS as u8)
                     .filter(|&i| i != candidate)
                     .any(|i| ens.evaluate(SensorSet::single(i)).score <= ratio)
-        } else if rest.count_ones() < 5 {
-            ens.evaluate(SensorSet::from(rest)).score <= ratio
+        } else if rest.len() < 5 {
+            ens.evaluate(rest).score <= ratio
         } else {
             // Five or more latched: no model is left to check it against. A reading that is
             // valid and moves is taken back; once enough sensors are back, the detector
@@ -457,7 +454,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
         let since = *state.clean_since.get_or_insert(sample);
         if sample.wrapping_sub(since).saturating_add(1) >= self.readmit_samples {
             state.clean_since = None;
-            self.latched &= !bit;
+            self.latched.remove(candidate);
             self.push(Event::Readmitted {
                 sample,
                 sensor: candidate,
@@ -480,9 +477,4 @@ fn finite_or_zero(v: [f32; N_DOF]) -> [f32; N_DOF] {
     } else {
         [0.0; N_DOF]
     }
-}
-
-/// Index of the `n`-th set bit of `x` (0-based), if any.
-fn nth_bit(x: u8, n: u32) -> Option<u8> {
-    (0..8u8).filter(|i| x & (1 << i) != 0).nth(n as usize)
 }

@@ -41,6 +41,7 @@ use crate::detector::constants::{
 };
 use crate::features::N_DOF;
 use crate::masks::N_SENSORS;
+use crate::real::Real;
 
 /// The part of the influence test's calibration that depends on the models it runs on: the
 /// 28 stage-2 models with nothing excluded ([`Influence::table`]), or the 21 stage-3 models
@@ -351,6 +352,35 @@ impl Signatures {
         }
         (best.0, best.1, second, explained, total)
     }
+}
+
+/// The influences `Δ_g = P − A_g` of a context (the 28 stage-2 models, or the 21 stage-3
+/// models that do not read the excluded sensor) from its sub-ensembles' sums: `sums` yields,
+/// sensor by sensor, the sum of the predictions of the members of sub-ensemble `g` (the models
+/// of the context that do not read `g`) and their number (0: no sub-ensemble, the excluded
+/// sensor, whose influence is 0); `all` is the sum of those sums (each model of the context
+/// counted once per sub-ensemble it belongs to, so `P = all/Σn`). The one implementation of
+/// the estimator's run time (f32, [`crate::Estimator`]) and of the trainer's calibration of
+/// [`Table`] (f64).
+#[inline(always)]
+pub fn influences<'a, R, I>(sums: I, all: &[R; N_DOF]) -> [[R; N_DOF]; N_SENSORS]
+where
+    R: Real + 'a,
+    I: IntoIterator<Item = (&'a [R; N_DOF], u8)> + Clone,
+{
+    let total: u16 = sums.clone().into_iter().map(|(_, n)| u16::from(n)).sum();
+    let inv_total = R::ONE / R::from_count(total.max(1));
+    let mut delta = [[R::ZERO; N_DOF]; N_SENSORS];
+    for (d, (s, n)) in delta.iter_mut().zip(sums) {
+        if n == 0 {
+            continue;
+        }
+        let inv_n = R::ONE / R::from_count(u16::from(n));
+        for ((d, &a), &s) in d.iter_mut().zip(all).zip(s) {
+            *d = a * inv_total - s * inv_n;
+        }
+    }
+    delta
 }
 
 /// The normalised influences `ρ_g = w[g]·Δ_g / (σ_g·√s)` of `delta[g] = Δ_g = P − A_g`, with

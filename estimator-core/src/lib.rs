@@ -81,6 +81,7 @@ mod influence;
 pub mod masks;
 #[cfg(not(feature = "host"))]
 mod masks;
+mod real;
 mod sensors;
 #[cfg(test)]
 mod testkit;
@@ -98,4 +99,5 @@ pub use features::{ModelKind, N_DOF};
 #[cfg(feature = "host")]
 pub use influence::Influence;
 pub use masks::{N_MODELS, N_SENSORS};
+pub use real::Real;
 pub use sensors::{Members, SensorSet};

@@ -2,7 +2,7 @@
 //! stage-2 models and their leave-one-out predictions.
 
 use estimator_core::features::N_DOF;
-use estimator_core::influence::{Influence, Table};
+use estimator_core::influence::{self, Influence, Table};
 use estimator_core::masks::{MASKS, N_SENSORS, STAGE_START};
 use estimator_core::ModelSet;
 use nalgebra::DMatrix;
@@ -20,34 +20,31 @@ fn context_models(excluded: Option<usize>) -> Vec<usize> {
 
 /// Influences `Δ_g = P − A_g` from the predictions `p[i][d]` of the context's `models[i]`:
 /// `P` their mean, `A_g` the mean of those that do not read `g` (0 for the excluded sensor,
-/// which none of them reads).
+/// which none of them reads). The sub-ensembles' sums, then the core's own formula
+/// ([`estimator_core::influence::influences`], which the estimator runs in f32).
 fn influences(
     models: &[usize],
     excluded: Option<usize>,
     p: &[[f64; N_DOF]],
 ) -> [[f64; N_DOF]; N_SENSORS] {
-    let mut all = [0.0; N_DOF];
-    let mut a = [[0.0; N_DOF]; N_SENSORS];
-    let mut n = [0usize; N_SENSORS];
+    let mut sums = [([0.0; N_DOF], 0u8); N_SENSORS];
     for (&m, p) in models.iter().zip(p) {
-        for d in 0..N_DOF {
-            all[d] += p[d] / models.len() as f64;
-        }
-        for g in 0..N_SENSORS {
+        for (g, (s, n)) in sums.iter_mut().enumerate() {
             if MASKS[m] & (1 << g) != 0 && Some(g) != excluded {
-                n[g] += 1;
-                for d in 0..N_DOF {
-                    a[g][d] += p[d];
+                *n += 1;
+                for (s, p) in s.iter_mut().zip(p) {
+                    *s += p;
                 }
             }
         }
     }
-    std::array::from_fn(|g| {
-        if n[g] == 0 {
-            return [0.0; N_DOF];
+    let mut all = [0.0; N_DOF];
+    for (s, _) in &sums {
+        for (a, s) in all.iter_mut().zip(s) {
+            *a += s;
         }
-        std::array::from_fn(|d| all[d] - a[g][d] / n[g] as f64)
-    })
+    }
+    influence::influences(sums.iter().map(|(s, n)| (s, *n)), &all)
 }
 
 fn predict_all(set: &ModelSet<'_>, models: &[usize], raw: &[f32; N_SENSORS]) -> Vec<[f64; N_DOF]> {

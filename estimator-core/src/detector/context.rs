@@ -6,6 +6,7 @@
 use super::constants::VARIANCE_WEIGHT;
 use crate::ensemble::{stats, Ensemble, SubEnsemble};
 use crate::features::N_DOF;
+use crate::influence;
 use crate::masks::{Stage, N_SENSORS};
 use crate::sensors::SensorSet;
 
@@ -164,22 +165,9 @@ pub(super) fn weighted_mean(sub: &Stage2, weights: &[f32; N_SENSORS]) -> [f32; N
 }
 
 /// The influences `Δ_g = P − A_g` from the context's sub-ensembles' sums and the sum over
-/// all of them `all` (every model of the context twice, so `P = all/Σn`); 0 where a
-/// sub-ensemble has no members (the excluded sensor).
+/// all of them `all` ([`influence::influences`], the trainer's calibration too).
 pub(super) fn influences(sub: &Stage2, all: &[f32; N_DOF]) -> [[f32; N_DOF]; N_SENSORS] {
-    let total: u16 = sub.iter().map(|(_, _, n)| u16::from(*n)).sum();
-    let inv_total = 1.0 / f32::from(total.max(1));
-    let mut delta = [[0.0f32; N_DOF]; N_SENSORS];
-    for (d, (s, _, n)) in delta.iter_mut().zip(sub) {
-        if *n == 0 {
-            continue;
-        }
-        let inv_n = 1.0 / f32::from(*n);
-        for ((d, a), s) in d.iter_mut().zip(all).zip(s) {
-            *d = a * inv_total - s * inv_n;
-        }
-    }
-    delta
+    influence::influences(sub.iter().map(|(s, _, n)| (s, *n)), all)
 }
 
 /// How far the models extrapolate ([`influence::Influence::scale`]), from the least distant

@@ -4,6 +4,7 @@
 
 use super::Estimator;
 use crate::masks::N_SENSORS;
+use crate::sensors::SensorSet;
 
 /// Per-sensor state of the run-time checks.
 #[derive(Clone, Copy, Debug)]
@@ -32,12 +33,12 @@ impl Default for SensorState {
     }
 }
 
-/// What the screening of one sample found (sensor bit masks).
+/// What the screening of one sample found.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Screen {
-    pub(super) invalid: u8,
-    pub(super) stale: u8,
-    pub(super) saturated: u8,
+    pub(super) invalid: SensorSet,
+    pub(super) stale: SensorSet,
+    pub(super) saturated: SensorSet,
 }
 
 impl Estimator<'_, '_> {
@@ -91,9 +92,9 @@ impl Estimator<'_, '_> {
             }
         }
         Screen {
-            invalid,
-            stale: stale & !invalid,
-            saturated,
+            invalid: SensorSet::from(invalid),
+            stale: SensorSet::from(stale & !invalid),
+            saturated: SensorSet::from(saturated),
         }
     }
 }
