@@ -96,3 +96,23 @@ fn an_inert_table_never_fires_and_nan_fails_closed() {
         "a NaN influence must not read as consistent"
     );
 }
+
+#[test]
+fn the_influences_are_the_context_mean_minus_each_sub_ensembles_mean_in_f32_and_f64() {
+    // Three sub-ensembles of 2 members each (sums 2, 4, 12 in the first component), one
+    // empty (the excluded sensor): P = 18/6 = 3, so Δ = 3 − 1, 3 − 2, 3 − 6, and 0 where empty.
+    let mut sums = [([0.0f64; N_DOF], 0u8); N_SENSORS];
+    for (slot, s) in sums.iter_mut().zip([2.0, 4.0, 12.0]) {
+        slot.0[0] = s;
+        slot.1 = 2;
+    }
+    let mut all = [0.0f64; N_DOF];
+    all[0] = 18.0;
+    let d64 = influences(sums.iter().map(|(s, n)| (s, *n)), &all);
+    assert_eq!([d64[0][0], d64[1][0], d64[2][0], d64[3][0]], [2.0, 1.0, -3.0, 0.0]);
+    let sums32 = sums.map(|(s, n)| (s.map(|v| v as f32), n));
+    let d32 = influences(sums32.iter().map(|(s, n)| (s, *n)), &all.map(|v| v as f32));
+    for (a, b) in d32.iter().flatten().zip(d64.iter().flatten()) {
+        assert_eq!(f64::from(*a), *b, "the same formula in both precisions");
+    }
+}
