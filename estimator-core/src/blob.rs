@@ -10,7 +10,8 @@
 //! …       0..3  zero padding to a 4-byte boundary
 //! C       4·n   coefficients, f32 LE, model by model (masks.rs order), feature by feature,
 //!               6 outputs per feature (features.rs order), followed by the influence
-//!               test's 8 tables for one excluded sensor each (influence.rs, TABLE_ROWS)
+//!               test's 8 tables for one excluded sensor each (influence.rs, TABLE_ROWS),
+//!               then the parity check's forward model (parity.rs, PARITY_ROWS)
 //! T-4     4     CRC-32 (ISO-HDLC) of bytes 0..T-4, u32 LE
 //! ```
 //! The coefficients are never copied: [`ModelSet`] keeps a `&[[f32; 6]]` into the blob, which
@@ -21,6 +22,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::features::{predict_linear, predict_quadratic, ModelKind, N_DOF};
 use crate::influence::{Influence, Table, EXCLUSION_COEFFICIENTS, TABLE_ROWS};
+use crate::parity::{Parity, PARITY_COEFFICIENTS, PARITY_ROWS};
 use crate::masks::{
     Stage, FIRST_STAGE, LAST_STAGE, N_MODELS, N_SENSORS, N_STAGES, STAGE_LEN, STAGE_START, USED,
 };
@@ -37,8 +39,9 @@ pub const MAGIC: [u8; 4] = *b"NKPS";
 /// Format version this core reads and writes.
 /// Version 2 added the rails ([`ModelSet::rails`]) and the influence test's calibration;
 /// version 3 the influence test's calibration reach; version 4
-/// its tables for one excluded sensor, after the models' coefficients.
-pub const FORMAT_VERSION: u16 = 4;
+/// its tables for one excluded sensor, after the models' coefficients; version 5 the parity
+/// check (its calibration in the header, its forward model after the influence tables).
+pub const FORMAT_VERSION: u16 = 5;
 /// Bytes before the postcard header.
 pub const PREFIX_LEN: usize = 12;
 const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
@@ -100,12 +103,14 @@ pub struct Header {
     pub seed: u64,
     /// Calibration of the influence test (see [`Influence`]).
     pub influence: Influence,
+    /// Calibration of the parity check (see [`Parity`]).
+    pub parity: Parity,
 }
 
-/// Number of f32 after the header of a blob of a kind: the 210 models' coefficients and the
-/// influence test's exclusion tables.
+/// Number of f32 after the header of a blob of a kind: the 210 models' coefficients, the
+/// influence test's exclusion tables and the parity check's forward model.
 pub const fn n_coefficients(kind: ModelKind) -> usize {
-    n_model_coefficients(kind) + EXCLUSION_COEFFICIENTS
+    n_model_coefficients(kind) + EXCLUSION_COEFFICIENTS + PARITY_COEFFICIENTS
 }
 
 /// Number of coefficients of the 210 models of a kind.
@@ -269,6 +274,17 @@ impl<'a> ModelSet<'a> {
 
     /// The influence test's table for excluded sensor `e` (0-based), in place in the blob
     /// (layout of [`TABLE_ROWS`]; `None` for `e ≥ 8`).
+    /// The parity check: its calibration and forward model.
+    pub fn parity(&self) -> Option<(&Parity, &'a [[f32; N_DOF]; PARITY_ROWS])> {
+        Some((&self.header.parity, self.parity_rows()?))
+    }
+
+    /// The parity check's forward model (after the exclusion tables).
+    pub(crate) fn parity_rows(&self) -> Option<&'a [[f32; N_DOF]; PARITY_ROWS]> {
+        let start = self.exclusion_row + N_SENSORS * TABLE_ROWS;
+        self.coef.get(start..)?.first_chunk::<PARITY_ROWS>()
+    }
+
     pub(crate) fn exclusion(&self, e: usize) -> Option<&'a [[f32; N_DOF]; TABLE_ROWS]> {
         if e >= N_SENSORS {
             return None;
@@ -343,6 +359,9 @@ impl<'a> ModelSet<'a> {
         }
         if !h.influence.valid() {
             return Err(Error::BadInfluence);
+        }
+        if !h.parity.valid() {
+            return Err(Error::BadParity);
         }
         Ok(())
     }

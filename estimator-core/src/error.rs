@@ -91,6 +91,9 @@ pub enum Error {
     /// The influence test's table has a non-finite number or a spread or threshold that is
     /// not positive.
     BadInfluence,
+    /// The parity check's calibration has a non-finite number, or a spread or level that is
+    /// not positive.
+    BadParity,
     /// The output buffer is too small for the blob being written.
     BufferTooSmall {
         /// Bytes needed.
@@ -150,6 +153,7 @@ impl fmt::Display for Error {
                 write!(f, "threshold of stage {stage}, pose component {dof} is not finite and positive")
             }
             Error::BadInfluence => f.write_str("influence test table is not finite and positive"),
+            Error::BadParity => f.write_str("parity check calibration is not finite and positive"),
             Error::BufferTooSmall { needed } => {
                 write!(f, "output buffer too small: {needed} bytes needed")
             }

@@ -4,7 +4,7 @@
 use heapless::Deque;
 
 use crate::blob::{Header, ModelSet};
-use crate::detector::{influence_alone, search, Progress, Trackers, Verdict};
+use crate::detector::{explained, influence_alone, search, verify, Progress, Trackers, Verdict};
 use crate::ensemble::{Ensemble, StageCache};
 use crate::features::N_DOF;
 use crate::masks::{Stage, N_SENSORS, N_STAGES};
@@ -115,6 +115,10 @@ pub struct Estimate {
     /// Score of the influence test's step test where it ran (≥ 1: a step away from the recent
     /// baseline).
     pub step_score: f32,
+    /// Largest parity ratio of the pose the decision first trusted: the residual of a
+    /// reading it did not exclude over that reading's detection level (> 1: the pose does
+    /// not explain it; 0 where nothing was trusted).
+    pub parity_ratio: f32,
     /// Increments whenever the set of sensors in use changes (the pose may jump).
     pub reset_count: u32,
     /// Sample index of this estimate.
@@ -154,6 +158,8 @@ pub struct Estimator<'s, 'a> {
     trackers: Trackers,
     /// The search to continue: the excluded sensors it ran with, and where it stands.
     search: (SensorSet, Progress),
+    /// The last sample's trusted pose failed the parity check ([`crate::detector::verify`]).
+    parity_alarm: bool,
     events: Deque<Event, EVENT_CAPACITY>,
     dropped: u32,
 }
@@ -207,6 +213,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
             reference: None,
             trackers: Trackers::new(set, config.sample_period_s()),
             search: (SensorSet::EMPTY, Progress::DONE),
+            parity_alarm: false,
             events: Deque::new(),
             dropped: 0,
         }
@@ -306,7 +313,22 @@ impl<'s, 'a> Estimator<'s, 'a> {
             &mut self.trackers,
         );
         self.search = (forced, decision.progress);
+        let checked = verify(&mut ens, decision, forced, self.parity_alarm);
+        self.parity_alarm = checked.alarm;
+        let decision = checked.decision;
         let chosen = decision.chosen;
+        // A reading that holds still is a fault only where the pose of the sensors that do
+        // not read it implies it should have moved: held still within its noise, it was left
+        // out of this sample's pose and is not a fault.
+        // Where nothing is trusted, no repeated reading is established as a fault either: it
+        // stays excluded while it repeats, and the next trusted sample decides.
+        let unconfirmed = if decision.verdict == Verdict::Unreliable {
+            stale.difference(self.latched)
+        } else {
+            explained(&ens, &chosen, decision.spread, stale.difference(self.latched))
+        };
+        let stale = stale.difference(unconfirmed);
+        let not_fault = not_fault.union(unconfirmed);
         // A blob whose finite coefficients still overflow f32 (or a pathological threshold)
         // makes the statistics non-finite: such an estimate is never reported as trusted.
         let numeric = chosen.mean.iter().chain(&chosen.var).all(|v| v.is_finite())
@@ -393,6 +415,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
             hypothesis_score: decision.hyp_score,
             influence_score: decision.influence,
             step_score: decision.step,
+            parity_ratio: checked.ratio,
             reset_count: self.resets,
             sample,
             evaluations,

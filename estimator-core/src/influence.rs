@@ -205,6 +205,16 @@ impl Influence {
     /// that of the one that does not, so a fault cannot raise `s` by pushing the pose
     /// outwards. NaN or infinity reads as 1 (the test as calibrated: fails closed).
     pub(crate) fn scale(&self, d2: f32) -> f32 {
+        self.scale_at(d2)
+    }
+
+    /// [`Influence::scale`] at pose `q` (mm, deg): how far a pose lies beyond the calibration
+    /// poses, as the trainer's calibrations of other tests need it.
+    pub fn scale_of(&self, q: &[f32; N_DOF]) -> f32 {
+        self.scale_at(self.distance2(q))
+    }
+
+    fn scale_at(&self, d2: f32) -> f32 {
         let s = d2 / self.reach;
         if !s.is_finite() {
             1.0

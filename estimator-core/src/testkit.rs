@@ -72,6 +72,7 @@ pub(crate) fn header(kind: ModelKind) -> Header {
         train_rows: 20,
         seed: 7,
         influence: Influence::inert(),
+        parity: crate::parity::Parity::inert(),
     }
 }
 

@@ -8,6 +8,7 @@ pub mod eval;
 pub mod fit;
 pub mod influence;
 pub mod metrics;
+pub mod parity;
 pub mod sanity;
 pub mod screens;
 pub mod train;

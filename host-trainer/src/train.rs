@@ -11,6 +11,7 @@ use crate::fit::{fit, FeatureLayout, FitMethod, FittedModel};
 use crate::influence::calibrate;
 use crate::screens::{railed, rails, range_screen, TrainWarning, MIN_RAIL_FREE_ROWS};
 use estimator_core::influence::{Influence, Table};
+use estimator_core::parity::{Parity, PARITY_COEFFICIENTS};
 
 /// Default detection level of the influence test, in leave-one-out standard deviations of
 /// the influences (see docs/detection.md for how it was chosen).
@@ -330,6 +331,8 @@ pub fn train(calib: &Calibration, opts: &TrainOptions) -> Result<Trained, TrainE
     for _ in 0..N_SENSORS {
         coefficients.extend(Table::INERT.values());
     }
+    // The parity check's forward model, fitted below.
+    coefficients.extend([0.0f32; PARITY_COEFFICIENTS]);
     let z_alpha = normal_quantile_upper(opts.false_alarm_rate);
     let mut stages = Vec::new();
     let mut threshold = [[0f32; N_DOF]; N_STAGES];
@@ -423,6 +426,7 @@ pub fn train(calib: &Calibration, opts: &TrainOptions) -> Result<Trained, TrainE
         train_rows: n as u32,
         seed: opts.seed,
         influence: Influence::inert(),
+        parity: Parity::inert(),
     };
     let loo: Vec<DMatrix<f64>> = fits.into_iter().map(|f| f.loo_pred).collect();
     let mut trained = Trained {
@@ -452,6 +456,17 @@ pub fn train(calib: &Calibration, opts: &TrainOptions) -> Result<Trained, TrainE
     for t in &excluded {
         trained.coefficients.extend(t.values());
     }
+    let (parity, forward) = crate::parity::calibrate(&crate::parity::Inputs {
+        z: &z,
+        poses: &calib.poses,
+        railed: &railed,
+        fitted_on: &fitted_on,
+        loo: &trained.loo,
+        false_alarm_rate: opts.false_alarm_rate,
+        influence: &trained.header.influence,
+    });
+    trained.header.parity = parity;
+    trained.coefficients.extend(forward);
     Ok(trained)
 }
 

@@ -60,6 +60,14 @@ pub const UNRELIABLE_SCORE: f32 = 4.0;
 /// 0.9 s (detection.md, "What was tried", the raw-size rule).
 pub const UNRELIABLE_RAW: f32 = 16.0;
 
+// ---- The parity check (detection.md, "Several faults at once") ----
+
+/// A fault set found by the parity check is isolated only if the next best set of its size
+/// leaves at least this many times its parity ratio unexplained: where a fault is small
+/// beside another, sets that keep one of them read alike, and guessing between them would
+/// blame a healthy sensor.
+pub const PARITY_SEPARATION: f32 = 2.0;
+
 // ---- The nominal pose (detection.md, "The detector" point 8) ----
 
 /// How much the influence test's evidence shifts the nominal weights: `π_g ∝

@@ -39,6 +39,9 @@ pub(super) struct Evidence {
     pub(super) influence: f32,
     /// Score of its step test where it ran (0 elsewhere).
     pub(super) step: f32,
+    /// How far the context's poses extrapolate beyond the calibration poses, in amplitude
+    /// (the square root of the variance thresholds' scale; 1 where it was not measured).
+    pub(super) spread: f32,
 }
 
 impl Evidence {
@@ -47,6 +50,7 @@ impl Evidence {
         hyp_score: [0.0; N_SENSORS],
         influence: 0.0,
         step: 0.0,
+        spread: 1.0,
     };
 }
 
@@ -64,6 +68,8 @@ pub(crate) struct Decision {
     pub(crate) influence: f32,
     /// Score of its step test where it ran.
     pub(crate) step: f32,
+    /// How far the models extrapolate, in amplitude ([`Evidence::spread`]).
+    pub(crate) spread: f32,
     /// Where the search stands for the next step.
     pub(crate) progress: Progress,
 }
@@ -84,6 +90,7 @@ impl Decision {
             hyp_score: evidence.hyp_score,
             influence: evidence.influence,
             step: evidence.step,
+            spread: evidence.spread,
             progress: Progress::DONE,
         }
     }

@@ -41,6 +41,7 @@ mod context;
 mod decision;
 mod hypotheses;
 mod influence_stage;
+mod parity_stage;
 mod staged;
 mod trackers;
 
@@ -54,6 +55,7 @@ use decision::Evidence;
 pub(crate) use decision::{Decision, Progress, Verdict};
 use hypotheses::hypotheses;
 use influence_stage::Findings;
+pub(crate) use parity_stage::{explained, verify};
 pub(crate) use trackers::Trackers;
 
 #[cfg(test)]
@@ -121,6 +123,7 @@ pub(crate) fn search(
     // stage at a time.
     let held_sums = if f > 0 { Some(ens.sums(forced)) } else { None };
     let mut ctx = Context::gather(ens, forced, tracker.is_some());
+    run.evidence.spread = libm::sqrtf(ctx.extrapolation);
     let held_eval = held(ens, forced, held_sums);
     run.least = held_eval;
     let held = held_eval.filter(|e| e.score <= 1.0);
