@@ -3,6 +3,41 @@
 
 use crate::neck::{NeckParams, SensorReadout, TendonReadout};
 
+/// Sensors that share one converter (an ADC, or the interface that digitises them): a fault of
+/// the converter itself (its reference, its ground, its gain) reaches all of them at once. See
+/// [`crate::faults::GroupFault`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct SensorGroup {
+    /// Name in tables and on the command line, e.g. `adc-extra`.
+    pub name: &'static str,
+    /// The sensors: bit `i` = `l{i+1}`.
+    pub mask: u8,
+}
+
+impl SensorGroup {
+    /// Whether sensor `s` (0-based) is in the group.
+    pub fn contains(&self, s: usize) -> bool {
+        s < 8 && self.mask & (1 << s) != 0
+    }
+
+    /// The group's sensors, 0-based, in order.
+    pub fn sensors(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..8).filter(|&s| self.contains(s))
+    }
+}
+
+/// The extra length sensors l5..l8, read by one converter on every design.
+pub const EXTRA_CONVERTER: SensorGroup = SensorGroup {
+    name: "adc-extra",
+    mask: 0b1111_0000,
+};
+
+/// The tendon sensors l1..l4 where one converter reads them all.
+pub const TENDON_CONVERTER: SensorGroup = SensorGroup {
+    name: "adc-tendons",
+    mask: 0b0000_1111,
+};
+
 /// A simulated neck design.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Design {
@@ -51,6 +86,20 @@ impl Design {
     /// The design of a name.
     pub fn from_name(name: &str) -> Option<Design> {
         Design::ALL.into_iter().find(|d| d.name() == name)
+    }
+
+    /// The groups of sensors that share a converter (sensors in no group have their own). On
+    /// every design l5..l8 share one ([`EXTRA_CONVERTER`]: the extra sensors' interface, whether
+    /// it delivers millimetres or counts); the tendon encoders of the designs with absolute or
+    /// incremental encoders are read one by one (each encoder its own counter).
+    pub fn converter_groups(self) -> &'static [SensorGroup] {
+        match self {
+            Design::Default
+            | Design::Variant
+            | Design::IncrementalAdc
+            | Design::WeakTorsion
+            | Design::Hysteresis => &[EXTRA_CONVERTER],
+        }
     }
 
     /// Its parameters.
@@ -183,6 +232,28 @@ mod tests {
             .collect();
         assert!(gap.iter().any(|&g| g > 0.05), "{gap:?}");
         assert!(gap.iter().all(|&g| g <= 1.01 * p.tendon_play_mm), "{gap:?}");
+    }
+
+    #[test]
+    fn every_design_reads_l5_to_l8_on_one_converter() {
+        for d in Design::ALL {
+            let groups = d.converter_groups();
+            assert!(
+                groups.iter().any(|g| g.mask & 0xf0 == 0xf0),
+                "{d}: {groups:?}"
+            );
+            // A sensor is on one converter at most.
+            let mut seen = 0u8;
+            for g in groups {
+                assert_eq!(seen & g.mask, 0, "{d}: {groups:?}");
+                seen |= g.mask;
+            }
+        }
+        assert_eq!(
+            EXTRA_CONVERTER.sensors().collect::<Vec<_>>(),
+            vec![4, 5, 6, 7]
+        );
+        assert!(TENDON_CONVERTER.contains(3) && !TENDON_CONVERTER.contains(4));
     }
 
     #[test]
