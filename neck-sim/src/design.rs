@@ -1,7 +1,7 @@
 //! The neck designs the detector is judged on: the default one it was developed on, and
 //! designs it was never tuned on, with other mechanics, sensor conventions and noise.
 
-use crate::neck::{NeckParams, SensorReadout, TendonReadout};
+use crate::neck::{FrontEnd, Motion, NeckParams, SensorReadout, TendonReadout};
 
 /// Sensors that share one converter (an ADC, or the interface that digitises them): a fault of
 /// the converter itself (its reference, its ground, its gain) reaches all of them at once. See
@@ -60,16 +60,28 @@ pub enum Design {
     /// to a quarter of the workspace reaches; a short neck with strong tendon skew; three times
     /// the default noise, on the readings and on the tracked calibration poses.
     Hysteresis,
+    /// Built on what a real recording shows (the joint-capsule data of `data/joint-capsule/`:
+    /// 10-bit strain-gauge boards, a tracking camera, about 9 Hz), nothing tuned on it: all eight
+    /// sensors in whole counts of two 10-bit sensor boards, l1..l4 on one (`adc-tendons`),
+    /// l5..l8 on the other (`adc-extra`) ([`FrontEnd`]). Each channel's amplifier saturates
+    /// softly on a plateau well below full scale (level 626 ± 2.5 counts per channel of 0–1023,
+    /// a knee 1.5 counts wide, jitter of 0.15–0.6 counts sd on it, so ±1–2 counts), which part
+    /// of the workspace reaches, and has a floor near 170 counts; the channels' noise differs
+    /// (0.1–0.8 counts sd, log-uniform), so that in a rest some hold the same count for seconds
+    /// while others flicker by one or two. Trajectories rest for 1–6 s between moves of
+    /// 0.6–1.8 s; the tracked calibration poses carry a camera's noise (1 mm, 0.25°).
+    SensorBoard,
 }
 
 impl Design {
     /// Every design, default first.
-    pub const ALL: [Design; 5] = [
+    pub const ALL: [Design; 6] = [
         Design::Default,
         Design::Variant,
         Design::IncrementalAdc,
         Design::WeakTorsion,
         Design::Hysteresis,
+        Design::SensorBoard,
     ];
 
     /// Name on the command line and in tables.
@@ -80,6 +92,7 @@ impl Design {
             Design::IncrementalAdc => "incremental-adc",
             Design::WeakTorsion => "weak-torsion",
             Design::Hysteresis => "hysteresis",
+            Design::SensorBoard => "sensor-board",
         }
     }
 
@@ -99,6 +112,7 @@ impl Design {
             | Design::IncrementalAdc
             | Design::WeakTorsion
             | Design::Hysteresis => &[EXTRA_CONVERTER],
+            Design::SensorBoard => &[TENDON_CONVERTER, EXTRA_CONVERTER],
         }
     }
 
@@ -176,6 +190,47 @@ impl Design {
                 },
                 ..d
             },
+            Design::SensorBoard => {
+                let board = FrontEnd {
+                    bits: 10,
+                    counts_per_mm: 18.0,
+                    rest_counts: 500.0,
+                    quad_counts_per_mm2: 0.15,
+                    plateau_counts: 626.0,
+                    plateau_std_counts: 2.5,
+                    floor_counts: 169.0,
+                    knee_counts: 1.5,
+                    noise_counts: (0.1, 0.8),
+                    jitter_counts: (0.15, 0.6),
+                };
+                NeckParams {
+                    rest_height: 95.0,
+                    tendon_base_radius: 48.0,
+                    tendon_top_radius: 44.0,
+                    tendon_skew_deg: 22.0,
+                    sensor_base_radius: 36.0,
+                    sensor_top_radius: 33.0,
+                    sensor_skew_deg: -20.0,
+                    k_bend: 6000.0,
+                    k_torsion: 11000.0,
+                    head_mass_kg: 0.9,
+                    sensor_offset_std: 1.0,
+                    track_pos_noise_mm: 1.0,
+                    track_ang_noise_deg: 0.25,
+                    tendon_readout: TendonReadout::Board(FrontEnd {
+                        counts_per_mm: 14.0,
+                        rest_counts: 480.0,
+                        quad_counts_per_mm2: 0.1,
+                        ..board
+                    }),
+                    sensor_readout: SensorReadout::Board(board),
+                    motion: Motion {
+                        hold_s: (1.0, 6.0),
+                        move_s: (0.6, 1.8),
+                    },
+                    ..d
+                }
+            }
         }
     }
 }
@@ -234,6 +289,137 @@ mod tests {
         assert!(gap.iter().all(|&g| g <= 1.01 * p.tendon_play_mm), "{gap:?}");
     }
 
+    /// Runs of samples over which the true pose stands still (holds), as index ranges.
+    fn holds(tr: &[crate::trajectory::Sample]) -> Vec<std::ops::Range<usize>> {
+        let mut out = Vec::new();
+        let mut start = 0;
+        for i in 1..=tr.len() {
+            if i == tr.len() || tr[i].true_pose != tr[start].true_pose {
+                if i - start > 1 {
+                    out.push(start..i);
+                }
+                start = i;
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_sensor_board_reads_whole_counts_with_a_plateau_below_full_scale() {
+        let d = Design::SensorBoard;
+        for seed in 1..=3 {
+            let mut neck = Neck::with_params(d.params(), seed);
+            let c = calibration_poses(&mut neck, 200, seed);
+            let units = neck.units();
+            let boards = *neck.board_channels();
+            let mut reaching = 0;
+            for s in 0..8 {
+                let ch = boards[s].expect("every channel on a board");
+                assert_eq!(units[s].rail, (0.0, 1023.0));
+                assert!(ch.plateau > 610.0 && ch.plateau < 645.0, "{ch:?}");
+                let v: Vec<f64> = c.iter().map(|x| x.readings[s]).collect();
+                assert!(
+                    v.iter()
+                        .all(|x| x.fract() == 0.0 && (0.0..=1023.0).contains(x)),
+                    "l{}: whole counts",
+                    s + 1
+                );
+                // Nothing above the plateau (its jitter aside), far below full scale.
+                let hi = v.iter().cloned().fold(f64::MIN, f64::max);
+                assert!(hi <= ch.plateau + 3.0, "l{}: {hi} over {ch:?}", s + 1);
+                // On the plateau: within 3 counts of its level (the knee and the jitter).
+                let on = v.iter().filter(|&&x| x >= ch.plateau - 3.0).count() as f64 / 200.0;
+                assert!(on < 0.5, "l{}: {on} of the workspace on the plateau", s + 1);
+                if on >= 0.02 {
+                    reaching += 1;
+                }
+                println!(
+                    "seed {seed} l{}: {:.0} % on the plateau at {:.1}",
+                    s + 1,
+                    100.0 * on,
+                    ch.plateau
+                );
+                // Read noise-free, the plateau is flat: 20 mm more length adds under 2 counts.
+                let top = ch.limits(ch.plateau + 20.0 * units[s].per_mm);
+                assert!(top <= ch.plateau && top > ch.plateau - 2.0, "{top} {ch:?}");
+            }
+            // Part of the workspace reaches the plateau of most channels.
+            assert!(
+                reaching >= 5,
+                "seed {seed}: {reaching} channels reach their plateau"
+            );
+        }
+        // The other designs have no board.
+        for d in Design::ALL
+            .into_iter()
+            .filter(|&d| d != Design::SensorBoard)
+        {
+            let neck = Neck::with_params(d.params(), 1);
+            assert!(neck.board_channels().iter().all(Option::is_none), "{d}");
+        }
+    }
+
+    #[test]
+    fn on_the_sensor_board_some_channels_hold_still_in_a_rest_while_others_flicker() {
+        use crate::trajectory::trajectory;
+        let d = Design::SensorBoard;
+        let mut neck = Neck::with_params(d.params(), 1);
+        let tr = trajectory(&mut neck, 60.0, 9.0, 1);
+        let rests: Vec<_> = holds(&tr)
+            .into_iter()
+            .filter(|r| r.len() as f64 / 9.0 >= 2.0)
+            .collect();
+        // Long rests: several of at least 2 s in a minute, some of at least 4 s.
+        assert!(rests.len() >= 5, "{rests:?}");
+        assert!(rests.iter().any(|r| r.len() >= 36), "{rests:?}");
+        let (mut still, mut flicker) = (0, 0);
+        for r in &rests {
+            for s in 0..8 {
+                let v: Vec<f64> = tr[r.clone()].iter().map(|x| x.readings[s]).collect();
+                let lo = v.iter().cloned().fold(f64::MAX, f64::min);
+                let hi = v.iter().cloned().fold(f64::MIN, f64::max);
+                // A rest reads within a few counts: noise and jitter, no motion.
+                assert!(hi - lo <= 6.0, "l{} in {r:?}: {lo}..{hi}", s + 1);
+                if hi == lo {
+                    still += 1;
+                } else {
+                    flicker += 1;
+                }
+            }
+        }
+        println!(
+            "{} rests of ≥ 2 s (longest {:.1} s): {still} channel-rests still, {flicker} flicker",
+            rests.len(),
+            rests.iter().map(|r| r.len()).max().unwrap_or(0) as f64 / 9.0
+        );
+        // Both happen, and in the same rests.
+        assert!(
+            still >= 8 && flicker >= 8,
+            "still {still}, flicker {flicker}"
+        );
+        assert!(rests.iter().any(|r| {
+            let range = |s: usize| {
+                let v = tr[r.clone()].iter().map(|x| x.readings[s]);
+                v.clone().fold(f64::MIN, f64::max) - v.fold(f64::MAX, f64::min)
+            };
+            (0..8).any(|s| range(s) == 0.0) && (0..8).any(|s| range(s) > 0.0)
+        }));
+    }
+
+    #[test]
+    fn the_sensor_board_calibration_is_tracked_like_a_camera() {
+        let mut neck = Neck::with_params(Design::SensorBoard.params(), 1);
+        let c = calibration_poses(&mut neck, 200, 1);
+        let sd = |k: usize| {
+            let e: Vec<f64> = c.iter().map(|x| x.tracked[k] - x.true_pose[k]).collect();
+            (e.iter().map(|v| v * v).sum::<f64>() / e.len() as f64).sqrt()
+        };
+        for k in 0..3 {
+            assert!((0.8..1.2).contains(&sd(k)), "position {k}: {}", sd(k));
+            assert!((0.2..0.3).contains(&sd(k + 3)), "angle {k}: {}", sd(k + 3));
+        }
+    }
+
     #[test]
     fn every_design_reads_l5_to_l8_on_one_converter() {
         for d in Design::ALL {
@@ -242,6 +428,9 @@ mod tests {
                 groups.iter().any(|g| g.mask & 0xf0 == 0xf0),
                 "{d}: {groups:?}"
             );
+            if d == Design::SensorBoard {
+                assert!(groups.iter().any(|g| g.mask == 0x0f), "{groups:?}");
+            }
             // A sensor is on one converter at most.
             let mut seen = 0u8;
             for g in groups {

@@ -3,7 +3,7 @@
 //! Both are deterministic per seed (`ChaCha8Rng`). Poses are quasi-static: every sample is the
 //! equilibrium of the neck for the tendon tensions at that instant (see [`crate::neck`]).
 
-use crate::neck::{Neck, Pose};
+use crate::neck::{Motion, Neck, Pose};
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -59,11 +59,13 @@ fn min_jerk(s: f64) -> f64 {
 }
 
 /// Smooth motion sampled at `rate_hz` for `duration_s`: the tensions alternate between holds
-/// (0.5–1 s, the neck stands still) and minimum-jerk moves (0.4–1.2 s) to random targets in
-/// the tension box, like the paper's dynamic test of several static poses in sequence.
+/// (the neck stands still) and minimum-jerk moves to random targets in the tension box, like
+/// the paper's dynamic test of several static poses in sequence; the durations are drawn from
+/// the neck's [`Motion`] (0.5–1 s holds, 0.4–1.2 s moves on most designs).
 pub fn trajectory(neck: &mut Neck, duration_s: f64, rate_hz: f64, seed: u64) -> Vec<Sample> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (lo, hi) = neck.tension_range();
+    let Motion { hold_s, move_s } = neck.params().motion;
     let n = (duration_s * rate_hz).round().max(0.0) as usize;
     // Segments: (start time, duration, from, to); holds have from == to.
     let mut segs: Vec<(f64, f64, [f64; 4], [f64; 4])> = Vec::new();
@@ -72,11 +74,11 @@ pub fn trajectory(neck: &mut Neck, duration_s: f64, rate_hz: f64, seed: u64) -> 
     let mut hold = true;
     while t0 <= duration_s {
         if hold {
-            let d = rng.gen_range(0.5..1.0);
+            let d = rng.gen_range(hold_s.0..hold_s.1);
             segs.push((t0, d, cur, cur));
             t0 += d;
         } else {
-            let d = rng.gen_range(0.4..1.2);
+            let d = rng.gen_range(move_s.0..move_s.1);
             let to = [0; 4].map(|_| rng.gen_range(lo..hi));
             segs.push((t0, d, cur, to));
             cur = to;

@@ -36,6 +36,9 @@
 //! (`tendon_play_mm`, `sensor_play_mm`), each reading sees the length through a backlash
 //! operator: it follows the length only once the length has moved more than the play from it,
 //! so the same pose reads differently depending on the direction it was reached from.
+//! On a sensor board ([`FrontEnd`]), every reading is in whole counts: the map above gives the
+//! amplifier's input, which carries the channel's own noise and saturates softly on the
+//! channel's plateau below the converter's full scale and on its floor ([`BoardChannel`]).
 
 use nalgebra::{Matrix3, Matrix6, Rotation3, Vector3, Vector6};
 use rand::Rng;
@@ -43,7 +46,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
 mod params;
-pub use params::{NeckParams, SensorReadout, TendonReadout, Units};
+pub use params::{FrontEnd, Motion, NeckParams, SensorReadout, TendonReadout, Units};
 
 /// Pose of the top platform: `[x, y, z]` in mm, `[θx, θy, θz]` in degrees, with
 /// `A = Rz(θz)·Ry(θy)·Rx(θx)` (paper eq. 1).
@@ -170,6 +173,54 @@ impl SensorMap {
     }
 }
 
+/// One channel of a sensor board ([`FrontEnd`]) as this unit has it: its own plateau, floor,
+/// noise and jitter (drawn at construction).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoardChannel {
+    /// Level of the soft saturation plateau (counts).
+    pub plateau: f64,
+    /// Level of the lower swing limit (counts).
+    pub floor: f64,
+    /// Width of both knees (counts).
+    pub knee: f64,
+    /// Sd of the noise before the amplifier's limits (counts).
+    pub noise: f64,
+    /// Sd of the jitter deep on the plateau (counts).
+    pub jitter: f64,
+}
+
+/// `ln(1 + eˣ)` without overflow.
+fn softplus(x: f64) -> f64 {
+    if x > 30.0 {
+        x
+    } else {
+        x.exp().ln_1p()
+    }
+}
+
+impl BoardChannel {
+    /// The analog reading `a` (counts, noise-free) as the channel delivers it before rounding:
+    /// noise, the soft plateau and floor, the jitter on the plateau. Draws two normals.
+    pub fn analog(&self, a: f64, rng: &mut impl Rng) -> f64 {
+        let z: f64 = rand_distr::StandardNormal.sample(rng);
+        let zj: f64 = rand_distr::StandardNormal.sample(rng);
+        let a = a + self.noise * z;
+        let k = self.knee.max(1e-9);
+        let top = self.plateau - k * softplus((self.plateau - a) / k);
+        let out = self.floor + k * softplus((top - self.floor) / k);
+        // How deep in saturation: 0 well below the plateau, 1 well above it.
+        let depth = 1.0 / (1.0 + ((self.plateau - a) / k).exp());
+        out + self.jitter * depth * zj
+    }
+
+    /// The same without noise or jitter: where the amplifier puts a reading of `a` counts.
+    pub fn limits(&self, a: f64) -> f64 {
+        let k = self.knee.max(1e-9);
+        let top = self.plateau - k * softplus((self.plateau - a) / k);
+        self.floor + k * softplus((top - self.floor) / k)
+    }
+}
+
 /// Result of an equilibrium solve.
 #[derive(Clone, Copy, Debug)]
 pub struct Equilibrium {
@@ -195,6 +246,8 @@ pub struct Neck {
     warm: Vector6<f64>,
     /// The lengths the readings last saw through the play (`None`: from rest, no history).
     play: Option<[f64; 8]>,
+    /// Channels read by a sensor board ([`FrontEnd`]), `None` elsewhere.
+    boards: [Option<BoardChannel>; 8],
 }
 
 const GRAD_TOL: f64 = 1e-6;
@@ -245,6 +298,16 @@ impl Neck {
                         quad: params.tendon_quad,
                         l_ref: rest_true[i],
                     },
+                    // A sensor board in counts (its per-unit offset is drawn below).
+                    TendonReadout::Board(fe) => {
+                        let g = fe.counts_per_mm * s;
+                        SensorMap {
+                            offset: fe.rest_counts - g * rest_true[i],
+                            gain: g,
+                            quad: fe.quad_counts_per_mm2,
+                            l_ref: rest_true[i],
+                        }
+                    }
                 };
             } else {
                 let rel = 1.0 + params.sensor_gain_std * unit.sample(&mut rng);
@@ -270,8 +333,42 @@ impl Neck {
                             l_ref: rest_true[i],
                         }
                     }
+                    SensorReadout::Board(fe) => {
+                        let g = fe.counts_per_mm * rel;
+                        SensorMap {
+                            offset: fe.rest_counts + off * fe.counts_per_mm - g * rest_true[i],
+                            gain: g,
+                            quad: fe.quad_counts_per_mm2,
+                            l_ref: rest_true[i],
+                        }
+                    }
                 };
             }
+        }
+        // Sensor boards: every draw comes after those of the other readouts, so that necks
+        // without a board draw exactly what they always drew.
+        let mut boards = [None; 8];
+        for (i, b) in boards.iter_mut().enumerate() {
+            let fe = match (i < 4, params.tendon_readout, params.sensor_readout) {
+                (true, TendonReadout::Board(fe), _) | (false, _, SensorReadout::Board(fe)) => fe,
+                _ => continue,
+            };
+            if i < 4 {
+                maps[i].offset +=
+                    params.sensor_offset_std * fe.counts_per_mm * unit.sample(&mut rng);
+            }
+            let log_uniform = |(lo, hi): (f64, f64), u: f64| lo * (hi / lo).powf(u);
+            let noise = log_uniform(fe.noise_counts, rng.gen());
+            let jitter = log_uniform(fe.jitter_counts, rng.gen());
+            let plateau = fe.plateau_counts + fe.plateau_std_counts * unit.sample(&mut rng);
+            let floor = fe.floor_counts + rng.gen::<f64>();
+            *b = Some(BoardChannel {
+                plateau: plateau.min(fe.full_scale()),
+                floor,
+                knee: fe.knee_counts,
+                noise,
+                jitter,
+            });
         }
         Neck {
             params,
@@ -280,7 +377,13 @@ impl Neck {
             maps,
             warm: Vector6::zeros(),
             play: None,
+            boards,
         }
+    }
+
+    /// The channels read by a sensor board, as this unit has them (`None`: another readout).
+    pub fn board_channels(&self) -> &[Option<BoardChannel>; 8] {
+        &self.boards
     }
 
     /// TRUE (perturbed) geometry.
@@ -348,8 +451,9 @@ impl Neck {
     }
 
     /// Readings as delivered: the lengths through the play (if any; the state is the last
-    /// call's), Gaussian sensor noise (`reading_noise_mm`, in each sensor's units), then
-    /// quantisation and rails ([`Neck::units`]).
+    /// call's), Gaussian sensor noise (`reading_noise_mm`, in each sensor's units; on a sensor
+    /// board the channel's own noise, plateau, floor and jitter, [`BoardChannel::analog`]),
+    /// then quantisation and rails ([`Neck::units`]).
     pub fn read(&mut self, q: &Pose, rng: &mut impl Rng) -> [f64; 8] {
         let l = self.geometry.lengths(q);
         let seen = match self.play {
@@ -368,8 +472,11 @@ impl Neck {
         let mut s: [f64; 8] = std::array::from_fn(|i| self.maps[i].apply(seen[i]));
         let n = Normal::new(0.0, self.params.reading_noise_mm.max(0.0)).expect("noise std");
         let units = self.units();
-        for (v, u) in s.iter_mut().zip(&units) {
-            *v = u.deliver(*v + u.per_mm * n.sample(rng));
+        for ((v, u), b) in s.iter_mut().zip(&units).zip(&self.boards) {
+            *v = match b {
+                Some(b) => u.deliver(b.analog(*v, rng)),
+                None => u.deliver(*v + u.per_mm * n.sample(rng)),
+            };
         }
         s
     }
@@ -382,6 +489,7 @@ impl Neck {
                 step: resolution_mm,
                 ..Units::MM
             },
+            TendonReadout::Board(fe) => fe.units(),
         };
         let sensor = match self.params.sensor_readout {
             SensorReadout::Length => Units::MM,
@@ -394,6 +502,7 @@ impl Neck {
                 step: 1.0,
                 rail: (0.0, f64::from((1u32 << bits.min(24)) - 1)),
             },
+            SensorReadout::Board(fe) => fe.units(),
         };
         std::array::from_fn(|i| if i < 4 { tendon } else { sensor })
     }

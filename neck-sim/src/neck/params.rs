@@ -72,6 +72,80 @@ pub struct NeckParams {
     pub tendon_readout: TendonReadout,
     /// How the extra sensors (l5..l8) report.
     pub sensor_readout: SensorReadout,
+    /// How the neck is moved in trajectories ([`crate::trajectory::trajectory`]).
+    pub motion: Motion,
+}
+
+/// How long trajectories hold and move: each hold and each move lasts a duration drawn
+/// uniformly from its range.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Motion {
+    /// Range of the hold durations (s): the tensions, hence the pose, stand still.
+    pub hold_s: (f64, f64),
+    /// Range of the move durations (s): a minimum-jerk move to a random target.
+    pub move_s: (f64, f64),
+}
+
+impl Motion {
+    /// Short holds (0.5–1 s) between moves of 0.4–1.2 s: the paper's dynamic test of several
+    /// static poses in sequence.
+    pub const SHORT_HOLDS: Motion = Motion {
+        hold_s: (0.5, 1.0),
+        move_s: (0.4, 1.2),
+    };
+}
+
+/// A sensor board as real strain and stretch sensors have one: an amplifier whose output
+/// saturates softly below the converter's full scale, read by an ADC in whole counts, with
+/// noise that differs from channel to channel.
+///
+/// The reading of a length `l` is `a = rest_counts + gain·(l − l_rest) + quad·(l − l_rest)²`
+/// plus the channel's noise (sd drawn per channel, log-uniformly in `noise_counts`), then the
+/// amplifier's swing limits: a smooth minimum with the channel's plateau `P` (drawn per channel,
+/// normal around `plateau_counts` with sd `plateau_std_counts`) and a smooth maximum with its
+/// floor `F` (`floor_counts` + U(0, 1)), both over a knee `knee_counts` wide
+/// (`P − knee·ln(1 + e^((P − a)/knee))`); on the plateau the amplifier adds jitter (sd drawn
+/// per channel, log-uniformly in `jitter_counts`, weighted by how deep the reading is in
+/// saturation); then rounding to whole counts and the converter's rails `0 ..= 2^bits − 1`.
+/// Per-unit offsets: `sensor_offset_std` mm (in counts through the gain) on every channel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrontEnd {
+    /// ADC resolution (bits): the rails are 0 and `2^bits − 1`.
+    pub bits: u8,
+    /// Nominal gain (counts per mm of length, > 0).
+    pub counts_per_mm: f64,
+    /// Reading at the rest length (counts), before the per-unit offset.
+    pub rest_counts: f64,
+    /// Quadratic term (counts per mm²).
+    pub quad_counts_per_mm2: f64,
+    /// Mean level of the saturation plateau (counts), below full scale.
+    pub plateau_counts: f64,
+    /// Spread of the plateau level from channel to channel (counts).
+    pub plateau_std_counts: f64,
+    /// Level of the lower swing limit (counts).
+    pub floor_counts: f64,
+    /// Width of the knee into the plateau and the floor (counts).
+    pub knee_counts: f64,
+    /// Range of the channels' noise sd (counts), drawn log-uniformly per channel.
+    pub noise_counts: (f64, f64),
+    /// Range of the channels' jitter sd on the plateau (counts), drawn log-uniformly.
+    pub jitter_counts: (f64, f64),
+}
+
+impl FrontEnd {
+    /// Upper rail of the converter.
+    pub fn full_scale(&self) -> f64 {
+        f64::from((1u32 << self.bits.min(24)) - 1)
+    }
+
+    /// The units of its readings.
+    pub fn units(&self) -> Units {
+        Units {
+            per_mm: self.counts_per_mm.abs(),
+            step: 1.0,
+            rail: (0.0, self.full_scale()),
+        }
+    }
 }
 
 /// What the tendon encoders deliver.
@@ -86,6 +160,8 @@ pub enum TendonReadout {
         /// Length of one encoder count (mm).
         resolution_mm: f64,
     },
+    /// Tendon length sensors read in counts by a sensor board ([`FrontEnd`]).
+    Board(FrontEnd),
 }
 
 /// What the extra length sensors deliver.
@@ -105,6 +181,9 @@ pub enum SensorReadout {
         /// Quadratic term (counts per mm²).
         quad_counts_per_mm2: f64,
     },
+    /// Counts of a sensor board with its soft plateau, floor and per-channel noise
+    /// ([`FrontEnd`]).
+    Board(FrontEnd),
 }
 
 /// How one sensor's readings relate to millimetres of length, for fault injection and sweeps.
@@ -196,6 +275,7 @@ impl Default for NeckParams {
             sensor_play_mm: 0.0,
             tendon_readout: TendonReadout::Absolute,
             sensor_readout: SensorReadout::Length,
+            motion: Motion::SHORT_HOLDS,
         }
     }
 }
