@@ -69,7 +69,11 @@ pub enum Design {
     /// of the workspace reaches, and has a floor near 170 counts; the channels' noise differs
     /// (0.1–0.8 counts sd, log-uniform), so that in a rest some hold the same count for seconds
     /// while others flicker by one or two. Trajectories rest for 1–6 s between moves of
-    /// 0.6–1.8 s; the tracked calibration poses carry a camera's noise (1 mm, 0.25°).
+    /// 0.6–1.8 s; the tracked calibration poses carry a camera's noise (1 mm, 0.25°). Gains
+    /// 14 counts/mm on the tendons (480 counts at rest), 18 on the extra sensors (500), 1 mm of
+    /// per-unit offset: every channel reaches its plateau in part of the workspace (seed 1: 6–19 %
+    /// of the calibration poses), the floor almost never. A neck between the default and
+    /// the variant (95 mm tall, 48/44 mm tendon circles, 22° tendon skew).
     SensorBoard,
 }
 
