@@ -5,7 +5,7 @@ use heapless::Deque;
 
 use crate::blob::{Header, ModelSet};
 use crate::detector::{influence_alone, search, Progress, Trackers, Verdict};
-use crate::ensemble::{Ensemble, StageCache};
+use crate::ensemble::{Ensemble, StageCache, SubEnsemble};
 use crate::features::N_DOF;
 use crate::masks::{Stage, N_SENSORS, N_STAGES};
 use crate::sensors::SensorSet;
@@ -270,15 +270,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
             saturated,
         } = self.screen(readings, sample);
         let h = self.set.header();
-        // Invalid and saturated readings are replaced by the offset (z = 0): no model that
-        // reads them is used at this sample, and the value cannot overflow anything.
-        let mut clean = *readings;
-        for (i, (c, o)) in clean.iter_mut().zip(&h.offset).enumerate() {
-            if invalid.union(saturated).contains(i as u8) {
-                *c = *o;
-            }
-        }
-        let z = self.set.standardised(&clean);
+        let z = self.standardised(readings, invalid.union(saturated));
         let forced = self.latched.union(invalid).union(stale).union(saturated);
         // Saturated sensors are excluded like faults but are not faults themselves.
         let not_fault = saturated.difference(self.latched);
@@ -307,18 +299,9 @@ impl<'s, 'a> Estimator<'s, 'a> {
         );
         self.search = (forced, decision.progress);
         let chosen = decision.chosen;
-        // A blob whose finite coefficients still overflow f32 (or a pathological threshold)
-        // makes the statistics non-finite: such an estimate is never reported as trusted.
-        let numeric = chosen.mean.iter().chain(&chosen.var).all(|v| v.is_finite())
-            && !chosen.ratio.iter().any(|r| r.is_nan());
+        let numeric = numeric(&chosen);
         let faulty = decision.faulty.difference(not_fault);
-        let status = match decision.verdict {
-            _ if !numeric => Status::Unreliable,
-            Verdict::Nominal => Status::Nominal,
-            Verdict::Isolated if faulty.is_empty() => Status::Nominal,
-            Verdict::Isolated => Status::Degraded,
-            Verdict::Unreliable => Status::Unreliable,
-        };
+        let status = status(decision.verdict, numeric, faulty);
 
         // Latch what was excluded; an unreliable search isolates nothing new.
         let newly = if status == Status::Unreliable {
@@ -327,43 +310,14 @@ impl<'s, 'a> Estimator<'s, 'a> {
             faulty
         }
         .difference(self.latched);
-        for i in newly {
-            let kind = if invalid.contains(i) {
-                FaultKind::Invalid
-            } else if stale.contains(i) {
-                FaultKind::Stale
-            } else {
-                FaultKind::Inconsistent
-            };
-            self.push(Event::Fault {
-                sample,
-                sensor: i,
-                kind,
-                stage: chosen.stage,
-            });
-            if let Some(s) = self.sensors.get_mut(usize::from(i)) {
-                s.clean_since = None;
-            }
-        }
-        self.latched = self.latched.union(newly);
+        self.latch(newly, invalid, stale, sample, chosen.stage);
         if newly.is_empty() {
             self.readmission(&mut ens, sample, invalid.union(stale).union(saturated));
         }
         let evaluations = ens.evaluations;
 
         // The set of sensors in use changes with faults and with rails alike.
-        let excluded = faulty.union(saturated);
-        if excluded != self.last_faulty {
-            self.last_faulty = excluded;
-            self.resets = self.resets.wrapping_add(1);
-        }
-        if (status == Status::Unreliable) != self.unreliable {
-            self.unreliable = status == Status::Unreliable;
-            self.push(Event::Unreliable {
-                sample,
-                entered: self.unreliable,
-            });
-        }
+        self.note_changes(faulty.union(saturated), status, sample);
 
         let mut pose = reference;
         if numeric {
@@ -374,12 +328,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
         let pose = finite_or_zero(pose);
         self.reference = Some(pose);
         let stage = chosen.stage;
-        let acc = accuracy(h, stage);
-        let mut std = [0.0; N_DOF];
-        for ((s, v), a) in std.iter_mut().zip(&chosen.var).zip(&acc) {
-            let sd = libm::sqrtf(v + a * a);
-            *s = if sd.is_finite() { sd } else { f32::MAX };
-        }
+        let std = spread(h, stage, &chosen.var);
         Estimate {
             pose,
             std,
@@ -398,6 +347,68 @@ impl<'s, 'a> Estimator<'s, 'a> {
             evaluations,
             search_stage: decision.progress.next,
         }
+    }
+
+    /// The standardised readings, those of `unusable` replaced by the offset (z = 0): no model
+    /// that reads them is used at this sample, and the value cannot overflow anything.
+    #[inline(always)]
+    fn standardised(&self, readings: &[f32; N_SENSORS], unusable: SensorSet) -> [f32; N_SENSORS] {
+        let mut clean = *readings;
+        for (i, (c, o)) in (0u8..).zip(clean.iter_mut().zip(&self.set.header().offset)) {
+            if unusable.contains(i) {
+                *c = *o;
+            }
+        }
+        self.set.standardised(&clean)
+    }
+
+    /// Counts a change of the sensors in use (`excluded`: faulty or at their rails) and logs
+    /// entering and leaving `unreliable`.
+    #[inline(always)]
+    fn note_changes(&mut self, excluded: SensorSet, status: Status, sample: u32) {
+        if excluded != self.last_faulty {
+            self.last_faulty = excluded;
+            self.resets = self.resets.wrapping_add(1);
+        }
+        if (status == Status::Unreliable) != self.unreliable {
+            self.unreliable = status == Status::Unreliable;
+            self.push(Event::Unreliable {
+                sample,
+                entered: self.unreliable,
+            });
+        }
+    }
+
+    /// Latches the sensors `newly` judged faulty, with an event each that says why (an invalid
+    /// or stale reading, else the detector's inconsistency at `stage`).
+    #[inline(always)]
+    fn latch(
+        &mut self,
+        newly: SensorSet,
+        invalid: SensorSet,
+        stale: SensorSet,
+        sample: u32,
+        stage: u8,
+    ) {
+        for i in newly {
+            let kind = if invalid.contains(i) {
+                FaultKind::Invalid
+            } else if stale.contains(i) {
+                FaultKind::Stale
+            } else {
+                FaultKind::Inconsistent
+            };
+            self.push(Event::Fault {
+                sample,
+                sensor: i,
+                kind,
+                stage,
+            });
+            if let Some(s) = self.sensors.get_mut(usize::from(i)) {
+                s.clean_since = None;
+            }
+        }
+        self.latched = self.latched.union(newly);
     }
 
     /// Checks one latched sensor per step (round robin) for consistency with the sensors in
@@ -432,7 +443,8 @@ impl<'s, 'a> Estimator<'s, 'a> {
             // this unsmoothed sample (the re-admission time is its hysteresis): a bias the
             // variances cannot see keeps the sensor out. (It needs every other reading; with
             // one invalid or saturated the variances decide alone.)
-            (!bad_now.difference(SensorSet::single(candidate)).is_empty() || influence_alone(ens, self.trackers.signatures()).score < 1.0)
+            (!bad_now.difference(SensorSet::single(candidate)).is_empty()
+                || influence_alone(ens, self.trackers.signatures()).score < 1.0)
                 && (0..N_SENSORS as u8)
                     .filter(|&i| i != candidate)
                     .any(|i| ens.evaluate(SensorSet::single(i)).score <= ratio)
@@ -468,6 +480,41 @@ impl<'s, 'a> Estimator<'s, 'a> {
 /// trust" rather than "exact".
 pub(crate) fn accuracy(h: &Header, stage: u8) -> [f32; N_DOF] {
     Stage::new(stage).map_or([f32::INFINITY; N_DOF], |s| s.of(&h.accuracy))
+}
+
+/// Whether the sub-ensemble's statistics are numbers: a blob whose finite coefficients still
+/// overflow f32 (or a pathological threshold) makes them non-finite, and such an estimate is
+/// never reported as trusted.
+#[inline(always)]
+fn numeric(chosen: &SubEnsemble) -> bool {
+    chosen.mean.iter().chain(&chosen.var).all(|v| v.is_finite())
+        && !chosen.ratio.iter().any(|r| r.is_nan())
+}
+
+/// The estimate's status from the search's verdict: an isolation that leaves no fault (only
+/// sensors at their rails excluded) is nominal.
+#[inline(always)]
+fn status(verdict: Verdict, numeric: bool, faulty: SensorSet) -> Status {
+    match verdict {
+        _ if !numeric => Status::Unreliable,
+        Verdict::Nominal => Status::Nominal,
+        Verdict::Isolated if faulty.is_empty() => Status::Nominal,
+        Verdict::Isolated => Status::Degraded,
+        Verdict::Unreliable => Status::Unreliable,
+    }
+}
+
+/// The estimate's standard deviation per component: the spread `var` of the models used
+/// combined with their calibrated accuracy at `stage` (`f32::MAX` where not finite).
+#[inline(always)]
+fn spread(h: &Header, stage: u8, var: &[f32; N_DOF]) -> [f32; N_DOF] {
+    let acc = accuracy(h, stage);
+    let mut std = [0.0; N_DOF];
+    for ((s, v), a) in std.iter_mut().zip(var).zip(&acc) {
+        let sd = libm::sqrtf(v + a * a);
+        *s = if sd.is_finite() { sd } else { f32::MAX };
+    }
+    std
 }
 
 /// `v` if every component is finite, else zeros (never a NaN pose).

@@ -109,7 +109,10 @@ fn the_influences_are_the_context_mean_minus_each_sub_ensembles_mean_in_f32_and_
     let mut all = [0.0f64; N_DOF];
     all[0] = 18.0;
     let d64 = influences(sums.iter().map(|(s, n)| (s, *n)), &all);
-    assert_eq!([d64[0][0], d64[1][0], d64[2][0], d64[3][0]], [2.0, 1.0, -3.0, 0.0]);
+    assert_eq!(
+        [d64[0][0], d64[1][0], d64[2][0], d64[3][0]],
+        [2.0, 1.0, -3.0, 0.0]
+    );
     let sums32 = sums.map(|(s, n)| (s.map(|v| v as f32), n));
     let d32 = influences(sums32.iter().map(|(s, n)| (s, *n)), &all.map(|v| v as f32));
     for (a, b) in d32.iter().flatten().zip(d64.iter().flatten()) {
