@@ -1,10 +1,10 @@
 //! Every number the detector decides by, with what it means and where it was measured.
 //!
 //! "detection.md" is docs/detection.md: "The detector" is its numbered description of the
-//! method, "What was tried" its measurements of the alternatives (each figure there names the
-//! sweep it came from). The detection level `K` itself is not here: the trainer calibrates it
+//! method, "What was tried" its measurements of the alternatives, and `§ "…"` the section of
+//! its measurements whose title ends so (each figure there names the sweep it came from). The detection level `K` itself is not here: the trainer calibrates it
 //! into the blob (`threshold = K²`, `K = 10` by default, `fit --influence-k`; detection.md,
-//! "The detector" point 4 and "Second round: where the reading lies", the table of `K` against
+//! "The detector" point 4 and § "where the reading lies", the table of `K` against
 //! the extrapolation scale), as it does the scale's ceiling (`fit --max-extrapolation`, 4).
 
 // ---- The paper's staged variance search (§4.3) ----
@@ -22,7 +22,7 @@ pub const SEPARATION: f32 = 10.0;
 /// the influence-level false alarms on `default` over 4 × 300 s went from 1,233 to 0 of
 /// 374,400 samples at unchanged isolation (detection.md, "What was tried", long clean
 /// streams); 10× instead cost 7–10 points of isolation with one sensor excluded (detection.md,
-/// "Third round: one sensor left out").
+/// § "one sensor left out").
 pub const CONFIRMATION: f32 = 2.0;
 
 /// With the influence test running, the paper's rule isolates a sensor only where that
@@ -51,7 +51,7 @@ pub const VARIANCES_ALONE_FROM: u8 = 2;
 /// step test's score where no sensor is isolated on that sample: a step that large is a fault
 /// (the baseline learns only from clean samples, so it stands while the fault does), and where
 /// one sensor does not explain it, several biased at once may read like a motion of the neck
-/// (detection.md, "Sixth round: several faults at once").
+/// (detection.md, § "several faults at once").
 pub const UNRELIABLE_SCORE: f32 = 4.0;
 
 /// The same for the disagreement's size alone (the influence test's raw score, in `K²`): a
@@ -70,7 +70,7 @@ pub const HYPOTHESIS_WEIGHT: f32 = 4.0;
 /// How much the paper's variances shift the nominal weights: a sub-ensemble whose test ratio
 /// is 1 above the lowest weighs `e^-VARIANCE_WEIGHT` as much. Measured at 0, 1, 2 and 4 on
 /// the 8 design × rate sweeps, clean max against worst trusted error after a step
-/// (detection.md, "Fourth round: the pose while a fault is unproven").
+/// (detection.md, § "the pose while a fault is unproven").
 pub const VARIANCE_WEIGHT: f32 = 2.0;
 
 // ---- The influence test (detection.md, "The detector" points 4–6) ----

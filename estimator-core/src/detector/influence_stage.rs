@@ -127,7 +127,7 @@ impl Search {
     /// sub-ensembles weighted away from the suspects, as with nothing excluded (`H = F`'s
     /// models read them all). So too while only a sensor at its rail is excluded: no fault is
     /// established, and a fault below the detection level moves `H = F`'s pose by its full
-    /// share, the weighted pose by less (detection.md, "Fifth round: a rail's pose").
+    /// share, the weighted pose by less (detection.md, § "a rail's pose").
     #[inline(always)]
     fn held_verdict(
         &self,
