@@ -25,9 +25,9 @@
 //! A single fault of size `δ` on `f` makes `ρ = (r_g/σ_g)` ≈ `δ·a_f`, `a_f[g] =
 //! signature[f][g]/σ_g`. The test explains `ρ` by each hypothesis in turn: `E_f = (a_f·ρ)² /
 //! (a_f·a_f)` is the part of `|ρ|²` a fault on `f` explains. A fault is detected when the best
-//! `E_f` exceeds the blob's threshold `K²` (plus [`RESIDUAL_WEIGHT`] times what it leaves
+//! `E_f` exceeds the blob's threshold `K²` (plus `RESIDUAL_WEIGHT` times what it leaves
 //! unexplained), and isolable when it also explains more than the runner-up by
-//! [`ISOLATION_GAP`]` · K²`: two sensors whose signatures look alike are not told apart on a
+//! `ISOLATION_GAP · K²` (both in the detector's constants, with their measurements): two sensors whose signatures look alike are not told apart on a
 //! guess. Where the models extrapolate beyond the calibration poses, `ρ` is divided by the
 //! square root of the extrapolation scale first (`d²/reach` of [`Influence`], 1 to
 //! `max_scale`). Everything is a fixed number of multiply-adds (8 × 6 + 8 × 8 × 2, and 8 × 27
@@ -236,8 +236,8 @@ pub(crate) struct Test {
 }
 
 /// Weights of the 8 single-fault hypotheses for the nominal pose: `π_g ∝
-/// exp(−HYPOTHESIS_WEIGHT·(E_best − E_g)/K²)` ([`HYPOTHESIS_WEIGHT`] = 4). With no hypothesis standing out they are nearly equal, and the weighted mean of
-/// the 8 sub-ensembles is the mean of all 28 models; the more one sensor's fault explains the
+/// exp(−HYPOTHESIS_WEIGHT·(E_best − E_g)/K²)` ([`HYPOTHESIS_WEIGHT`] = 4). With no hypothesis
+/// standing out they are nearly equal, and the weighted mean of the 8 sub-ensembles is the mean of all 28 models; the more one sensor's fault explains the
 /// models' disagreement, the more the pose comes from the 7 models that do not read it (a
 /// hypothesis that explains `K²` more than another weighs `e⁴` ≈ 55 times as much). So a
 /// fault too small to be isolated moves the pose less than it moves the models that read it.
