@@ -38,35 +38,37 @@ pub(super) struct Context {
 }
 
 impl Context {
+    /// No context yet: no sums, scale 1, totals 0.
+    pub(super) const NONE: Context = Context {
+        sums: [NO_SUMS; N_SENSORS],
+        extrapolation: 1.0,
+        s: [0.0; N_DOF],
+        ss: [0.0; N_DOF],
+        ratio: [0.0; N_DOF],
+    };
+
     /// The context's sums and extrapolation scale where the influence test runs (`live`);
-    /// with more sensors excluded no context: no sums, scale 1.
+    /// with more sensors excluded no context: no sums, scale 1. Filled in place (the context
+    /// is half a kilobyte: a move of it is a measurable share of a step on thumbv7em).
     #[inline(always)]
-    pub(super) fn gather(ens: &mut Ensemble<'_, '_>, forced: SensorSet, live: bool) -> Self {
-        let mut sums: Stage2 = [NO_SUMS; N_SENSORS];
-        let extrapolation = if live {
-            for (g, slot) in (0u8..).zip(sums.iter_mut()) {
-                if !forced.contains(g) {
-                    *slot = ens.sums(forced.with(g));
-                }
-            }
-            extrapolation(ens, &sums)
-        } else {
-            1.0
-        };
-        Context {
-            sums,
-            extrapolation,
-            s: [0.0; N_DOF],
-            ss: [0.0; N_DOF],
-            ratio: [0.0; N_DOF],
+    pub(super) fn gather(&mut self, ens: &mut Ensemble<'_, '_>, forced: SensorSet, live: bool) {
+        if !live {
+            return;
         }
+        for (g, slot) in (0u8..).zip(self.sums.iter_mut()) {
+            if !forced.contains(g) {
+                *slot = ens.sums(forced.with(g));
+            }
+        }
+        self.extrapolation = extrapolation(ens, &self.sums);
     }
 
-    /// Adds one of the context's sub-ensembles, `sums` with test ratios `ratio`, to the totals.
+    /// Adds one of the context's sub-ensembles, its sums `s`, `ss` with test ratios `ratio`,
+    /// to the totals.
     #[inline(always)]
-    pub(super) fn add(&mut self, sums: &Sums, ratio: &[f32; N_DOF]) {
-        add6(&mut self.s, &sums.0);
-        add6(&mut self.ss, &sums.1);
+    pub(super) fn add(&mut self, s: &[f32; N_DOF], ss: &[f32; N_DOF], ratio: &[f32; N_DOF]) {
+        add6(&mut self.s, s);
+        add6(&mut self.ss, ss);
         for (r, x) in self.ratio.iter_mut().zip(ratio) {
             if *x > *r {
                 *r = *x;

@@ -120,7 +120,8 @@ pub(crate) fn search(
     // `H = F`'s sums first: they are a stage below the context's, and the ensemble caches one
     // stage at a time.
     let held_sums = if f > 0 { Some(ens.sums(forced)) } else { None };
-    let mut ctx = Context::gather(ens, forced, tracker.is_some());
+    let mut ctx = Context::NONE;
+    ctx.gather(ens, forced, tracker.is_some());
     let held_eval = held(ens, forced, held_sums);
     run.least = held_eval;
     let held = held_eval.filter(|e| e.score <= 1.0);
@@ -170,7 +171,7 @@ fn screen_out(ens: &mut Ensemble<'_, '_>, forced: SensorSet) -> Decision {
     let mut least: Option<SubEnsemble> = None;
     for &h in hypotheses(Stage::S5) {
         if h.is_subset(forced) {
-            least = better(least, ens.evaluate(h));
+            keep_better(&mut least, &ens.evaluate(h));
         }
     }
     Decision::nothing_consistent(least, forced, [0.0; N_SENSORS])
@@ -196,11 +197,14 @@ fn held(
     ))
 }
 
-/// The lower-scoring of the best so far and `e` (the earlier one on a tie).
-fn better(best: Option<SubEnsemble>, e: SubEnsemble) -> Option<SubEnsemble> {
+/// Keeps in `best` the lower-scoring of the best so far and `e` (the earlier one on a tie).
+/// In place: the sub-ensemble is copied only when it changes (a copy per hypothesis is a
+/// measurable share of a step on thumbv7em).
+#[inline(always)]
+fn keep_better(best: &mut Option<SubEnsemble>, e: &SubEnsemble) {
     match best {
-        Some(b) if b.score <= e.score => Some(b),
-        _ => Some(e),
+        Some(b) if b.score <= e.score => {}
+        _ => *best = Some(*e),
     }
 }
 

@@ -6,7 +6,7 @@
 use super::constants::{AGREEMENT, SEPARATION, VARIANCES_ALONE_FROM};
 use super::context::Context;
 use super::decision::{least_or_inconsistent, Decision, Progress, Verdict};
-use super::{better, hypotheses, Place, Search};
+use super::{hypotheses, keep_better, Place, Search};
 use crate::ensemble::{stats, Ensemble, SubEnsemble};
 use crate::masks::Stage;
 use crate::sensors::SensorSet;
@@ -60,7 +60,7 @@ impl Search {
                 }
             }
             if place.in_context {
-                ctx.add(&(s, ss, n), &e.ratio);
+                ctx.add(&s, &ss, &e.ratio);
             }
             scan.passing += u8::from(e.score <= 1.0);
             match scan.best {
@@ -74,7 +74,7 @@ impl Search {
                     scan.best = Some(e);
                 }
             }
-            self.least = better(self.least, e);
+            keep_better(&mut self.least, &e);
         }
         scan
     }
