@@ -38,14 +38,18 @@ pub(super) struct Context {
 }
 
 impl Context {
-    /// No context yet: no sums, scale 1, totals 0.
-    pub(super) const NONE: Context = Context {
-        sums: [NO_SUMS; N_SENSORS],
-        extrapolation: 1.0,
-        s: [0.0; N_DOF],
-        ss: [0.0; N_DOF],
-        ratio: [0.0; N_DOF],
-    };
+    /// No context yet: no sums, scale 1, totals 0. Built in place, not copied from a
+    /// constant in flash.
+    #[inline(always)]
+    pub(super) fn new() -> Self {
+        Context {
+            sums: [NO_SUMS; N_SENSORS],
+            extrapolation: 1.0,
+            s: [0.0; N_DOF],
+            ss: [0.0; N_DOF],
+            ratio: [0.0; N_DOF],
+        }
+    }
 
     /// The context's sums and extrapolation scale where the influence test runs (`live`);
     /// with more sensors excluded no context: no sums, scale 1. Filled in place (the context

@@ -120,7 +120,7 @@ pub(crate) fn search(
     // `H = F`'s sums first: they are a stage below the context's, and the ensemble caches one
     // stage at a time.
     let held_sums = if f > 0 { Some(ens.sums(forced)) } else { None };
-    let mut ctx = Context::NONE;
+    let mut ctx = Context::new();
     ctx.gather(ens, forced, tracker.is_some());
     let held_eval = held(ens, forced, held_sums);
     run.least = held_eval;

@@ -228,7 +228,10 @@ impl Search {
     /// one is blamed. Where the last search that went this deep blamed no one either, nothing
     /// excluded, the estimate stays nominal for this sample (the weighted stage-2 pose): a
     /// persistent condition does not alternate between that verdict and `unreliable`, and the
-    /// first stage is still searched on every sample.
+    /// first stage is still searched on every sample. Inlined like every step of the search:
+    /// a call would take the search's state by address, and its sub-ensembles would then be
+    /// copied through memory on every hypothesis.
+    #[inline(always)]
     pub(super) fn carry_on(&self, stage: Stage, resume: Progress, ctx: &Context) -> Decision {
         let progress = Progress {
             next: stage.get(),
