@@ -171,7 +171,7 @@ fn screen_out(ens: &mut Ensemble<'_, '_>, forced: SensorSet) -> Decision {
     let mut least: Option<SubEnsemble> = None;
     for &h in hypotheses(Stage::S5) {
         if h.is_subset(forced) {
-            least = better(least, ens.evaluate(h));
+            keep_better(&mut least, &ens.evaluate(h));
         }
     }
     Decision::nothing_consistent(least, forced, [0.0; N_SENSORS])
@@ -197,12 +197,14 @@ fn held(
     ))
 }
 
-/// The lower-scoring of the best so far and `e` (the earlier one on a tie).
+/// Keeps in `best` the lower-scoring of the best so far and `e` (the earlier one on a tie).
+/// In place: the sub-ensemble is copied only when it changes (a copy per hypothesis is a
+/// measurable share of a step on thumbv7em).
 #[inline(always)]
-fn better(best: Option<SubEnsemble>, e: SubEnsemble) -> Option<SubEnsemble> {
+fn keep_better(best: &mut Option<SubEnsemble>, e: &SubEnsemble) {
     match best {
-        Some(b) if b.score <= e.score => Some(b),
-        _ => Some(e),
+        Some(b) if b.score <= e.score => {}
+        _ => *best = Some(*e),
     }
 }
 

@@ -6,7 +6,7 @@
 use super::constants::{AGREEMENT, SEPARATION, VARIANCES_ALONE_FROM};
 use super::context::Context;
 use super::decision::{least_or_inconsistent, Decision, Progress, Verdict};
-use super::{better, hypotheses, Place, Search};
+use super::{hypotheses, keep_better, Place, Search};
 use crate::ensemble::{stats, Ensemble, SubEnsemble};
 use crate::masks::Stage;
 use crate::sensors::SensorSet;
@@ -34,13 +34,11 @@ impl Search {
         place: Place,
         ctx: &mut Context,
     ) -> Scan {
-        // Locals, not the fields of `Scan` and `Search`: the optimiser keeps them out of
-        // memory, and a sub-ensemble copied through memory on every hypothesis is a
-        // measurable share of a step on thumbv7em.
-        let mut best: Option<SubEnsemble> = None;
-        let mut second = f32::INFINITY;
-        let mut passing = 0u8;
-        let mut least = self.least;
+        let mut scan = Scan {
+            best: None,
+            second: f32::INFINITY,
+            passing: 0,
+        };
         let stage = place.stage;
         let mut inv = stage.of(&ens.inv_threshold);
         if place.in_context {
@@ -64,26 +62,21 @@ impl Search {
             if place.in_context {
                 ctx.add(&s, &ss, &e.ratio);
             }
-            passing += u8::from(e.score <= 1.0);
-            match best {
+            scan.passing += u8::from(e.score <= 1.0);
+            match scan.best {
                 Some(b) if b.score <= e.score => {
-                    if e.score < second {
-                        second = e.score;
+                    if e.score < scan.second {
+                        scan.second = e.score;
                     }
                 }
                 _ => {
-                    second = best.map_or(f32::INFINITY, |b| b.score);
-                    best = Some(e);
+                    scan.second = scan.best.map_or(f32::INFINITY, |b| b.score);
+                    scan.best = Some(e);
                 }
             }
-            least = better(least, e);
+            keep_better(&mut self.least, &e);
         }
-        self.least = least;
-        Scan {
-            best,
-            second,
-            passing,
-        }
+        scan
     }
 
     /// Step 6 (paper, with our rules): the stage's verdict. `None`: nothing consistent at
