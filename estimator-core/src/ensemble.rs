@@ -166,7 +166,9 @@ impl Ensemble<'_, '_> {
 ///
 /// (Comparisons instead of `f32::max`, which is a call of `fmaxf` on thumbv7em; same results,
 /// NaN included.) A NaN sum (a prediction that overflowed) gives an infinite variance and
-/// score: the sub-ensemble reads as inconsistent, never as consistent.
+/// score: the sub-ensemble reads as inconsistent, never as consistent. Inlined: built in
+/// registers where the search keeps it, rather than copied there through memory.
+#[inline(always)]
 pub(crate) fn stats(
     h: SensorSet,
     stage: Stage,
