@@ -25,9 +25,9 @@
 //! A single fault of size `δ` on `f` makes `ρ = (r_g/σ_g)` ≈ `δ·a_f`, `a_f[g] =
 //! signature[f][g]/σ_g`. The test explains `ρ` by each hypothesis in turn: `E_f = (a_f·ρ)² /
 //! (a_f·a_f)` is the part of `|ρ|²` a fault on `f` explains. A fault is detected when the best
-//! `E_f` exceeds the blob's threshold `K²` (plus [`RESIDUAL_WEIGHT`] times what it leaves
+//! `E_f` exceeds the blob's threshold `K²` (plus `RESIDUAL_WEIGHT` times what it leaves
 //! unexplained), and isolable when it also explains more than the runner-up by
-//! [`ISOLATION_GAP`]` · K²`: two sensors whose signatures look alike are not told apart on a
+//! `ISOLATION_GAP · K²` (both in the detector's constants, with their measurements): two sensors whose signatures look alike are not told apart on a
 //! guess. Where the models extrapolate beyond the calibration poses, `ρ` is divided by the
 //! square root of the extrapolation scale first (`d²/reach` of [`Influence`], 1 to
 //! `max_scale`). Everything is a fixed number of multiply-adds (8 × 6 + 8 × 8 × 2, and 8 × 27
@@ -35,8 +35,13 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::detector::constants::{
+    HYPOTHESIS_WEIGHT, ISOLATION_GAP, RESIDUAL_WEIGHT, STEP_FLOOR, STEP_K2, STEP_MAX_PERIOD_S,
+    TAU_BASE_S, TAU_ENERGY_S, TAU_LEVEL_S,
+};
 use crate::features::N_DOF;
 use crate::masks::N_SENSORS;
+use crate::real::Real;
 
 /// The part of the influence test's calibration that depends on the models it runs on: the
 /// 28 stage-2 models with nothing excluded ([`Influence::table`]), or the 21 stage-3 models
@@ -230,19 +235,9 @@ pub(crate) struct Test {
     pub(crate) raw: f32,
 }
 
-/// The level test asks the best hypothesis to explain `K²` plus this multiple of what it
-/// leaves unexplained: where the models extrapolate beyond the calibrated workspace they
-/// disagree in every direction at once, and no single sensor explains that; a fault on one
-/// sensor leaves little unexplained.
-pub const RESIDUAL_WEIGHT: f32 = 3.0;
-
-/// The influence test isolates its best hypothesis only if it explains the models'
-/// disagreement better than the runner-up by this share of the detection threshold `K²`.
-pub const ISOLATION_GAP: f32 = 0.25;
-
-/// Weights of the 8 single-fault hypotheses for the nominal pose: `π_g ∝ exp(−4·(E_best −
-/// E_g)/K²)`. With no hypothesis standing out they are nearly equal, and the weighted mean of
-/// the 8 sub-ensembles is the mean of all 28 models; the more one sensor's fault explains the
+/// Weights of the 8 single-fault hypotheses for the nominal pose: `π_g ∝
+/// exp(−HYPOTHESIS_WEIGHT·(E_best − E_g)/K²)` ([`HYPOTHESIS_WEIGHT`] = 4). With no hypothesis
+/// standing out they are nearly equal, and the weighted mean of the 8 sub-ensembles is the mean of all 28 models; the more one sensor's fault explains the
 /// models' disagreement, the more the pose comes from the 7 models that do not read it (a
 /// hypothesis that explains `K²` more than another weighs `e⁴` ≈ 55 times as much). So a
 /// fault too small to be isolated moves the pose less than it moves the models that read it.
@@ -257,7 +252,7 @@ pub(crate) fn weights(t: &Test, penalty: &[f32; N_SENSORS]) -> [f32; N_SENSORS] 
     let mut w = [0.0f32; N_SENSORS];
     let mut sum = 0.0f32;
     for ((w, e), p) in w.iter_mut().zip(&t.explained).zip(penalty) {
-        let x = -4.0 * (best - e) - p;
+        let x = -HYPOTHESIS_WEIGHT * (best - e) - p;
         // exp(-88) is already below f32's normal range; NaN or -inf weigh nothing.
         *w = if x > -80.0 { libm::expf(x) } else { 0.0 };
         sum += *w;
@@ -359,6 +354,35 @@ impl Signatures {
     }
 }
 
+/// The influences `Δ_g = P − A_g` of a context (the 28 stage-2 models, or the 21 stage-3
+/// models that do not read the excluded sensor) from its sub-ensembles' sums: `sums` yields,
+/// sensor by sensor, the sum of the predictions of the members of sub-ensemble `g` (the models
+/// of the context that do not read `g`) and their number (0: no sub-ensemble, the excluded
+/// sensor, whose influence is 0); `all` is the sum of those sums (each model of the context
+/// counted once per sub-ensemble it belongs to, so `P = all/Σn`). The one implementation of
+/// the estimator's run time (f32, [`crate::Estimator`]) and of the trainer's calibration of
+/// [`Table`] (f64).
+#[inline(always)]
+pub fn influences<'a, R, I>(sums: I, all: &[R; N_DOF]) -> [[R; N_DOF]; N_SENSORS]
+where
+    R: Real + 'a,
+    I: IntoIterator<Item = (&'a [R; N_DOF], u8)> + Clone,
+{
+    let total: u16 = sums.clone().into_iter().map(|(_, n)| u16::from(n)).sum();
+    let inv_total = R::ONE / R::from_count(total.max(1));
+    let mut delta = [[R::ZERO; N_DOF]; N_SENSORS];
+    for (d, (s, n)) in delta.iter_mut().zip(sums) {
+        if n == 0 {
+            continue;
+        }
+        let inv_n = R::ONE / R::from_count(u16::from(n));
+        for ((d, &a), &s) in d.iter_mut().zip(all).zip(s) {
+            *d = a * inv_total - s * inv_n;
+        }
+    }
+    delta
+}
+
 /// The normalised influences `ρ_g = w[g]·Δ_g / (σ_g·√s)` of `delta[g] = Δ_g = P − A_g`, with
 /// `inv_sqrt_scale = 1/√s` for the extrapolation scale `s` ([`Influence`]'s `reach`).
 pub(crate) fn normalised(
@@ -391,22 +415,6 @@ pub(crate) fn test(sig: &Signatures, rho: &[f32; N_SENSORS]) -> Test {
         raw: e_best * sig.inv_threshold,
     }
 }
-
-/// Time constant of the smoothing of the influences before the level test (s): sensor noise
-/// averages out, a fault stays.
-pub const TAU_LEVEL_S: f32 = 0.02;
-/// Time constant of the baseline a step is measured against (s).
-pub const TAU_BASE_S: f32 = 0.5;
-/// Time constant of the mean of what the step test explains on clean samples (s).
-pub const TAU_ENERGY_S: f32 = 1.0;
-/// A step must explain this many times that mean.
-pub const STEP_K2: f32 = 50.0;
-/// Floor of that mean (normalised units): changes of the order of the leave-one-out spread
-/// are never a step.
-pub const STEP_FLOOR: f32 = 1.0;
-/// The step test runs only at sample periods up to this (s): between two samples of a slower
-/// stream the neck moves as much as a fault would (at 10 Hz a move of 0.5 s is 5 samples).
-pub const STEP_MAX_PERIOD_S: f32 = 0.02;
 
 fn alpha(period_s: f32, tau_s: f32) -> f32 {
     let a = period_s / tau_s;
