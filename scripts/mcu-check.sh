@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The microcontroller check (run by scripts/test.sh, so by CI): builds the Cortex-M4F image of
-# firmware-sim/qemu, runs it under QEMU (mps2-an386, -icount shift=0), compares its estimates
+# firmware/qemu, runs it under QEMU (mps2-an386, -icount shift=0), compares its estimates
 # with a host run of the same scenarios, recounts its instruction counts from QEMU's single-step
 # trace and prices every traced instruction with the Cortex-M4 cycle model (host-check
-# cycles.rs), checks every figure against firmware-sim/qemu/budget.toml, and builds the
+# cycles.rs), checks every figure against firmware/qemu/budget.toml, and builds the
 # panic-never (must link) and defmt variants. Sets up what it needs on a new machine.
 # docs/mcu.md explains the figures.
 #
@@ -14,7 +14,7 @@
 #                                            with the host and its estimated cycles
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
-qemu_dir="$root/firmware-sim/qemu"
+qemu_dir="$root/firmware/qemu"
 out="$qemu_dir/target/mcu"
 mkdir -p "$out"
 
@@ -43,8 +43,8 @@ step "build the defmt variant (fault events logged through defmt over semihostin
 cargo build --release -q --target-dir target/defmt --features defmt
 
 step "build host-check (host)"
-(cd "$root" && cargo build --release -q --manifest-path firmware-sim/qemu/Cargo.toml -p host-check)
-hc="$qemu_dir/target/release/host-check"
+(cd "$root" && cargo build --release -q --manifest-path firmware/Cargo.toml -p host-check)
+hc="$root/firmware/target/release/host-check"
 
 step "run the image under QEMU (-icount shift=0: SysTick counts instructions)"
 timeout 120 "${QEMU[@]}" -semihosting-config enable=on,target=native -icount shift=0 \
@@ -72,7 +72,7 @@ trace() { # ELF RUN CYCLES_OUT [PROFILE]
 step "independent counter and cycle model: QEMU single-step trace (-singlestep -d nochain,exec,cpu, no icount) of every window"
 trace "$elf" "$out/run.txt" "$out/cycles.txt" worst
 
-step "sizes and budget (firmware-sim/qemu/budget.toml)"
+step "sizes and budget (firmware/qemu/budget.toml)"
 arm-none-eabi-size -A "$elf" >"$out/size.txt"
 arm-none-eabi-nm -S -C --size-sort "$elf" >"$out/nm.txt"
 "$hc" budget --budget "$qemu_dir/budget.toml" --run "$out/run.txt" --size "$out/size.txt" --nm "$out/nm.txt" \

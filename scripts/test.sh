@@ -14,9 +14,8 @@ rustup target list --installed | grep -q thumbv7em-none-eabihf || rustup target 
 
 step "cargo fmt --check (workspace, MCU image, host-check, fuzz)"
 cargo fmt --all --check
-for manifest in firmware-sim/qemu/Cargo.toml firmware-sim/qemu/host-check/Cargo.toml firmware-sim/qemu/protocol/Cargo.toml fuzz/Cargo.toml; do
-  cargo fmt --check --manifest-path "$manifest"
-done
+cargo fmt --all --check --manifest-path firmware/Cargo.toml
+cargo fmt --check --manifest-path fuzz/Cargo.toml
 
 step "cargo clippy --workspace --all-targets -D warnings"
 cargo clippy --workspace --all-targets -- -D warnings
@@ -24,8 +23,8 @@ cargo clippy --workspace --all-targets -- -D warnings
 step "clippy of the MCU image, its host checker and the fuzz targets (-D warnings)"
 # Their own workspaces, with their own target directories (as scripts/mcu-check.sh builds them).
 # qemu-protocol twice: as the image builds it (thumbv7em, no_std) and with its parser and tests.
-(cd firmware-sim/qemu && env -u CARGO_TARGET_DIR cargo clippy --release -q --target-dir target/main -p neck-pose-qemu -p qemu-protocol -- -D warnings)
-env -u CARGO_TARGET_DIR cargo clippy --release -q --manifest-path firmware-sim/qemu/Cargo.toml -p host-check -p qemu-protocol --all-targets -- -D warnings
+(cd firmware/qemu && env -u CARGO_TARGET_DIR cargo clippy --release -q --target-dir target/main -p neck-pose-qemu -p qemu-protocol -- -D warnings)
+env -u CARGO_TARGET_DIR cargo clippy --release -q --manifest-path firmware/Cargo.toml -p host-check -p qemu-protocol --all-targets -- -D warnings
 env -u CARGO_TARGET_DIR cargo clippy -q --manifest-path fuzz/Cargo.toml --all-targets -- -D warnings
 
 step "cargo doc --workspace --no-deps, warnings denied"
@@ -39,7 +38,7 @@ step "cargo test --workspace (release: the simulator-driven tests are long in de
 cargo test --workspace --release
 
 step "tests of host-check and qemu-protocol (the MCU check's parsers; their own workspace)"
-env -u CARGO_TARGET_DIR cargo test --release -q --manifest-path firmware-sim/qemu/Cargo.toml -p host-check -p qemu-protocol
+env -u CARGO_TARGET_DIR cargo test --release -q --manifest-path firmware/Cargo.toml -p host-check -p qemu-protocol
 
 step "the commands behind the README's figures: demo, report on one seed, the sweep on recordings"
 figures="$(mktemp -d)"

@@ -1,4 +1,4 @@
-//! Host side of the MCU check (`scripts/mcu-check.sh`; `firmware-sim/qemu/regen.sh` runs
+//! Host side of the MCU check (`scripts/mcu-check.sh`; `firmware/qemu/regen.sh` runs
 //! `gen`). One module per subcommand:
 //!
 //! - [`gen`]: the image's scenarios (`src/scenarios.rs`) from the simulator's streams;
@@ -27,7 +27,7 @@ mod trace;
 #[path = "../../src/scenarios.rs"]
 mod scenarios;
 
-/// Host side of the MCU check of firmware-sim/qemu (run through scripts/mcu-check.sh).
+/// Host side of the MCU check of firmware/qemu (run through scripts/mcu-check.sh).
 #[derive(Debug, Parser)]
 #[command(name = "host-check")]
 struct Cli {

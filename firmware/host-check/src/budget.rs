@@ -11,7 +11,7 @@ use crate::run::Run;
 /// Arguments of `budget`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The budget (firmware-sim/qemu/budget.toml).
+    /// The budget (firmware/qemu/budget.toml).
     #[arg(long)]
     budget: PathBuf,
     /// The image's output under QEMU (run.txt).

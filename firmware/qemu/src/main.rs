@@ -131,7 +131,7 @@ fn main() -> ! {
     let trace = board::semihosting_arg_is(b"trace");
     counter::init();
     let Ok(set) = ModelSet::from_bytes(BLOB.bytes()) else {
-        fail("embedded blob rejected by ModelSet::from_bytes (regenerate it: firmware-sim/qemu/regen.sh)");
+        fail("embedded blob rejected by ModelSet::from_bytes (regenerate it: firmware/qemu/regen.sh)");
     };
     send(&line::blob(
         BLOB.bytes().len() as u32,

@@ -27,10 +27,10 @@ pub enum Error {
         rows: usize,
     },
     /// The blob does not load.
-    #[error("{}: rejected by ModelSet::from_bytes: {reason} (the blob format changed? regenerate it with firmware-sim/qemu/regen.sh)", path.display())]
+    #[error("{}: rejected by ModelSet::from_bytes: {reason} (the blob format changed? regenerate it with firmware/qemu/regen.sh)", path.display())]
     Blob { path: PathBuf, reason: String },
     /// A scenario's host run is not what its name says.
-    #[error("scenario {name} no longer is what its name says (status {status}, faulty {faulty:#04x}, evaluations {evaluations}): the detector changed; regenerate the scenarios with firmware-sim/qemu/regen.sh (and adapt host-check gen if it fails there)")]
+    #[error("scenario {name} no longer is what its name says (status {status}, faulty {faulty:#04x}, evaluations {evaluations}): the detector changed; regenerate the scenarios with firmware/qemu/regen.sh (and adapt host-check gen if it fails there)")]
     Property {
         name: &'static str,
         status: &'static str,

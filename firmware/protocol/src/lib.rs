@@ -1,4 +1,4 @@
-//! The one definition of what the QEMU image (`firmware-sim/qemu/src/main.rs`) prints over
+//! The one definition of what the QEMU image (`firmware/qemu/src/main.rs`) prints over
 //! semihosting and `host-check` reads back. One record per line, fields separated by one space
 //! (every field is followed by a space; the line ends with `\n`):
 //!

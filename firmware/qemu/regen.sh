@@ -12,4 +12,4 @@ trap 'rm -rf "$dir"' EXIT
 cd "$root"
 cargo run --release -q -p firmware-sim -- simulate --out "$dir/sim"
 cargo run --release -q -p host-trainer -- fit --data "$dir/sim/calib.csv" --out "$here/models.bin" --rows 20 --seed 1
-cargo run --release -q --manifest-path "$here/Cargo.toml" -p host-check -- gen --sim "$dir/sim" --models "$here/models.bin" --out "$here/src/scenarios.rs"
+cargo run --release -q --manifest-path "$here/../Cargo.toml" -p host-check -- gen --sim "$dir/sim" --models "$here/models.bin" --out "$here/src/scenarios.rs"
