@@ -267,6 +267,27 @@ impl<'a> ModelSet<'a> {
         Ok(set)
     }
 
+    /// Validates a blob at the start of a memory region (a flash sector of its own, a RAM
+    /// buffer it was copied into) and returns the model set that reads it in place.
+    ///
+    /// The blob's length is the one its prefix declares; the bytes of the region after it are
+    /// not read (erased flash reads 0xFF, QEMU's unwritten memory 0x00). The blob itself gets
+    /// every check of [`ModelSet::from_bytes`], which stays strict about trailing bytes. A
+    /// region that holds no blob (erased, zeroed) fails on the magic; one too short for the
+    /// length its prefix declares is [`Error::Truncated`].
+    pub fn from_region(region: &'a [u8]) -> Result<Self> {
+        let blob = match u32_at(region, 8) {
+            // A declared length the region holds, at least a prefix and a CRC: the blob.
+            Some(total) if total as usize >= PREFIX_LEN + 4 => {
+                region.get(..total as usize).unwrap_or(region)
+            }
+            // No usable length: the whole region, so that `from_bytes` reports the first check
+            // it fails (prefix, magic, version, then the declared length).
+            _ => region,
+        };
+        Self::from_bytes(blob)
+    }
+
     /// The influence test's table for excluded sensor `e` (0-based), in place in the blob
     /// (layout of [`TABLE_ROWS`]; `None` for `e ≥ 8`).
     pub(crate) fn exclusion(&self, e: usize) -> Option<&'a [[f32; N_DOF]; TABLE_ROWS]> {

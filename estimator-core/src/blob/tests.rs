@@ -292,3 +292,139 @@ fn the_writer_checks_its_coefficients_and_its_buffer() {
         Error::NonFiniteCoefficient { index: 7 }
     );
 }
+
+/// A blob at the start of a region of `len` bytes, the rest filled with `fill`.
+fn in_region(bytes: &[u8], len: usize, fill: u8) -> Blob {
+    let mut region = vec![fill; len];
+    region[..bytes.len()].copy_from_slice(bytes);
+    Blob::from_bytes(&region)
+}
+
+#[test]
+fn a_region_reads_the_blob_at_its_start_and_ignores_what_follows() {
+    for kind in [ModelKind::Linear, ModelKind::Quadratic] {
+        let b = blob(kind);
+        let n = b.bytes().len();
+        // Erased flash (0xFF), QEMU's unwritten memory (0x00), and a region exactly as long.
+        for (len, fill) in [(n + 4096, 0xFF), (n + 4096, 0x00), (n, 0xA5), (n + 1, 0xFF)] {
+            let region = in_region(b.bytes(), len, fill);
+            let set = ModelSet::from_region(region.bytes()).expect("blob at the region's start");
+            assert_eq!(set.header(), b.set().header());
+            assert_eq!(set.coefficients(), b.set().coefficients());
+            // from_bytes stays strict: the same bytes with a tail are refused.
+            if len > n {
+                assert_eq!(
+                    ModelSet::from_bytes(region.bytes()).unwrap_err(),
+                    Error::TrailingBytes {
+                        expected: n as u32,
+                        found: len as u32
+                    }
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_region_without_a_blob_or_too_short_for_it_is_refused() {
+    for fill in [0xFF, 0x00] {
+        let empty = Blob::from_bytes(&vec![fill; 128 * 1024]);
+        assert_eq!(
+            ModelSet::from_region(empty.bytes()).unwrap_err(),
+            Error::BadMagic
+        );
+    }
+    let b = blob(ModelKind::Linear);
+    let n = b.bytes().len() as u32;
+    let short = Blob::from_bytes(&b.bytes()[..b.bytes().len() - 1]);
+    assert_eq!(
+        ModelSet::from_region(short.bytes()).unwrap_err(),
+        Error::Truncated {
+            needed: n,
+            found: n - 1
+        }
+    );
+    let tiny = Blob::from_bytes(&b.bytes()[..10]);
+    assert_eq!(
+        ModelSet::from_region(tiny.bytes()).unwrap_err(),
+        Error::Truncated {
+            needed: 16,
+            found: 10
+        }
+    );
+    assert_eq!(
+        ModelSet::from_region(&[]).unwrap_err(),
+        Error::Truncated {
+            needed: 16,
+            found: 0
+        }
+    );
+}
+
+#[test]
+fn a_region_gets_every_check_of_from_bytes() {
+    let b = blob(ModelKind::Linear);
+    let n = b.bytes().len();
+    // Each corruption of the strict reader's tests, now with the blob at the start of an
+    // erased region: the same error as from_bytes gives on the blob alone.
+    let corruptions: [fn(&mut Blob); 6] = [
+        |b| b.bytes_mut()[0] = b'X',
+        |b| b.bytes_mut()[4..6].copy_from_slice(&(FORMAT_VERSION + 1).to_le_bytes()),
+        |b| {
+            let at = coef_start(b.bytes()) + 8;
+            b.bytes_mut()[at] ^= 0x40;
+        },
+        |b| {
+            let at = coef_start(b.bytes()) + 4 * 13;
+            b.bytes_mut()[at..at + 4].copy_from_slice(&f32::NAN.to_le_bytes());
+            fix_crc(b);
+        },
+        |b| {
+            let len = usize::from(u16::from_le_bytes([b.bytes()[6], b.bytes()[7]]));
+            b.bytes_mut()[PREFIX_LEN..PREFIX_LEN + len].fill(0xff);
+            fix_crc(b);
+        },
+        // The CRC itself.
+        |b| {
+            let end = b.bytes().len() - 1;
+            b.bytes_mut()[end] ^= 1;
+        },
+    ];
+    for (i, corrupt) in corruptions.iter().enumerate() {
+        let mut bad = blob(ModelKind::Linear);
+        corrupt(&mut bad);
+        let strict = ModelSet::from_bytes(bad.bytes()).unwrap_err();
+        for fill in [0xFF, 0x00] {
+            let region = in_region(bad.bytes(), n + 512, fill);
+            assert_eq!(
+                ModelSet::from_region(region.bytes()).unwrap_err(),
+                strict,
+                "corruption {i}, fill {fill:#x}"
+            );
+        }
+    }
+    // A single-bit flip is refused anywhere in the blob (every bit of the prefix, the start of
+    // the header and the CRC; one bit every 61 bytes between), and not read in the tail.
+    let region = in_region(b.bytes(), n + 64, 0xFF);
+    let bits = (0..8 * 64)
+        .chain((64..n - 8).step_by(61).map(|byte| 8 * byte + byte % 8))
+        .chain(8 * (n - 8)..8 * (n + 64));
+    for bit in bits {
+        let mut r = region.bytes().to_vec();
+        r[bit / 8] ^= 1 << (bit % 8);
+        let r = Blob::from_bytes(&r);
+        assert_eq!(
+            ModelSet::from_region(r.bytes()).is_ok(),
+            bit >= 8 * n,
+            "bit {bit} of a {n}-byte blob"
+        );
+    }
+    // Out of alignment: refused as by from_bytes.
+    let mut shifted = vec![0u8; 1];
+    shifted.extend_from_slice(region.bytes());
+    let storage = Blob::from_bytes(&shifted);
+    assert_eq!(
+        ModelSet::from_region(&storage.bytes()[1..]).unwrap_err(),
+        Error::Misaligned
+    );
+}

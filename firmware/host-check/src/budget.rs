@@ -166,7 +166,7 @@ fn figures(
 
 /// `table.key = value` from a small TOML file: `[table]` headers, integer values (`_`
 /// separators allowed), `#` comments.
-fn parse_budget(text: &str) -> Result<BTreeMap<String, u64>> {
+pub(crate) fn parse_budget(text: &str) -> Result<BTreeMap<String, u64>> {
     let mut m = BTreeMap::new();
     let mut table = String::new();
     for (i, line) in text.lines().enumerate() {
@@ -278,7 +278,7 @@ mod tests {
 
     #[test]
     fn the_repository_budget_parses() {
-        let text = include_str!("../../budget.toml");
+        let text = include_str!("../../qemu/budget.toml");
         let m = parse_budget(text).unwrap();
         assert!(m.contains_key("instructions.worst") && m.contains_key("ram.step_stack"));
     }

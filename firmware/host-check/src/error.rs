@@ -96,6 +96,9 @@ pub enum Error {
     #[error("over budget: {}", .0.join(", "))]
     OverBudget(Vec<String>),
     /// gen found no worst-case reading (no offset tried).
+    #[error("board: {0}")]
+    Board(String),
+
     #[error("no worst-case reading")]
     NoWorstCase,
 }

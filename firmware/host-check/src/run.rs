@@ -57,7 +57,14 @@ impl Run {
                 Some(Record::Loop { ok }) => r.loop_ok = ok,
                 Some(Record::Error(message)) => return Err(Error::Image(message)),
                 Some(Record::Done) => done = true,
-                Some(Record::Blob { .. }) | None => {}
+                Some(
+                    Record::Blob { .. }
+                    | Record::Refused(_)
+                    | Record::Cycles { .. }
+                    | Record::Golden { .. }
+                    | Record::Second(_),
+                )
+                | None => {}
             }
         }
         if done {

@@ -13,6 +13,17 @@
 //! done
 //! ```
 //!
+//! The board firmware (`firmware/board`, over USART2) prints some of these (`blob`, `stack`,
+//! `estimate`, `sizes`, `done`) and its own:
+//!
+//! ```text
+//! info <text>                                   (clock, cycle counter, what the firmware does)
+//! refused <reason>                              (no blob accepted at boot: no estimates)
+//! cycles <scenario> <flash|sram> <min> <max>    (DWT cycles of one step, over the repetitions)
+//! golden rows <n> crc 0x<crc>                   (CRC-32 of the `estimate golden` lines of a pass)
+//! second <n> steps <n> nominal <n> degraded <n> unreliable <n> misses <n> events <n> worst <cycles|none> mean <cycles|none> stack <bytes>
+//! ```
+//!
 //! The writers ([`Line`] and the functions that build each record) are what the image links:
 //! no `core::fmt`, no allocation, plain loops and iterators only, so that the image stays
 //! panic-free (the `panic-never` variant links against this very code). The parser ([`parse`],
@@ -46,6 +57,50 @@ pub mod keyword {
     pub const ERROR: &str = "error";
     /// `done`: the last line of a complete run.
     pub const DONE: &str = "done";
+    /// `info <text>`: what the board firmware says about itself (not parsed).
+    pub const INFO: &str = "info";
+    /// `refused <reason>`: the board firmware accepted no blob at boot.
+    pub const REFUSED: &str = "refused";
+    /// `cycles <scenario> <flash|sram> <min> <max>`: measured cycles of one step.
+    pub const CYCLES: &str = "cycles";
+    /// `golden rows <n> crc 0x<crc>`: the digest of a replay of the golden stream.
+    pub const GOLDEN: &str = "golden";
+    /// `second …`: the board's once-a-second report.
+    pub const SECOND: &str = "second";
+}
+
+/// CRC-32 (ISO-HDLC, as the blob's) of the bytes of lines, for `golden` digests: the
+/// table-free bitwise form (no flash for a table; a few hundred cycles per line).
+#[derive(Clone, Copy, Debug)]
+pub struct Digest(u32);
+
+impl Default for Digest {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Digest {
+    /// A digest of nothing yet.
+    pub const fn new() -> Self {
+        Digest(0xFFFF_FFFF)
+    }
+
+    /// Adds the bytes of a line.
+    pub fn add(&mut self, line: &Line) {
+        for &b in line.bytes() {
+            self.0 ^= u32::from(b);
+            for _ in 0..8 {
+                let mask = (self.0 & 1).wrapping_neg();
+                self.0 = (self.0 >> 1) ^ (0xEDB8_8320 & mask);
+            }
+        }
+    }
+
+    /// The CRC of what was added.
+    pub const fn value(&self) -> u32 {
+        !self.0
+    }
 }
 
 /// Capacity of a [`Line`] in bytes (the longest record, `estimate`, is about 330).
@@ -271,5 +326,86 @@ pub fn error(message: &str) -> Line {
 pub fn done() -> Line {
     let mut l = Line::new();
     l.s(keyword::DONE).end();
+    l
+}
+
+/// `info <text>`.
+pub fn info(text: &str) -> Line {
+    let mut l = Line::new();
+    l.w(keyword::INFO).s(text).end();
+    l
+}
+
+/// `refused <reason>`.
+pub fn refused(reason: &str) -> Line {
+    let mut l = Line::new();
+    l.w(keyword::REFUSED).s(reason).end();
+    l
+}
+
+/// `cycles <scenario> <blob> <min> <max>`: `blob` says where the coefficients were read
+/// (`flash` or `sram`).
+pub fn cycles(scenario: &str, blob: &str, min: u32, max: u32) -> Line {
+    let mut l = Line::new();
+    l.w(keyword::CYCLES).w(scenario).w(blob).u(min).u(max).end();
+    l
+}
+
+/// `golden rows <n> crc 0x<crc>`.
+pub fn golden(rows: u32, crc: u32) -> Line {
+    let mut l = Line::new();
+    l.w(keyword::GOLDEN)
+        .w("rows")
+        .u(rows)
+        .w("crc")
+        .hex(crc)
+        .end();
+    l
+}
+
+/// The figures of a `second` line: one second of the board's loop.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Second {
+    /// Seconds since the loop started (1 for the first report).
+    pub n: u32,
+    /// Steps in this second.
+    pub steps: u32,
+    /// Estimates of each status in this second.
+    pub nominal: u32,
+    pub degraded: u32,
+    pub unreliable: u32,
+    /// Deadline misses since the loop started: timer periods that ended while a step ran.
+    pub misses: u32,
+    /// Estimator events drained in this second.
+    pub events: u32,
+    /// Worst and mean cycles of a step in this second; `None`: no cycle counter.
+    pub worst: Option<u32>,
+    pub mean: Option<u32>,
+    /// Stack high-water mark since boot, by painting (bytes).
+    pub stack: u32,
+}
+
+fn cycles_or_none(l: &mut Line, c: Option<u32>) {
+    match c {
+        Some(c) => l.u(c),
+        None => l.w("none"),
+    };
+}
+
+/// `second <n> steps … stack <bytes>`.
+pub fn second(s: &Second) -> Line {
+    let mut l = Line::new();
+    l.w(keyword::SECOND).u(s.n);
+    l.w("steps").u(s.steps);
+    l.w("nominal").u(s.nominal);
+    l.w("degraded").u(s.degraded);
+    l.w("unreliable").u(s.unreliable);
+    l.w("misses").u(s.misses);
+    l.w("events").u(s.events);
+    l.w("worst");
+    cycles_or_none(&mut l, s.worst);
+    l.w("mean");
+    cycles_or_none(&mut l, s.mean);
+    l.w("stack").u(s.stack).end();
     l
 }

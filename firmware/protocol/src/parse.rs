@@ -8,7 +8,7 @@ use std::string::{String, ToString};
 use estimator_core::Status;
 use thiserror::Error;
 
-use crate::{keyword, Sizes};
+use crate::{keyword, Second, Sizes};
 
 /// One line of the image's output.
 #[derive(Clone, Debug, PartialEq)]
@@ -29,6 +29,19 @@ pub enum Record {
     Error(String),
     /// `done`.
     Done,
+    /// `refused <reason>`: the board accepted no blob.
+    Refused(String),
+    /// `cycles`: measured cycles of one scenario's step.
+    Cycles {
+        scenario: String,
+        blob: String,
+        min: u32,
+        max: u32,
+    },
+    /// `golden`: the digest of one replay of the golden stream.
+    Golden { rows: u32, crc: u32 },
+    /// `second`: the board's once-a-second report.
+    Second(Second),
 }
 
 /// A `scenario` line.
@@ -206,6 +219,13 @@ pub fn parse_line(line: &str) -> Result<Option<Record>, ParseError> {
             let message = line.trim().strip_prefix(keyword::ERROR).unwrap_or("");
             return Ok(Some(Record::Error(message.trim().to_string())));
         }
+        keyword::REFUSED => {
+            let reason = line.trim().strip_prefix(keyword::REFUSED).unwrap_or("");
+            return Ok(Some(Record::Refused(reason.trim().to_string())));
+        }
+        keyword::CYCLES => keyword::CYCLES,
+        keyword::GOLDEN => keyword::GOLDEN,
+        keyword::SECOND => keyword::SECOND,
         _ => return Ok(None),
     };
     let mut f = Fields { kind, it: words };
@@ -297,6 +317,61 @@ pub fn parse_line(line: &str) -> Result<Option<Record>, ParseError> {
                 })
             }
         },
+        keyword::CYCLES => Record::Cycles {
+            scenario: f.next("scenario")?.to_string(),
+            blob: f.next("blob")?.to_string(),
+            min: f.dec("min")?,
+            max: f.dec("max")?,
+        },
+        keyword::GOLDEN => {
+            f.expect("rows")?;
+            let rows = f.dec("rows")?;
+            f.expect("crc")?;
+            Record::Golden {
+                rows,
+                crc: f.hex("crc")?,
+            }
+        }
+        keyword::SECOND => {
+            let n = f.dec("n")?;
+            let mut field = |name: &'static str| {
+                f.expect(name)?;
+                f.dec(name)
+            };
+            let (steps, nominal, degraded, unreliable, misses, events) = (
+                field("steps")?,
+                field("nominal")?,
+                field("degraded")?,
+                field("unreliable")?,
+                field("misses")?,
+                field("events")?,
+            );
+            let mut cycles = |name: &'static str| -> Result<Option<u32>, ParseError> {
+                f.expect(name)?;
+                match f.next(name)? {
+                    "none" => Ok(None),
+                    s => s.parse().map(Some).map_err(|_| ParseError::Number {
+                        kind,
+                        what: "a cycle count or none",
+                        found: s.to_string(),
+                    }),
+                }
+            };
+            let (worst, mean) = (cycles("worst")?, cycles("mean")?);
+            f.expect("stack")?;
+            Record::Second(Second {
+                n,
+                steps,
+                nominal,
+                degraded,
+                unreliable,
+                misses,
+                events,
+                worst,
+                mean,
+                stack: f.dec("stack")?,
+            })
+        }
         _ => Record::Done,
     };
     f.end()?;
@@ -380,6 +455,65 @@ mod tests {
             Record::Error("embedded blob rejected".into())
         );
         assert_eq!(read(&crate::done()), Record::Done);
+    }
+
+    #[test]
+    fn round_trip_the_board_lines() {
+        assert_eq!(
+            read(&crate::refused("CrcMismatch stored 0x1 computed 0x2")),
+            Record::Refused("CrcMismatch stored 0x1 computed 0x2".into())
+        );
+        assert_eq!(
+            read(&crate::cycles("worst_next", "sram", 131_000, u32::MAX)),
+            Record::Cycles {
+                scenario: "worst_next".into(),
+                blob: "sram".into(),
+                min: 131_000,
+                max: u32::MAX
+            }
+        );
+        assert_eq!(
+            read(&crate::golden(2400, 0xdead_beef)),
+            Record::Golden {
+                rows: 2400,
+                crc: 0xdead_beef
+            }
+        );
+        for (worst, mean) in [(Some(140_000), Some(52_000)), (None, None)] {
+            let s = Second {
+                n: 3,
+                steps: 300,
+                nominal: 250,
+                degraded: 40,
+                unreliable: 10,
+                misses: 2,
+                events: 4,
+                worst,
+                mean,
+                stack: 5120,
+            };
+            assert_eq!(read(&crate::second(&s)), Record::Second(s));
+        }
+        assert_eq!(
+            text(&crate::second(&Second::default())),
+            "second 0 steps 0 nominal 0 degraded 0 unreliable 0 misses 0 events 0 worst none mean none stack 0 \n"
+        );
+        assert_eq!(parse_line(text(&crate::info("clock 168 MHz"))), Ok(None));
+        assert!(parse_line("second 1 steps 300 nominal x").is_err());
+        assert!(parse_line("second 1 steps 1 nominal 1 degraded 0 unreliable 0 misses 0 events 0 worst zero mean none stack 1").is_err());
+        assert!(parse_line("golden rows 10 crc 12").is_err());
+        assert!(parse_line("cycles nominal flash 1").is_err());
+    }
+
+    #[test]
+    fn the_digest_is_crc32_iso_hdlc() {
+        // The check value of CRC-32/ISO-HDLC: "123456789" gives 0xCBF43926.
+        let mut l = Line::new();
+        l.s("123456789");
+        let mut d = crate::Digest::new();
+        d.add(&l);
+        assert_eq!(d.value(), 0xCBF4_3926);
+        assert_eq!(crate::Digest::new().value(), 0);
     }
 
     #[test]

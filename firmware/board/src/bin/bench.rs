@@ -1,0 +1,126 @@
+//! The bench: the QEMU image's scenarios (firmware/qemu/src/scenarios.rs) with the blob read
+//! in place from flash (5 wait states, the ART accelerator's caches) and from a copy in SRAM
+//! (0 wait states), each step timed with the DWT cycle counter over `REPS` repetitions from
+//! the same snapshot; the peak stack of each step, by painting; then the golden stream once,
+//! every estimate printed, and its digest. Ends with `done`.
+//!
+//! Lines: `cycles <scenario> <flash|sram> <min> <max>` (not printed without a cycle counter),
+//! `stack`, `estimate <scenario>` (flash) and `estimate sram:<scenario>`, `estimate golden`
+//! per row, `golden rows <n> crc <crc>` (for flash and for SRAM), `sizes`, `done`.
+#![no_std]
+#![no_main]
+
+use cortex_m_rt::entry;
+use estimator_core::{Estimate, Estimator, ModelSet};
+use neck_pose_board::out::Out;
+use neck_pose_board::scenarios::SCENARIOS;
+use neck_pose_board::{blob, boot, config, counter::Cycles, golden, stack};
+use qemu_protocol::{self as line, Digest};
+
+/// Timed repetitions of each scenario's step.
+const REPS: u32 = 16;
+/// How far below the bench's frame a step's stack is painted.
+const STACK_PROBE: usize = 12 * 1024;
+
+#[entry]
+fn main() -> ! {
+    let Some(mut b) = boot::boot("bench") else {
+        halt();
+    };
+    let Some(flash) = b.set.take() else {
+        b.out.info("bench: no blob, nothing to measure");
+        halt();
+    };
+    let region = blob::region();
+    let len = blob::declared_len(region) as usize;
+    let copy = region
+        .get(..len)
+        .and_then(blob::copy_to_sram)
+        .and_then(|c| ModelSet::from_region(c).ok());
+    let mut peak = 0;
+    peak = peak.max(scenarios(&flash, "flash", b.cycles, &mut b.out));
+    match copy.as_ref() {
+        Some(sram) => {
+            peak = peak.max(scenarios(sram, "sram", b.cycles, &mut b.out));
+        }
+        None => b.out.info("bench: the blob does not fit the SRAM copy"),
+    }
+    golden_pass(&flash, true, &mut b.out);
+    if let Some(sram) = copy.as_ref() {
+        golden_pass(sram, false, &mut b.out);
+    }
+    b.out.send(&line::sizes(&line::Sizes {
+        estimator: core::mem::size_of::<Estimator>() as u32,
+        modelset: core::mem::size_of::<ModelSet>() as u32,
+        estimate: core::mem::size_of::<Estimate>() as u32,
+        peak_stack: peak,
+        test_data: (core::mem::size_of_val(golden::rows())) as u32,
+    }));
+    b.out.send(&line::done());
+    halt();
+}
+
+/// Every scenario on `set`; returns the largest step stack.
+fn scenarios(set: &ModelSet<'_>, blob: &str, cycles: Cycles, out: &mut Out) -> u32 {
+    let mut peak = 0;
+    for sc in SCENARIOS.iter() {
+        let mut est = Estimator::with_config(set, config());
+        for r in sc.prefix {
+            let _ = est.step(r);
+            while est.pop_event().is_some() {}
+        }
+        let snap = est.clone();
+        let mut e = est.step(&sc.step);
+        let mut work = snap.clone();
+        let used = stack::peak(STACK_PROBE, || {
+            e = work.step(&sc.step);
+        });
+        peak = peak.max(used);
+        let (mut min, mut max) = (u32::MAX, 0);
+        for _ in 0..REPS {
+            work.clone_from(&snap);
+            let t0 = cycles.now();
+            e = work.step(&sc.step);
+            if let Some(dt) = cycles.since(t0) {
+                min = min.min(dt);
+                max = max.max(dt);
+            }
+        }
+        let mut name = line::Line::new();
+        if blob != "flash" {
+            name.s(blob).s(":");
+        }
+        name.s(sc.name);
+        let name = core::str::from_utf8(name.bytes()).unwrap_or(sc.name);
+        if cycles.present() {
+            out.send(&line::cycles(sc.name, blob, min, max));
+        }
+        out.send(&line::stack(name, used));
+        out.send(&line::estimate(name, &e));
+    }
+    peak
+}
+
+/// The golden stream on `set`, from a fresh estimator: the digest, and every estimate if
+/// `print`.
+fn golden_pass(set: &ModelSet<'_>, print: bool, out: &mut Out) {
+    let mut est = Estimator::with_config(set, config());
+    let mut digest = Digest::new();
+    let rows = golden::rows();
+    for r in rows {
+        let e = est.step(r);
+        while est.pop_event().is_some() {}
+        let l = line::estimate("golden", &e);
+        digest.add(&l);
+        if print {
+            out.send(&l);
+        }
+    }
+    out.send(&line::golden(rows.len() as u32, digest.value()));
+}
+
+fn halt() -> ! {
+    loop {
+        cortex_m::asm::wfi();
+    }
+}
