@@ -41,6 +41,8 @@ fn info() -> Line {
 }
 
 /// Boots; `None` only if the peripherals were taken before (never in these binaries).
+/// Not inlined, nor are the builders of its lines: their frames are gone once the loop runs.
+#[inline(never)]
 pub fn boot(name: &str) -> Option<Board> {
     stack::paint();
     let dp = pac::Peripherals::take()?;
@@ -49,7 +51,61 @@ pub fn boot(name: &str) -> Option<Board> {
     let gpioa = dp.GPIOA.split(&mut rcc);
     let mut out = Out::new(dp.USART2, gpioa.pa2, &mut rcc);
     out.send(info().w(name).w("boot").end());
+    out.send(&clock_line(&clock));
+    defmt::info!("clock {}", clock);
 
+    let cycles = Cycles::probe(&mut cp.DCB, &mut cp.DWT);
+    out.info(if cycles.present() {
+        "cycle counter DWT CYCCNT"
+    } else {
+        "no cycle counter (DWT CYCCNT does not count here): cycles are reported as none"
+    });
+
+    let (state, set) = blob::load();
+    match state {
+        State::Accepted { bytes } => {
+            out.send(&qemu_protocol::blob(bytes, blob::region().as_ptr() as u32));
+        }
+        State::Refused(e) => {
+            defmt::error!("blob refused: {}", e);
+            out.send(&blob::refused_line(&e));
+        }
+    }
+    out.send(&loop_line());
+    #[cfg(feature = "neck")]
+    let neck = {
+        let gpiob = dp.GPIOB.split(&mut rcc);
+        let gpioc = dp.GPIOC.split(&mut rcc);
+        crate::source::Parts {
+            tim1: dp.TIM1,
+            tim3: dp.TIM3,
+            tim4: dp.TIM4,
+            tim8: dp.TIM8,
+            adc1: dp.ADC1,
+            enc1: (gpioa.pa8, gpioa.pa9),
+            // PB4 starts as the JTAG NJTRST (SWD, which probe-rs uses, does not need it).
+            enc2: (gpiob.pb4.into_input(), gpiob.pb5),
+            enc3: (gpiob.pb6, gpiob.pb7),
+            enc4: (gpioc.pc6, gpioc.pc7),
+            adc: (gpioc.pc0, gpioc.pc1, gpioc.pc2, gpioc.pc3),
+        }
+    };
+    Some(Board {
+        out,
+        rcc,
+        clock,
+        cycles,
+        blob: state,
+        set,
+        tim5: dp.TIM5,
+        #[cfg(feature = "neck")]
+        neck,
+    })
+}
+
+/// The clock's `info` line.
+#[inline(never)]
+fn clock_line(clock: &clock::Report) -> Line {
     let mut l = info();
     l.w("clock").u(clock.sysclk_hz).w("Hz");
     match (clock.source, clock.pll) {
@@ -72,64 +128,21 @@ pub fn boot(name: &str) -> Option<Board> {
     } else {
         "prefetch/caches not all on (FLASH_ACR not emulated?)"
     });
-    out.send(l.end());
-    defmt::info!("clock {}", clock);
+    l.end();
+    l
+}
 
-    let cycles = Cycles::probe(&mut cp.DCB, &mut cp.DWT);
-    out.info(if cycles.present() {
-        "cycle counter DWT CYCCNT"
-    } else {
-        "no cycle counter (DWT CYCCNT does not count here): cycles are reported as none"
-    });
-
-    let (state, set) = blob::load();
-    let region = blob::region();
-    match state {
-        State::Accepted { bytes } => {
-            out.send(&qemu_protocol::blob(bytes, region.as_ptr() as u32));
-        }
-        State::Refused(e) => {
-            defmt::error!("blob refused: {}", e);
-            out.send(&blob::refused_line(&e));
-        }
-    }
-    out.send(
-        info()
-            .w("loop")
-            .u(LOOP_HZ)
-            .w("Hz on TIM5, estimator sample period 1 /")
-            .u(LOOP_HZ)
-            .w("s; stack")
-            .u(stack::size())
-            .w("bytes painted")
-            .end(),
-    );
-    #[cfg(feature = "neck")]
-    let neck = {
-        let gpiob = dp.GPIOB.split(&mut rcc);
-        let gpioc = dp.GPIOC.split(&mut rcc);
-        crate::source::Parts {
-            tim1: dp.TIM1,
-            tim3: dp.TIM3,
-            tim4: dp.TIM4,
-            tim8: dp.TIM8,
-            adc1: dp.ADC1,
-            enc1: (gpioa.pa8, gpioa.pa9),
-            enc2: (gpiob.pb4, gpiob.pb5),
-            enc3: (gpiob.pb6, gpiob.pb7),
-            enc4: (gpioc.pc6, gpioc.pc7),
-            adc: (gpioc.pc0, gpioc.pc1, gpioc.pc2, gpioc.pc3),
-        }
-    };
-    Some(Board {
-        out,
-        rcc,
-        clock,
-        cycles,
-        blob: state,
-        set,
-        tim5: dp.TIM5,
-        #[cfg(feature = "neck")]
-        neck,
-    })
+/// The loop's `info` line.
+#[inline(never)]
+fn loop_line() -> Line {
+    let mut l = info();
+    l.w("loop")
+        .u(LOOP_HZ)
+        .w("Hz on TIM5, estimator sample period 1 /")
+        .u(LOOP_HZ)
+        .w("s; stack")
+        .u(stack::size())
+        .w("bytes painted")
+        .end();
+    l
 }

@@ -6,9 +6,11 @@
 //! running: the loop counts them and starts the next step on the next fresh period (it never
 //! runs steps back to back to catch up). Once a second ([`LOOP_HZ`] periods) it reports the
 //! worst and mean cycles of a step (DWT; "none" without a cycle counter), the estimates of each
-//! status, the misses, the events drained and the stack high-water mark. When the source
+//! status, the misses, the events drained and the loop's stack high-water mark (the stack is
+//! painted again when the loop starts, below its frame; the boot's is printed before). When the source
 //! replays a stream, every pass through it also gives a `golden` line: the CRC-32 of the
-//! `estimate golden` lines of its rows, which host-check recomputes on the host.
+//! `estimate golden` lines of its rows, which host-check recomputes on the host; the estimator
+//! is reset after each pass, so that every pass runs from power-up as the host's run does.
 //!
 //! TIM5: one of the four timers QEMU 7.2 emulates on netduinoplus2 (TIM2..TIM5), and free on
 //! the ODrive and the Discovery (the example encoders use TIM1, TIM3, TIM4, TIM8).
@@ -103,6 +105,17 @@ pub fn run<S: SensorSource>(
     cycles: Cycles,
     out: &mut Out,
 ) -> ! {
+    // The boot's deepest stack, then a fresh painting below the loop's frame: the `second`
+    // reports give the loop's high-water mark.
+    out.send(
+        qemu_protocol::Line::new()
+            .w(qemu_protocol::keyword::INFO)
+            .w("stack high-water at boot")
+            .u(stack::high_water())
+            .w("bytes; painted again for the loop")
+            .end(),
+    );
+    stack::paint();
     let mut readings = [0f32; 8];
     let mut seen = ticks();
     let mut window = Window::default();
@@ -133,6 +146,8 @@ pub fn run<S: SensorSource>(
             if row + 1 == rows {
                 out.queue(&qemu_protocol::golden(rows as u32, digest.value()));
                 digest = Digest::new();
+                // Each pass of a replayed stream starts from power-up, as the host's run does.
+                est.reset();
             }
         }
         let after = ticks();

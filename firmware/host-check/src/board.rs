@@ -389,17 +389,45 @@ pub fn budget(a: &BudgetArgs) -> Result<()> {
     ];
     println!("{:<24} {:>9} {:>9}", "figure", "measured", "budget");
     let mut over = Vec::new();
-    for (k, v) in figures {
-        let limit = limits.get(k).copied();
-        let bad = limit.is_none_or(|l| v > l);
-        println!(
-            "{k:<24} {v:>9} {:>9}{}",
-            limit.map_or("-".into(), |l| l.to_string()),
-            if bad { "  OVER BUDGET" } else { "" }
-        );
-        if bad {
-            over.push(k.to_string());
+    let mut pending_over = Vec::new();
+    for &(k, v) in &figures {
+        let pending = limits.get(format!("pending.{k}").as_str()).copied();
+        match (limits.get(k).copied(), pending) {
+            (Some(l), _) => {
+                println!(
+                    "{k:<24} {v:>9} {l:>9}{}",
+                    if v > l { "  OVER BUDGET" } else { "" }
+                );
+                if v > l {
+                    over.push(k.to_string());
+                }
+            }
+            (None, Some(l)) => {
+                println!(
+                    "{k:<24} {v:>9} {l:>9}  pending{}",
+                    if v > l { ": over, not enforced yet" } else { "" }
+                );
+                if v > l {
+                    pending_over.push(k.to_string());
+                }
+            }
+            (None, None) => {
+                println!("{k:<24} {v:>9}         -  NO BUDGET");
+                over.push(k.to_string());
+            }
         }
+    }
+    for k in limits.keys() {
+        let k = k.strip_prefix("pending.").unwrap_or(k);
+        if !figures.iter().any(|(f, _)| *f == k) {
+            return Err(Error::UnknownFigure(k.to_string()));
+        }
+    }
+    if !pending_over.is_empty() {
+        println!(
+            "pending limits exceeded (reported, not enforced; budget.toml says why): {}",
+            pending_over.join(", ")
+        );
     }
     if over.is_empty() {
         println!("all board figures within budget");

@@ -1,0 +1,103 @@
+#!/usr/bin/env bash
+# The board firmware's check without a board (run by scripts/test.sh, so by CI): builds the
+# STM32F405 firmware of firmware/board (both binaries: the firmware and the bench), runs clippy
+# on it (-D warnings, with and without the ADC/encoder source), checks its size budget
+# (firmware/board/budget.toml: flash without MODELS, RAM, stack), and runs the same ELFs under
+# QEMU's netduinoplus2 machine (STM32F405) with the blob loaded into its flash sector on its own
+# (-device loader,…,addr=0x080E0000), reading their USART2 log:
+#   - the bench, with firmware/qemu/models.bin: the QEMU image's scenarios from flash and from the
+#     SRAM copy, compared with the host (host-check compare: bit for bit) and the golden stream,
+#     every estimate bit for bit;
+#   - the firmware, with tests/golden/models.bin: the 300 Hz timer loop replaying the golden
+#     stream, its digests against the host's and its once-a-second reports;
+#   - the firmware with a blob with one flipped bit: refused at boot, no estimate.
+# -icount shift=0,sleep=off: virtual time follows the instructions and skips idle time, so the
+# 300 Hz loop's seconds pass in a fraction of a second. QEMU 7.2 emulates neither the clock
+# controller nor the DWT: the log says "HSI" and "no cycle counter" (docs/board.md).
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+board="$root/firmware/board"
+out="$board/target/check"
+mkdir -p "$out"
+
+step() { printf '\n==> board: %s\n' "$*"; }
+
+step "tools: thumbv7em-none-eabihf, qemu-system-arm, arm-none-eabi binutils, flip-link"
+rustup target list --installed | grep -q '^thumbv7em-none-eabihf$' || rustup target add thumbv7em-none-eabihf
+if ! command -v qemu-system-arm >/dev/null || ! command -v arm-none-eabi-size >/dev/null; then
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq qemu-system-arm binutils-arm-none-eabi
+fi
+command -v flip-link >/dev/null || cargo install -q flip-link --locked
+
+step "build host-check (host)"
+(cd "$root" && cargo build --release -q --manifest-path firmware/Cargo.toml -p host-check)
+hc="$root/firmware/target/release/host-check"
+
+step "firmware/board/golden.bin is tests/golden/stream.csv as host-check stream writes it"
+"$hc" stream --csv "$root/tests/golden/stream.csv" --out "$out/golden.bin" >/dev/null
+cmp "$out/golden.bin" "$board/golden.bin" || {
+  echo "golden.bin is stale: host-check stream --csv tests/golden/stream.csv --out firmware/board/golden.bin"
+  exit 1
+}
+
+cd "$board"
+step "build (release: opt-level 3, fat LTO, -C target-cpu=cortex-m4, flip-link)"
+cargo build --release -q
+elf=target/thumbv7em-none-eabihf/release/neck-pose-board
+bench=target/thumbv7em-none-eabihf/release/bench
+
+step "clippy -D warnings (golden-stream source, and feature neck: the ADC/encoder source)"
+cargo clippy --release -q -- -D warnings
+cargo clippy --release -q --features neck -- -D warnings
+
+# Runs ELF under QEMU with BLOB at the MODELS sector until the USART log matches PATTERN COUNT
+# times (or SECONDS pass), then stops it. The log is OUT.
+qemu_run() { # ELF BLOB OUT PATTERN COUNT SECONDS
+  local elf="$1" blob="$2" log="$3" pattern="$4" count="$5" seconds="$6" pid i=0
+  : >"$log"
+  qemu-system-arm -machine netduinoplus2 -nographic -monitor none -icount shift=0,sleep=off \
+    -serial null -serial "file:$log" -device "loader,file=$blob,addr=0x080E0000" -kernel "$elf" \
+    >"$log.qemu" 2>&1 &
+  pid=$!
+  while [ "$i" -lt $((seconds * 10)) ]; do
+    [ "$(grep -c -E "$pattern" "$log" || true)" -ge "$count" ] && break
+    kill -0 "$pid" 2>/dev/null || break
+    sleep 0.1
+    i=$((i + 1))
+  done
+  kill "$pid" 2>/dev/null || true
+  wait "$pid" 2>/dev/null || true
+  echo "$(basename "$elf") with $(basename "$blob"): $((i / 10)).$((i % 10)) s, $(wc -l <"$log") lines"
+}
+
+step "QEMU netduinoplus2: the bench (scenarios from flash and SRAM, the golden stream)"
+qemu_run "$bench" "$root/firmware/qemu/models.bin" "$out/bench.txt" '^done' 1 120
+grep -E '^(info|blob|refused|cycles|sizes)' "$out/bench.txt"
+"$hc" compare --models "$root/firmware/qemu/models.bin" --run "$out/bench.txt"
+"$hc" board --models "$root/firmware/qemu/models.bin" --stream "$root/tests/golden/stream.csv" \
+  --run "$out/bench.txt" --digests 2
+
+step "QEMU netduinoplus2: the firmware's 300 Hz loop on the golden stream, tests/golden/models.bin"
+qemu_run "$elf" "$root/tests/golden/models.bin" "$out/firmware.txt" '^second ' 20 120
+grep -E '^(info|blob|refused)' "$out/firmware.txt"
+grep -E '^(second|golden)' "$out/firmware.txt" | head -4
+"$hc" board --models "$root/tests/golden/models.bin" --stream "$root/tests/golden/stream.csv" \
+  --run "$out/firmware.txt" --seconds 20 --digests 2
+
+step "QEMU netduinoplus2: a blob with one flipped bit is refused at boot, no estimate"
+flipped="$out/flipped.bin"
+cp "$root/tests/golden/models.bin" "$flipped"
+at=40000 # a coefficient
+byte=$(od -An -tu1 -j"$at" -N1 "$flipped" | tr -d ' ')
+printf "\\$(printf '%03o' $((byte ^ 0x10)))" | dd of="$flipped" bs=1 seek="$at" conv=notrunc status=none
+[ "$( (cmp -l "$root/tests/golden/models.bin" "$flipped" || true) | wc -l)" = 1 ]
+qemu_run "$elf" "$flipped" "$out/refused.txt" '^refused' 3 60
+grep -E '^(info|blob|refused)' "$out/refused.txt" | head -8
+"$hc" board --refused --models "$flipped" --stream "$root/tests/golden/stream.csv" --run "$out/refused.txt"
+
+step "sizes and budget (firmware/board/budget.toml)"
+arm-none-eabi-size -A -x "$elf" >"$out/size.txt"
+"$hc" board-budget --budget budget.toml --size "$out/size.txt" --run "$out/firmware.txt" --bench "$out/bench.txt"
+
+step "board check passed"
