@@ -65,4 +65,5 @@ run() {
 }
 run from_bytes fuzz/blobs -max_len=32768
 run step fuzz/seeds/step -max_len=1025
+run from_region fuzz/blobs -max_len=32768
 exit "$status"

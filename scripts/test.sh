@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The project's test command (README): sets up what it needs on a new machine, then runs
 # formatting and lints of every crate (the host workspace, the MCU image and its host checker,
-# the fuzz targets), the docs with warnings denied, the host tests, the commands that produce
+# the board firmware, the fuzz targets), the docs with warnings denied, the host tests, the commands that produce
 # the README's figures (demo, a one-seed report, the sweep on recordings), the no_std thumbv7em build of the core, and
-# the microcontroller checks.
+# the microcontroller checks (the QEMU image, scripts/mcu-check.sh; the board firmware,
+# scripts/board-check.sh, which runs its own clippy).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -15,6 +16,7 @@ rustup target list --installed | grep -q thumbv7em-none-eabihf || rustup target 
 step "cargo fmt --check (workspace, MCU image, host-check, fuzz)"
 cargo fmt --all --check
 cargo fmt --all --check --manifest-path firmware/Cargo.toml
+cargo fmt --check --manifest-path firmware/board/Cargo.toml
 cargo fmt --check --manifest-path fuzz/Cargo.toml
 
 step "cargo clippy --workspace --all-targets -D warnings"
@@ -54,7 +56,7 @@ step "estimator-core builds for thumbv7em-none-eabihf without std or alloc"
 cargo build -p estimator-core --target thumbv7em-none-eabihf --release
 cargo build -p estimator-core --target thumbv7em-none-eabihf --release --features defmt
 
-for extra in scripts/mcu-check.sh scripts/fuzz-smoke.sh; do
+for extra in scripts/mcu-check.sh scripts/board-check.sh scripts/fuzz-smoke.sh; do
   if [ -x "$extra" ]; then
     step "$extra"
     "$extra"

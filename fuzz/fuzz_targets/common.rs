@@ -169,3 +169,79 @@ pub fn from_bytes_input(data: &[u8]) {
         try_blob(&fixed);
     }
 }
+
+/// Bytes copied into 4-byte-aligned memory, as a flash sector is.
+fn aligned(bytes: &[u8]) -> Vec<u32> {
+    let mut words = vec![0u32; bytes.len().div_ceil(4)];
+    bytemuck::cast_slice_mut::<u32, u8>(&mut words)[..bytes.len()].copy_from_slice(bytes);
+    words
+}
+
+/// What tells two accepted model sets apart cheaply.
+fn fingerprint(s: &ModelSet<'_>) -> String {
+    format!(
+        "{:?} {:?} {} {} {:?}",
+        s.range(),
+        s.rails(),
+        s.seed(),
+        s.train_rows(),
+        s.kind()
+    )
+}
+
+/// `from_region` on `region` must agree with `from_bytes` on the blob the region declares at
+/// its start: accepted by both with the same model set, or refused by both with the same error
+/// (a region that declares no usable length is judged as a whole, like `from_bytes` would).
+fn check_region(region: &[u8]) {
+    let words = aligned(region);
+    let region = &bytemuck::cast_slice::<u32, u8>(&words)[..region.len()];
+    let declared = region
+        .get(8..12)
+        .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize);
+    let blob = match declared {
+        Some(t) if t >= 16 && t <= region.len() => &region[..t],
+        _ => region,
+    };
+    match (ModelSet::from_region(region), ModelSet::from_bytes(blob)) {
+        (Ok(a), Ok(b)) => {
+            assert_eq!(fingerprint(&a), fingerprint(&b));
+            try_blob(blob);
+        }
+        (Err(a), Err(b)) => assert_eq!(a, b),
+        (a, b) => panic!("from_region {:?}, from_bytes {:?}", a.err(), b.err()),
+    }
+}
+
+/// The `from_region` target: the input as a whole region (the prefix, CRC and length checks
+/// on arbitrary bytes), then the committed real blob at the start of a region whose tail is
+/// the input (erased flash or anything else after the blob must not matter: accepted as the
+/// blob alone), then the input's length field and CRC repaired at the start of a region with
+/// a 0xFF tail, so that mutations reach the header and the validation behind the CRC.
+pub fn from_region_input(data: &[u8]) {
+    check_region(data);
+    let (ctl, tail) = data.split_first().map_or((0, data), |(c, t)| (*c, t));
+    let real = if ctl & 1 == 0 {
+        QUADRATIC.bytes()
+    } else {
+        LINEAR.bytes()
+    };
+    let mut region = real.to_vec();
+    region.extend_from_slice(tail);
+    let words = aligned(&region);
+    let r = &bytemuck::cast_slice::<u32, u8>(&words)[..region.len()];
+    let set = ModelSet::from_region(r).expect("a real blob with any tail after it");
+    assert_eq!(
+        fingerprint(&set),
+        fingerprint(&sets()[usize::from(ctl & 1)])
+    );
+    check_region(&region);
+    if data.len() >= 16 {
+        let mut fixed = data.to_vec();
+        let n = fixed.len();
+        fixed[8..12].copy_from_slice(&(n as u32).to_le_bytes());
+        let crc = CRC.checksum(&fixed[..n - 4]);
+        fixed[n - 4..].copy_from_slice(&crc.to_le_bytes());
+        fixed.extend_from_slice(&[0xFF; 64]);
+        check_region(&fixed);
+    }
+}
