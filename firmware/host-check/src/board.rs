@@ -497,3 +497,86 @@ pub fn beside(a: &BesideArgs) -> Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use estimator_core::{Estimate, Status};
+
+    fn estimate_line(e: &Estimate, name: &str) -> EstimateLine {
+        let l = qemu_protocol::estimate(name, e);
+        match parse_line(std::str::from_utf8(l.bytes()).unwrap()) {
+            Ok(Some(Record::Estimate(q))) => q,
+            other => panic!("{other:?}"),
+        }
+    }
+
+    fn estimate() -> Estimate {
+        Estimate {
+            pose: [1.0, 2.0, 300.0, 4.0, 5.0, 6.0],
+            std: [0.1; 6],
+            faulty: 0x04,
+            invalid: 0x04,
+            stale: 0,
+            saturated: 0,
+            stage: 2,
+            status: Status::Degraded,
+            test_ratio: [0.5; 6],
+            hypothesis_score: [0.0; 8],
+            influence_score: 0.0,
+            step_score: 0.0,
+            search_stage: 0,
+            reset_count: 0,
+            sample: 0,
+            evaluations: 28,
+        }
+    }
+
+    #[test]
+    fn estimates_compare_bit_for_bit() {
+        let e = estimate();
+        let a = estimate_line(&e, "golden");
+        assert!(same(&a, &estimate_line(&e, "golden")));
+        let mut f = estimate();
+        f.pose[2] = f32::from_bits(300f32.to_bits() + 1);
+        assert!(!same(&a, &estimate_line(&f, "golden")));
+        let mut f = estimate();
+        f.std[0] = -0.1;
+        assert!(!same(&a, &estimate_line(&f, "golden")));
+        let mut f = estimate();
+        f.stale = 1;
+        assert!(!same(&a, &estimate_line(&f, "golden")));
+    }
+
+    #[test]
+    fn size_sections_are_read_in_hex() {
+        let text = "target/neck-pose-board  :\nsection               size         addr\n\
+                    .vector_table        0x188    0x8000000\n.text              0x1e6f0    0x8000188\n\
+                    .data                 0x38   0x2001fbb0\n.defmt                 0xe          0x0\n\
+                    Total             0x22541b\n";
+        let s = sections(text);
+        assert_eq!(s.len(), 4);
+        assert_eq!(s[1], (".text".to_string(), 0x1e6f0, 0x0800_0188));
+        assert_eq!(s[2], (".data".to_string(), 0x38, 0x2001_fbb0));
+    }
+
+    #[test]
+    fn a_refused_run_is_read() {
+        let dir = std::env::temp_dir().join(format!("host-check-board-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("uart.txt");
+        let text: String = [
+            qemu_protocol::info("clock 16000000 Hz"),
+            qemu_protocol::refused("crc mismatch -> no estimates"),
+            qemu_protocol::refused("crc mismatch -> no estimates"),
+        ]
+        .iter()
+        .map(|l| String::from_utf8_lossy(l.bytes()).into_owned())
+        .collect();
+        std::fs::write(&p, text).unwrap();
+        let r = read_printed(&p).unwrap();
+        assert_eq!(r.refused.len(), 2);
+        assert!(!r.blob && r.golden_rows.is_empty() && r.digests.is_empty());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
