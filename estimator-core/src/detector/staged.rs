@@ -6,7 +6,7 @@
 use super::constants::{AGREEMENT, SEPARATION, VARIANCES_ALONE_FROM};
 use super::context::Context;
 use super::decision::{least_or_inconsistent, Decision, Progress, Verdict};
-use super::{better, hypotheses, Place, Search};
+use super::{hypotheses, keep_better, Place, Search};
 use crate::ensemble::{stats, Ensemble, SubEnsemble};
 use crate::masks::Stage;
 use crate::sensors::SensorSet;
@@ -60,7 +60,7 @@ impl Search {
                 }
             }
             if place.in_context {
-                ctx.add(&(s, ss, n), &e.ratio);
+                ctx.add(&s, &ss, &e.ratio);
             }
             scan.passing += u8::from(e.score <= 1.0);
             match scan.best {
@@ -74,7 +74,7 @@ impl Search {
                     scan.best = Some(e);
                 }
             }
-            self.least = better(self.least, e);
+            keep_better(&mut self.least, &e);
         }
         scan
     }
@@ -228,7 +228,10 @@ impl Search {
     /// one is blamed. Where the last search that went this deep blamed no one either, nothing
     /// excluded, the estimate stays nominal for this sample (the weighted stage-2 pose): a
     /// persistent condition does not alternate between that verdict and `unreliable`, and the
-    /// first stage is still searched on every sample.
+    /// first stage is still searched on every sample. Inlined like every step of the search:
+    /// a call would take the search's state by address, and its sub-ensembles would then be
+    /// copied through memory on every hypothesis.
+    #[inline(always)]
     pub(super) fn carry_on(&self, stage: Stage, resume: Progress, ctx: &Context) -> Decision {
         let progress = Progress {
             next: stage.get(),
