@@ -22,10 +22,10 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::features::{predict_linear, predict_quadratic, ModelKind, N_DOF};
 use crate::influence::{Influence, Table, EXCLUSION_COEFFICIENTS, TABLE_ROWS};
-use crate::parity::{Parity, PARITY_COEFFICIENTS, PARITY_ROWS};
 use crate::masks::{
     Stage, FIRST_STAGE, LAST_STAGE, N_MODELS, N_SENSORS, N_STAGES, STAGE_LEN, STAGE_START, USED,
 };
+use crate::parity::{Parity, PARITY_COEFFICIENTS, PARITY_ROWS};
 
 #[cfg(any(test, feature = "host"))]
 mod encode;

@@ -317,7 +317,12 @@ impl<'s, 'a> Estimator<'s, 'a> {
         let unconfirmed = if decision.verdict == Verdict::Unreliable {
             stale.difference(self.latched)
         } else {
-            explained(&ens, &chosen, decision.spread, stale.difference(self.latched))
+            explained(
+                &ens,
+                &chosen,
+                decision.spread,
+                stale.difference(self.latched),
+            )
         };
         let stale = stale.difference(unconfirmed);
         let not_fault = not_fault.union(unconfirmed);

@@ -78,13 +78,13 @@ pub mod influence;
 #[cfg(not(feature = "host"))]
 mod influence;
 #[cfg(feature = "host")]
-pub mod parity;
-#[cfg(not(feature = "host"))]
-mod parity;
-#[cfg(feature = "host")]
 pub mod masks;
 #[cfg(not(feature = "host"))]
 mod masks;
+#[cfg(feature = "host")]
+pub mod parity;
+#[cfg(not(feature = "host"))]
+mod parity;
 mod real;
 mod sensors;
 #[cfg(test)]
@@ -102,7 +102,7 @@ pub use estimator::{
 pub use features::{ModelKind, N_DOF};
 #[cfg(feature = "host")]
 pub use influence::Influence;
-pub use parity::Parity;
 pub use masks::{N_MODELS, N_SENSORS};
+pub use parity::Parity;
 pub use real::Real;
 pub use sensors::{Members, SensorSet};

@@ -90,7 +90,11 @@ impl Residuals {
 }
 
 /// The standardised readings the forward model implies at `pose`.
-pub fn implied(rows: &[[f32; N_DOF]; PARITY_ROWS], parity: &Parity, pose: &[f32; N_DOF]) -> [f32; N_SENSORS] {
+pub fn implied(
+    rows: &[[f32; N_DOF]; PARITY_ROWS],
+    parity: &Parity,
+    pose: &[f32; N_DOF],
+) -> [f32; N_SENSORS] {
     let mut u = [0.0f32; N_DOF];
     for (((u, &q), &o), &s) in u
         .iter_mut()
@@ -180,7 +184,11 @@ mod tests {
 
     #[test]
     fn implied_readings_follow_the_pose() {
-        let z = implied(&rows_identity_x(), &parity(), &[14.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        let z = implied(
+            &rows_identity_x(),
+            &parity(),
+            &[14.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        );
         assert_eq!(z, [2.0; N_SENSORS]);
     }
 

@@ -93,6 +93,8 @@ pub(crate) fn coefficients(kind: ModelKind) -> Vec<f32> {
     for _ in 0..N_SENSORS {
         out.extend(Table::INERT.values());
     }
+    // The parity check's forward model: zeros, its calibration inert.
+    out.extend([0.0; crate::parity::PARITY_COEFFICIENTS]);
     assert_eq!(out.len(), n_coefficients(kind));
     out
 }

@@ -146,7 +146,11 @@ pub fn calibrate(inp: &Inputs<'_>) -> (Parity, Vec<f32>) {
             }
         }
     }
-    let kurtosis = if k > 0 && m2 > 0.0 { m4 * k as f64 / (m2 * m2) } else { 3.0 };
+    let kurtosis = if k > 0 && m2 > 0.0 {
+        m4 * k as f64 / (m2 * m2)
+    } else {
+        3.0
+    };
     let parity = Parity {
         pose_offset: offset.map(|v| v as f32),
         pose_inv_scale: scale.map(|v| (1.0 / v) as f32),
@@ -246,7 +250,10 @@ fn ln_gamma(x: f64) -> f64 {
     }
     let x = x - 1.0;
     let t = x + 7.5;
-    let s = C[1..].iter().enumerate().fold(C[0], |acc, (i, &c)| acc + c / (x + i as f64 + 1.0));
+    let s = C[1..]
+        .iter()
+        .enumerate()
+        .fold(C[0], |acc, (i, &c)| acc + c / (x + i as f64 + 1.0));
     0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + s.ln()
 }
 
@@ -287,7 +294,8 @@ fn ridge(x: &DMatrix<f64>, y: &DVector<f64>, lambda: f64) -> DVector<f64> {
     }
     a[(0, 0)] += 1e-12;
     let b = x.transpose() * y;
-    a.clone().cholesky()
+    a.clone()
+        .cholesky()
         .map(|c| c.solve(&b))
         .or_else(|| a.lu().solve(&b))
         .unwrap_or_else(|| DVector::zeros(x.ncols()))
@@ -323,7 +331,11 @@ fn blob_rows(coef: &DMatrix<f64>) -> Vec<f32> {
         for f in 0..PARITY_FEATURES {
             for o in 0..N_DOF {
                 let j = block * N_DOF + o;
-                out.push(if j < N_SENSORS { coef[(f, j)] as f32 } else { 0.0 });
+                out.push(if j < N_SENSORS {
+                    coef[(f, j)] as f32
+                } else {
+                    0.0
+                });
             }
         }
     }
@@ -361,11 +373,21 @@ mod tests {
         let u: Vec<[f32; N_DOF]> = (0..60)
             .map(|i| {
                 let t = i as f32 * 0.37;
-                [t.sin(), t.cos(), (2.0 * t).sin(), 0.3 * t.cos(), 0.1, (0.5 * t).sin()]
+                [
+                    t.sin(),
+                    t.cos(),
+                    (2.0 * t).sin(),
+                    0.3 * t.cos(),
+                    0.1,
+                    (0.5 * t).sin(),
+                ]
             })
             .collect();
         let x = design(&u);
-        let y = DVector::from_iterator(60, u.iter().map(|u| f64::from(1.0 + 2.0 * u[0] - u[1] * u[2])));
+        let y = DVector::from_iterator(
+            60,
+            u.iter().map(|u| f64::from(1.0 + 2.0 * u[0] - u[1] * u[2])),
+        );
         let l = best_lambda(&x, &y);
         let c = ridge(&x, &y, l);
         let pred = &x * &c;

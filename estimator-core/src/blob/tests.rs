@@ -67,7 +67,30 @@ fn with_exclusion_tables(kind: ModelKind) -> Vec<f32> {
         }
         coef.extend(t.values());
     }
+    coef.extend([0.0; crate::parity::PARITY_COEFFICIENTS]);
     coef
+}
+
+#[test]
+fn the_parity_check_reads_its_forward_model_after_the_tables_and_refuses_a_bad_calibration() {
+    use crate::parity::{PARITY_COEFFICIENTS, PARITY_ROWS};
+    let kind = ModelKind::Quadratic;
+    let mut coef = coefficients(kind);
+    let start = coef.len() - PARITY_COEFFICIENTS;
+    for (i, c) in coef[start..].iter_mut().enumerate() {
+        *c = i as f32;
+    }
+    let b = Blob::encode(&header(kind), &coef);
+    let set = b.set();
+    let (calibration, rows) = set.parity().expect("a forward model");
+    assert_eq!(calibration, &crate::parity::Parity::inert());
+    assert_eq!(rows.len(), PARITY_ROWS);
+    assert_eq!(rows[0][0], 0.0);
+    assert_eq!(rows[PARITY_ROWS - 1][5], (PARITY_COEFFICIENTS - 1) as f32);
+    let mut h = header(kind);
+    h.parity.sigma[2][4] = 0.0;
+    let mut buf = vec![0u8; MAX_HEADER_LEN + 16 + 4 * coef.len()];
+    assert_eq!(encode(&h, &coef, &mut buf).unwrap_err(), Error::BadParity);
 }
 
 #[test]

@@ -97,7 +97,12 @@ pub(crate) fn explained(
     if candidates.is_empty() {
         return candidates;
     }
-    let res = residuals(ens, chosen, SensorSet::from_bits(!candidates.bits()), spread);
+    let res = residuals(
+        ens,
+        chosen,
+        SensorSet::from_bits(!candidates.bits()),
+        spread,
+    );
     let mut out = SensorSet::EMPTY;
     for i in candidates {
         if res.ratio.get(usize::from(i)).is_some_and(|&r| r <= 1.0) {
@@ -108,7 +113,12 @@ pub(crate) fn explained(
 }
 
 /// The parity ratios of `chosen`'s pose, the sensors of `skip` not read.
-fn residuals(ens: &Ensemble<'_, '_>, chosen: &SubEnsemble, skip: SensorSet, spread: f32) -> Residuals {
+fn residuals(
+    ens: &Ensemble<'_, '_>,
+    chosen: &SubEnsemble,
+    skip: SensorSet,
+    spread: f32,
+) -> Residuals {
     let Some((calibration, rows)) = ens.set.parity() else {
         return Residuals {
             ratio: [0.0; 8],
@@ -188,7 +198,10 @@ fn cost(stage: Stage, forced: SensorSet) -> u16 {
         stage.of(&STAGE_LEN) as u16
     } else {
         // C(8 − f, m − f) masks of stage m contain f given sensors.
-        let (n, k) = (8 - u16::from(forced.len()), u16::from(stage.get() - forced.len()));
+        let (n, k) = (
+            8 - u16::from(forced.len()),
+            u16::from(stage.get() - forced.len()),
+        );
         binomial(n, k)
     }
 }
