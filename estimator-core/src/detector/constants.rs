@@ -60,13 +60,11 @@ pub const UNRELIABLE_SCORE: f32 = 4.0;
 /// 0.9 s (detection.md, "What was tried", the raw-size rule).
 pub const UNRELIABLE_RAW: f32 = 16.0;
 
-// ---- The parity check (detection.md, "Several faults at once") ----
-
-/// A fault set found by the parity check is isolated only if the next best set of its size
-/// leaves at least this many times its parity ratio unexplained: where a fault is small
-/// beside another, sets that keep one of them read alike, and guessing between them would
-/// blame a healthy sensor.
-pub const PARITY_SEPARATION: f32 = 2.0;
+/// Parity ratio from which a pose that does not explain the readings is not trusted unless
+/// the fault set is found (twice the detection level in amplitude, as
+/// [`UNRELIABLE_SCORE`] is in `K²`). Between 1 and this, a fault whose sensor cannot be told
+/// (too small beside its look-alikes) moves the pose little: the decision stands.
+pub const UNRELIABLE_PARITY: f32 = 2.0;
 
 // ---- The nominal pose (detection.md, "The detector" point 8) ----
 

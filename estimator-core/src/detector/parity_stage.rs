@@ -9,10 +9,11 @@
 //! decision is trusted, the pose it comes from must explain, within their noise, the
 //! readings of every sensor it does not exclude. Where it does not on two consecutive
 //! samples, the fault sets that extend the sensors excluded before the search by one or two
-//! more are tried, smallest first; a set whose sub-ensemble's pose explains all the other
-//! readings, alone at its size or clearly the best, is isolated. Where none does, the
-//! estimate is `unreliable`: failing closed is the answer to a fault the layout cannot
-//! isolate.
+//! more are tried, smallest first ([`search_sets`]). Where none explains the readings and
+//! the pose leaves them far unexplained ([`UNRELIABLE_PARITY`]), the estimate is
+//! `unreliable`: failing closed is the answer to a fault the layout cannot isolate. A pose
+//! that leaves them only a little unexplained stands: a fault too small to tell its sensor
+//! moves the pose little.
 
 use crate::ensemble::{Ensemble, SubEnsemble};
 use crate::features::N_DOF;
@@ -20,7 +21,7 @@ use crate::masks::{Stage, STAGE_LEN};
 use crate::parity::{self, Residuals};
 use crate::sensors::SensorSet;
 
-use super::constants::{MAX_STEP_EVALUATIONS, PARITY_SEPARATION};
+use super::constants::{MAX_STEP_EVALUATIONS, UNRELIABLE_PARITY};
 use super::hypotheses::hypotheses;
 use super::{Decision, Verdict};
 
@@ -61,22 +62,21 @@ pub(crate) fn verify(
         };
     }
     let newly = !decision.faulty.is_subset(forced);
+    let severe = res.max > UNRELIABLE_PARITY;
+    let mut d = decision;
     if !alarm {
-        // One sample is not evidence enough to act on: a nominal decision stands, but an
-        // isolation is not latched on a pose that does not explain the readings.
-        let mut d = decision;
-        if newly {
+        // One sample is not evidence enough to act on: the decision stands, but a new
+        // isolation is not latched on a pose that leaves readings far unexplained.
+        if newly && severe {
             d.verdict = Verdict::Unreliable;
             d.faulty = forced;
         }
-        return Verified {
-            decision: d,
-            alarm: true,
-            ratio: res.max,
-        };
-    }
-    let mut d = search_sets(ens, decision, forced);
-    if d.verdict == Verdict::Unreliable {
+    } else if let Some(found) = search_sets(ens, forced, decision.spread) {
+        d.verdict = found.verdict;
+        d.chosen = found.chosen;
+        d.faulty = found.faulty;
+    } else if severe {
+        d.verdict = Verdict::Unreliable;
         d.faulty = forced;
     }
     Verified {
@@ -141,54 +141,74 @@ fn residuals(
     )
 }
 
+/// What the fault set search found.
+struct Found {
+    verdict: Verdict,
+    chosen: SubEnsemble,
+    faulty: SensorSet,
+}
+
 /// The fault set search: the sets `forced ∪ G` with one, then two more sensors `G`, each
-/// from its sub-ensemble (whose models read none of them). The first size at which the set
-/// of lowest parity ratio explains every other reading and stands out from the next by
-/// [`PARITY_SEPARATION`] isolates it; a size the step's model budget cannot afford ends
-/// the search, unreliable (the next sample tries again).
-fn search_sets(ens: &mut Ensemble<'_, '_>, decision: Decision, forced: SensorSet) -> Decision {
-    let mut least: Option<(SubEnsemble, f32)> = None;
+/// checked on the pose of its sub-ensemble (whose models read none of them). At the first
+/// size where some sets explain every other reading (and their sub-ensembles are consistent),
+/// the sensors common to all of them are isolated, the pose the best of them: every
+/// explanation of that size blames them. Where the explanations share no sensor beyond
+/// `forced` (look-alike sensors, or a fault too small to tell its sensor), nobody is blamed:
+/// the pose comes from the sub-ensemble that reads none of the suspects where it explains
+/// the rest. `None`: nothing found (no set explains the readings, the explanations are
+/// ambiguous and no pose avoids them all, or the step's model budget cannot afford a size).
+fn search_sets(ens: &mut Ensemble<'_, '_>, forced: SensorSet, spread: f32) -> Option<Found> {
     for extra in 1..=2u8 {
-        let Some(stage) = Stage::new(forced.len() + extra + 1) else {
-            break;
-        };
+        let stage = Stage::new(forced.len() + extra + 1)?;
         if ens.evaluations.saturating_add(cost(stage, forced)) > MAX_STEP_EVALUATIONS {
-            break;
+            return None;
         }
         let mut best: Option<(SubEnsemble, f32)> = None;
-        let mut second = f32::INFINITY;
+        let mut common = SensorSet::ALL;
+        let mut union = SensorSet::EMPTY;
         for &h in hypotheses(stage) {
             if !forced.is_subset(h) {
                 continue;
             }
             let e = ens.evaluate(h);
-            let r = residuals(ens, &e, h, decision.spread).max;
-            match best {
-                Some((_, b)) if b <= r => second = second.min(r),
-                _ => {
-                    second = best.map_or(f32::INFINITY, |(_, b)| b);
+            let r = residuals(ens, &e, h, spread).max;
+            if r <= 1.0 && e.score <= 1.0 {
+                common = common.intersection(h);
+                union = union.union(h);
+                if best.is_none_or(|(_, b)| r < b) {
                     best = Some((e, r));
                 }
             }
         }
-        let Some((e, r)) = best else { continue };
-        if least.is_none_or(|(_, l)| r < l) {
-            least = Some((e, r));
+        let Some((e, _)) = best else { continue };
+        if common != forced {
+            return Some(Found {
+                verdict: Verdict::Isolated,
+                chosen: e,
+                faulty: common,
+            });
         }
-        if r <= 1.0 && e.score <= 1.0 && second >= PARITY_SEPARATION * r {
-            let mut d = decision;
-            d.verdict = Verdict::Isolated;
-            d.chosen = e;
-            d.faulty = e.h;
-            return d;
-        }
+        return without_suspects(ens, union, spread).map(|e| Found {
+            verdict: Verdict::Isolated,
+            chosen: e,
+            faulty: forced,
+        });
     }
-    let mut d = decision;
-    d.verdict = Verdict::Unreliable;
-    if let Some((e, _)) = least {
-        d.chosen = e;
+    None
+}
+
+/// Where the explanations share no sensor, the sub-ensemble that reads none of the sensors
+/// any of them blames, if it explains every other reading: a pose to trust without blaming
+/// anyone (a fault too small to tell its sensor from a look-alike's costs the pose little
+/// once both are left out).
+fn without_suspects(ens: &mut Ensemble<'_, '_>, suspects: SensorSet, spread: f32) -> Option<SubEnsemble> {
+    let stage = Stage::of_hypothesis(suspects.bits())?;
+    let members = 9 - u16::from(stage.get());
+    if ens.evaluations.saturating_add(members) > MAX_STEP_EVALUATIONS {
+        return None;
     }
-    d
+    let e = ens.evaluate(suspects);
+    (e.score <= 1.0 && residuals(ens, &e, suspects, spread).consistent()).then_some(e)
 }
 
 /// Models a stage's sets that contain `forced` need at most: all of the stage's models whose
