@@ -7,10 +7,10 @@
 //! [TRAIN_ROWS]`, e.g. `-- hysteresis 300 3 900` (the sweep's benches: the blob of seed SEED
 //! fitted on TRAIN_ROWS calibration poses, 20 by default; the stream is the bench's trajectory).
 use estimator_core::{Estimator, Status};
-use firmware_sim::design::Design;
 use firmware_sim::matrix::bench_at;
 use firmware_sim::replay::config_at;
 use firmware_sim::stream::Stream;
+use neck_sim::design::Design;
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();

@@ -7,15 +7,16 @@
 //! `cargo run --release -p firmware-sim --example extrapolation -- DESIGN RATE SECONDS`
 //! (docs/detection.md: `-- default 300 300` and `-- incremental-adc 300 300`).
 use estimator_core::{Estimator, ModelKind};
-use firmware_sim::design::Design;
-use firmware_sim::neck::Neck;
-use firmware_sim::pipeline::{split, to_calibration};
+use firmware_sim::pipeline::split;
 use firmware_sim::replay::config_at;
 use firmware_sim::stream::Stream;
-use firmware_sim::trajectory::{calibration_poses, trajectory};
 use host_trainer::influence::Reach;
 use host_trainer::train::{train, TrainOptions};
-use host_trainer::BlobBuf;
+use neck_host::calibration::to_calibration;
+use neck_host::BlobBuf;
+use neck_sim::design::Design;
+use neck_sim::neck::Neck;
+use neck_sim::trajectory::{calibration_poses, trajectory};
 
 const BINS: [f64; 8] = [0.0, 3.0, 6.0, 9.0, 12.0, 18.0, 25.0, 40.0];
 

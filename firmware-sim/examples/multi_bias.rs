@@ -6,10 +6,10 @@
 //!
 //! `cargo run --release -p firmware-sim --example multi_bias -- DESIGN RATE SEED [TRAIN_ROWS]`,
 //! e.g. `-- default 300 1`.
-use firmware_sim::design::Design;
 use firmware_sim::multi::{MultiBias, Outcome};
 use firmware_sim::replay::config_at;
-use host_trainer::train::mask_names;
+use neck_host::sensor_names;
+use neck_sim::design::Design;
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();
@@ -54,7 +54,7 @@ fn main() {
                 100.0 * unreliable as f64 / samples as f64,
                 worst.0,
                 worst.1,
-                mask_names(worst_set),
+                sensor_names(worst_set),
                 count(&|c| Outcome::over(c.worst, &clean)),
                 count(&|c| Outcome::over(c.late, &clean)),
                 late.0,

@@ -5,16 +5,16 @@
 //!
 //! `cargo run --release -p firmware-sim --example recorded_calibration -- DESIGN RATE ROWS SECONDS`
 use estimator_core::{Estimator, ModelKind, Status};
-use firmware_sim::design::Design;
-use firmware_sim::neck::Neck;
-use firmware_sim::pipeline::to_calibration;
 use firmware_sim::replay::config_at;
 use firmware_sim::stream::Stream;
 use firmware_sim::sweep::CleanStats;
-use firmware_sim::trajectory::{trajectory, Sample};
-use host_trainer::metrics::pose_error;
 use host_trainer::train::{train, TrainOptions};
-use host_trainer::BlobBuf;
+use neck_host::calibration::to_calibration;
+use neck_host::metrics::pose_error;
+use neck_host::BlobBuf;
+use neck_sim::design::Design;
+use neck_sim::neck::Neck;
+use neck_sim::trajectory::{trajectory, Sample};
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();

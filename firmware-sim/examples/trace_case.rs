@@ -8,12 +8,12 @@
 //! `-- default 300 1 4 step 8 7.2233` (the rows of `sweep.csv`); an optional ninth argument is
 //! the number of calibration poses the blob is fitted on (20, as the sweep's default).
 use estimator_core::Estimator;
-use firmware_sim::design::Design;
-use firmware_sim::faults::FaultMode;
 use firmware_sim::matrix::bench_at;
 use firmware_sim::multi::alternating;
 use firmware_sim::replay::config_at;
 use firmware_sim::stream::Stream;
+use neck_sim::design::Design;
+use neck_sim::faults::FaultMode;
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();
@@ -44,7 +44,7 @@ fn main() {
         let t = st.t[i];
         if t >= onset - 0.05 && t <= onset + 1.0 {
             let pose = e.pose.map(f64::from);
-            let (pe, oe) = host_trainer::metrics::pose_error(&pose, &st.true_pose[i]);
+            let (pe, oe) = neck_host::metrics::pose_error(&pose, &st.true_pose[i]);
             println!(
                 "{:7.4} st {:?} stage {} f {:08b} sat {:08b} infl {:7.2} step {:6.2} hyp [{}] err {:.2} mm {:.2} deg",
                 t,

@@ -15,13 +15,14 @@
 //! `cargo run --release -p firmware-sim --example two_model_subensembles [-- SEEDS]` (4 by
 //! default).
 use estimator_core::masks::{model_of_mask, MASKS, N_SENSORS, STAGE_START};
-use firmware_sim::design::Design;
-use firmware_sim::neck::Neck;
-use firmware_sim::pipeline::{split, to_calibration};
-use firmware_sim::trajectory::calibration_poses;
-use host_trainer::metrics::pose_error;
+use firmware_sim::pipeline::split;
 use host_trainer::train::{train, TrainOptions};
-use host_trainer::BlobBuf;
+use neck_host::calibration::to_calibration;
+use neck_host::metrics::pose_error;
+use neck_host::BlobBuf;
+use neck_sim::design::Design;
+use neck_sim::neck::Neck;
+use neck_sim::trajectory::calibration_poses;
 
 fn main() {
     let seeds: u64 = std::env::args()

@@ -1,52 +1,22 @@
 //! The subcommands of the `firmware-sim` binary that do more than call the library once:
 //! option checks, progress bars, printing. Part of the binary, not of the library.
 
-use std::io::{IsTerminal, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use estimator_core::Config;
-use firmware_sim::error::SimError;
 use firmware_sim::pipeline::{DemoReport, STREAM_SECONDS};
 use firmware_sim::plot::{fault_figure, stream_truth, EstimatePoint};
 use firmware_sim::replay::{replay_files, ReplayFiles};
-use host_trainer::train::mask_names;
-use host_trainer::BlobBuf;
-use indicatif::{ProgressBar, ProgressStyle};
+use neck_host::progress::{bar as progress, bar_callback};
+use neck_host::sensor_names;
+use neck_host::BlobBuf;
+use neck_host::SimError;
 use neck_io::read::is_dash;
-
-/// A progress bar on stderr when it is a terminal and not `--quiet`; hidden otherwise.
-fn progress(len: Option<u64>, quiet: bool, what: &str) -> ProgressBar {
-    if quiet || !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
-    }
-    let (bar, template) = match len {
-        Some(n) => (
-            ProgressBar::new(n),
-            "{msg} [{bar:40}] {pos}/{len} {elapsed}",
-        ),
-        None => (
-            ProgressBar::new_spinner(),
-            "{spinner} {msg}: {pos} rows {elapsed}",
-        ),
-    };
-    if let Ok(style) = ProgressStyle::with_template(template) {
-        bar.set_style(style);
-    }
-    bar.set_message(what.to_string());
-    bar
-}
 
 /// A bad option value (exit code 2).
 pub(crate) fn usage(msg: impl Into<String>) -> SimError {
     SimError::Usage(msg.into())
-}
-
-/// A progress bar fed by a library run's `(done, total)` reports.
-fn bar_callback(bar: &ProgressBar) -> impl Fn(u64, u64) + Sync + '_ {
-    move |done, total| {
-        bar.set_length(total);
-        bar.set_position(done);
-    }
 }
 
 pub(crate) fn replay_cmd(
@@ -112,7 +82,7 @@ pub(crate) fn replay_cmd(
         s.status[0],
         s.status[1],
         s.status[2],
-        mask_names(s.last_faulty)
+        sensor_names(s.last_faulty)
     );
     if is_dash(files.output) {
         eprintln!("{line}");
@@ -173,7 +143,7 @@ pub(crate) fn matrix_cmd(
     text.push_str(&format!("\nClean streams: {samples} samples ({clean_seconds} s of motion per seed), {flagged} samples with a flag.\n"));
     say!("{}", text.trim_end());
     if let Some(p) = out {
-        host_trainer::csv::write_file(p, text.as_bytes())?;
+        neck_io::write_file(p, text.as_bytes(), &[])?;
     }
     Ok(())
 }
@@ -231,8 +201,8 @@ fn check_train_rows(train_rows: usize) -> Result<(), SimError> {
 }
 
 /// The design of a `--design` name, or a usage error listing the names.
-fn design_named(name: &str) -> Result<firmware_sim::design::Design, SimError> {
-    use firmware_sim::design::Design;
+fn design_named(name: &str) -> Result<neck_sim::design::Design, SimError> {
+    use neck_sim::design::Design;
     Design::from_name(name).ok_or_else(|| {
         let names: Vec<&str> = Design::ALL.iter().map(|d| d.name()).collect();
         usage(format!(
@@ -291,7 +261,7 @@ pub(crate) fn sweep_cmd(
             train_rows,
         } => {
             let design = design_named(&name)?;
-            let rate = rate.unwrap_or(firmware_sim::replay::DEFAULT_RATE_HZ);
+            let rate = rate.unwrap_or(neck_host::RATE_HZ);
             if seeds.is_empty() {
                 return Err(usage("--seeds must not be empty"));
             }
@@ -315,7 +285,7 @@ pub(crate) fn sweep_cmd(
         SweepOn::Recording { models, data } => {
             let buf = BlobBuf::read(&models)?;
             let set = buf.models(&models)?;
-            let cal = host_trainer::csv::Calibration::read(&data)?;
+            let cal = neck_io::Calibration::read(&data)?;
             if cal.is_empty() {
                 return Err(usage(format!("{}: no rows to sweep", data.display())));
             }
@@ -323,8 +293,7 @@ pub(crate) fn sweep_cmd(
             let rate = match rate {
                 Some(r) => r,
                 None => {
-                    let r = firmware_sim::replay::stream_rate(&data)?
-                        .unwrap_or(firmware_sim::replay::DEFAULT_RATE_HZ);
+                    let r = firmware_sim::replay::stream_rate(&data)?.unwrap_or(neck_host::RATE_HZ);
                     check_rate(r)?;
                     r
                 }
@@ -368,8 +337,8 @@ pub(crate) fn sweep_cmd(
     if let Some(dir) = out {
         std::fs::create_dir_all(dir)
             .map_err(|e| neck_io::DataError::io(dir, "create directory", &e))?;
-        host_trainer::csv::write_file(&dir.join("sweep.md"), md.as_bytes())?;
-        host_trainer::csv::write_file(&dir.join("sweep.csv"), sweep.csv().as_bytes())?;
+        neck_io::write_file(&dir.join("sweep.md"), md.as_bytes(), &[])?;
+        neck_io::write_file(&dir.join("sweep.csv"), sweep.csv().as_bytes(), &[])?;
     }
     Ok(())
 }
@@ -438,7 +407,7 @@ pub(crate) fn print_demo(r: &DemoReport, out: &Path) {
             sc.name,
             injected,
             lat,
-            mask_names(res.final_mask),
+            sensor_names(res.final_mask),
             100.0 * res.agreement(),
             res.false_flags,
             res.unreliable,
@@ -459,8 +428,8 @@ pub(crate) fn report_cmd(
     variant: bool,
     quiet: bool,
 ) -> Result<(), SimError> {
-    use firmware_sim::neck::NeckParams;
-    use firmware_sim::report::{run_with_progress, work, ReportOptions};
+    use neck_sim::neck::NeckParams;
+    use paper_report::{run_with_progress, work, ReportOptions};
     if !((1..=100).contains(&seeds) && dynamic_seconds > 0.0 && dynamic_seconds <= 600.0) {
         return Err(usage(format!(
             "--seeds must be in 1..=100 and --dynamic-seconds in (0, 600], got {seeds} and {dynamic_seconds}"

@@ -3,15 +3,17 @@
 //! reach (`firmware-sim matrix` prints them; the matrix test asserts them).
 
 use estimator_core::ModelKind;
-use host_trainer::BlobBuf;
+use neck_host::BlobBuf;
 
-use crate::faults::{Fault, FaultMode};
-use crate::neck::{Neck, NeckParams};
-use crate::pipeline::{fit_blob, split, to_calibration, RATE_HZ};
+use crate::pipeline::{fit_blob, split};
 use crate::replay::{replay, sim_config};
 use crate::scenario::{evaluate, Grace, Scenario, ScenarioResult};
 use crate::stream::Stream;
-use crate::trajectory::{calibration_poses, trajectory, Sample};
+use neck_host::calibration::to_calibration;
+use neck_host::RATE_HZ;
+use neck_sim::faults::{Fault, FaultMode};
+use neck_sim::neck::{Neck, NeckParams};
+use neck_sim::trajectory::{calibration_poses, trajectory, Sample};
 
 /// Onset of the first fault in matrix scenarios (s).
 pub const ONSET: f64 = 3.0;

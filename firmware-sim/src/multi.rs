@@ -9,13 +9,13 @@
 //! NaNs and freezes, which the screens catch; two or three biases are what neither covers.
 
 use estimator_core::{Config, Estimator, ModelSet, Status};
-use host_trainer::metrics::pose_error;
+use neck_host::metrics::pose_error;
 
-use crate::design::Design;
-use crate::error::SimError;
-use crate::faults::{Fault, FaultMode};
 use crate::matrix::bench_at;
 use crate::stream::Stream;
+use neck_host::SimError;
+use neck_sim::design::Design;
+use neck_sim::faults::{Fault, FaultMode};
 
 /// Onset of the biases (s), well after the start-up.
 pub const ONSET_S: f64 = 5.0;

@@ -3,37 +3,28 @@
 use std::path::Path;
 
 use estimator_core::{Estimate, ModelKind};
-use host_trainer::csv::{write_file, Calibration, DataError};
-use host_trainer::eval::{static_accuracy, Accuracy};
 use host_trainer::fit::FitMethod;
 use host_trainer::train::{train, TrainOptions};
-use host_trainer::{BlobBuf, TrainError};
+use host_trainer::TrainError;
+use neck_host::accuracy::{static_accuracy, Accuracy};
+use neck_host::BlobBuf;
+use neck_io::{write_file, Calibration, DataError};
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 
-use crate::error::SimError;
-use crate::neck::{Neck, NeckParams};
 use crate::plot::{fault_figure, EstimatePoint};
 use crate::replay::{replay, sim_config};
 use crate::scenario::{demo_scenarios, evaluate, Grace, Scenario, ScenarioResult};
 use crate::stream::Stream;
-use crate::trajectory::{calibration_poses, trajectory, Sample};
+use neck_host::calibration::to_calibration;
+use neck_host::SimError;
+use neck_host::RATE_HZ;
 use neck_io::EstimateWriter;
+use neck_sim::neck::{Neck, NeckParams};
+use neck_sim::trajectory::{calibration_poses, trajectory, Sample};
 
-/// Sample rate of the simulated streams (Hz), as on the real neck.
-pub const RATE_HZ: f64 = 300.0;
 /// Length of the demo's fault streams (s).
 pub const STREAM_SECONDS: f64 = 12.0;
-
-/// Calibration samples as the calibration CSV holds them (readings and tracked poses).
-pub fn to_calibration(samples: &[Sample], file: &Path) -> Calibration {
-    Calibration {
-        readings: samples.iter().map(|s| s.readings).collect(),
-        poses: samples.iter().map(|s| s.tracked).collect(),
-        lines: (2..samples.len() + 2).collect(),
-        file: file.to_path_buf(),
-    }
-}
 
 /// A simulated data set: calibration poses and fault streams on one trajectory.
 pub struct Simulation {
@@ -53,7 +44,7 @@ pub fn simulate(seed: u64, poses: usize, seconds: f64) -> Simulation {
     simulate_with(NeckParams::default(), seed, poses, seconds, RATE_HZ)
 }
 
-/// The same for a neck of parameters `params` (a [`crate::design::Design`]'s) sampled at
+/// The same for a neck of parameters `params` (a [`neck_sim::design::Design`]'s) sampled at
 /// `rate_hz`.
 pub fn simulate_with(
     params: NeckParams,
@@ -147,7 +138,7 @@ pub fn demo(dir: &Path, seed: u64, train_rows: usize) -> Result<DemoReport, SimE
     let (train_set, test_set) = split(&calib, train_rows, seed);
     let blob = fit_blob(&train_set, ModelKind::Quadratic, seed)?;
     let blob_path = dir.join("models.bin");
-    write_file(&blob_path, &blob)?;
+    write_file(&blob_path, &blob, &[])?;
     let buf = BlobBuf::read(&blob_path)?;
     let set = buf.models(&blob_path)?;
     let static_nominal = static_accuracy(&set, &test_set, 0);

@@ -1,27 +1,13 @@
-//! Plotting setup shared by the figures: PNG output through plotters with a bundled font
-//! (DejaVu Sans, in `assets/`), so plots render the same on a machine without system fonts.
-
-use std::sync::Once;
-
-/// The font family name under which the bundled font is registered.
-pub const FONT: &str = "sans-serif";
-
-/// Registers the bundled font with plotters (once per process).
-pub fn init_font() {
-    static ONCE: Once = Once::new();
-    ONCE.call_once(|| {
-        let bytes: &'static [u8] = include_bytes!("../assets/DejaVuSans.ttf");
-        // The bundled font is valid; registration cannot fail for it.
-        let _ = plotters::style::register_font(FONT, plotters::style::FontStyle::Normal, bytes);
-    });
-}
+//! The figures of the replay and the evaluation tools, through plotters with the bundled font
+//! of [`neck_host::font`], so plots render the same on a machine without system fonts.
 
 use std::path::Path;
 
+use neck_host::font::{init_font, FONT};
 use plotters::prelude::*;
 
-use crate::error::SimError;
-use crate::neck::Pose;
+use neck_host::SimError;
+use neck_sim::neck::Pose;
 
 /// One estimate as the plots need it.
 #[derive(Clone, Copy, Debug)]

@@ -7,22 +7,19 @@ use estimator_core::{Config, Estimate, Estimator, ModelSet};
 use neck_io::read::ReadOptions;
 use neck_io::{DataError, EstimateWriter, StreamReader};
 
-use crate::stream::Stream;
+use neck_host::RATE_HZ;
 
-/// Sample rate assumed when a stream has no `t` column (and no `--rate`).
-pub const DEFAULT_RATE_HZ: f64 = 300.0;
+use crate::stream::Stream;
 
 /// The default [`Config`] at `rate_hz` (which must be positive and finite).
 pub fn config_at(rate_hz: f64) -> Result<Config, estimator_core::Error> {
     Config::default().with_sample_period_s((1.0 / rate_hz) as f32)
 }
 
-/// The default [`Config`] for the simulator's streams ([`crate::pipeline::RATE_HZ`]).
+/// The default [`Config`] for the simulator's streams ([`RATE_HZ`]).
 pub fn sim_config() -> Config {
-    config_at(crate::pipeline::RATE_HZ).unwrap_or_default()
+    config_at(RATE_HZ).unwrap_or_default()
 }
-
-pub use neck_io::estimate::{status_word, ESTIMATE_COLUMNS, ESTIMATE_HEADER};
 
 /// Writes one estimate row (the estimate CSV's one writer: [`neck_io::EstimateWriter`]).
 pub fn write_row(w: &mut impl Write, t: f64, e: &Estimate) -> std::io::Result<()> {
@@ -112,7 +109,7 @@ pub struct ReplayFiles<'a> {
 /// every estimate (e.g. to plot it).
 ///
 /// The estimator runs at `rate_hz` when given, else at the stream's rate ([`stream_rate`]),
-/// else at [`DEFAULT_RATE_HZ`]: that rate replaces the sample period of `config`, and gives
+/// else at [`RATE_HZ`]: that rate replaces the sample period of `config`, and gives
 /// the output `t` of a stream without a `t` column (row / rate).
 pub fn replay_file(
     models: &ModelSet<'_>,
@@ -158,7 +155,7 @@ pub fn replay_files(
         Some(hz) => hz,
         None => {
             let t: Vec<f64> = head.iter().map_while(|(_, t)| *t).collect();
-            rate_of(&t).unwrap_or(DEFAULT_RATE_HZ)
+            rate_of(&t).unwrap_or(RATE_HZ)
         }
     };
     let config = config

@@ -1,10 +1,10 @@
 //! Fault scenarios and how well the estimator handled them.
 
 use estimator_core::{Estimate, Status};
-use host_trainer::metrics::{pose_error, MeanSd};
+use neck_host::metrics::{pose_error, MeanSd};
 
-use crate::faults::{Fault, FaultMode};
 use crate::stream::Stream;
+use neck_sim::faults::{Fault, FaultMode};
 
 /// A named set of faults on a trajectory.
 #[derive(Clone, Debug)]

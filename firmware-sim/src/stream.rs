@@ -4,9 +4,9 @@ use std::path::Path;
 
 use neck_io::{DataError, Record, POSE_COLUMNS, SENSOR_COLUMNS};
 
-use crate::faults::{inject, Fault};
-use crate::neck::{Pose, Units};
-use crate::trajectory::Sample;
+use neck_sim::faults::{inject, Fault};
+use neck_sim::neck::{Pose, Units};
+use neck_sim::trajectory::Sample;
 
 /// A stream of readings at a fixed rate, with the truth behind it.
 #[derive(Clone, Debug, PartialEq)]

@@ -7,9 +7,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::Mutex;
 
-use firmware_sim::design::Design;
 use firmware_sim::replay::config_at;
 use firmware_sim::sweep::{run_with_progress, CaseResult, CleanStats, Kind, Sweep, SweepOptions};
+use neck_sim::design::Design;
 
 const BIN: &str = env!("CARGO_BIN_EXE_firmware-sim");
 

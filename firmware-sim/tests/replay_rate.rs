@@ -5,8 +5,10 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use estimator_core::{Config, ModelKind, ModelSet};
-use firmware_sim::pipeline::{fit_blob, simulate, split, to_calibration};
-use firmware_sim::replay::{replay_file, stream_rate, ESTIMATE_HEADER};
+use firmware_sim::pipeline::{fit_blob, simulate, split};
+use firmware_sim::replay::{replay_file, stream_rate};
+use neck_host::calibration::to_calibration;
+use neck_io::ESTIMATE_HEADER;
 
 const BIN: &str = env!("CARGO_BIN_EXE_firmware-sim");
 
@@ -68,7 +70,7 @@ fn the_rate_is_inferred_from_t_at_100_hz() {
     assert!((stream_rate(&input).unwrap().unwrap() - 100.0).abs() < 1e-6);
     // WHEN it is replayed without --rate
     let blob = std::fs::read(d.join("models.bin")).unwrap();
-    let buf = host_trainer::BlobBuf::new(&blob);
+    let buf = neck_host::BlobBuf::new(&blob);
     let set = ModelSet::from_bytes(buf.bytes()).unwrap();
     let out = d.join("est.csv");
     let s = replay_file(&set, Config::default(), None, &input, &out, |_, _| {}).unwrap();

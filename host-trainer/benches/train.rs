@@ -12,7 +12,7 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use estimator_core::ModelKind;
 use host_trainer::fit::FitMethod;
 use host_trainer::train::{train, TrainOptions};
-use host_trainer::Calibration;
+use neck_io::Calibration;
 use std::hint::black_box;
 
 mod common;

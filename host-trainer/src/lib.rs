@@ -2,17 +2,11 @@
 //! calibrates its fault-detection thresholds, and writes the model blob the core reads.
 #![deny(missing_docs)]
 
-pub mod blobfile;
-pub mod csv;
-pub mod eval;
 pub mod fit;
 pub mod influence;
-pub mod metrics;
 pub mod sanity;
 pub mod screens;
 pub mod train;
 
-pub use blobfile::BlobBuf;
-pub use csv::{Calibration, DataError};
 pub use screens::TrainWarning;
 pub use train::{train, TrainError, TrainOptions, Trained};

@@ -9,12 +9,12 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use estimator_core::{ModelKind, N_MODELS};
-use host_trainer::csv::{Calibration, DataError, ReadOptions};
-use host_trainer::eval::static_accuracy;
 use host_trainer::fit::FitMethod;
-use host_trainer::train::{mask_names, train, TrainError, TrainOptions};
-use host_trainer::BlobBuf;
-use neck_io::Output;
+use host_trainer::train::{train, TrainError, TrainOptions};
+use neck_host::accuracy::static_accuracy;
+use neck_host::{sensor_names, BlobBuf};
+use neck_io::read::ReadOptions;
+use neck_io::{Calibration, DataError, Output};
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 
@@ -340,7 +340,7 @@ fn eval(models: &Path, data: &Path, read: &ReadOptions) -> Result<(), Failure> {
             if masked == 0 {
                 "none".to_string()
             } else {
-                mask_names(masked)
+                sensor_names(masked)
             },
             a.position,
             a.orientation,

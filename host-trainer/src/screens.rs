@@ -99,7 +99,7 @@ impl fmt::Display for TrainWarning {
             TrainWarning::RailRowsKept { mask, rail_free } => write!(
                 f,
                 "the model masking {} reads a railed sensor in all but {rail_free} rows: fitted on all rows, rails included",
-                crate::train::mask_names(*mask)
+                neck_host::sensor_names(*mask)
             ),
         }
     }

@@ -6,11 +6,12 @@ use estimator_core::features::{features, ModelKind, N_DOF};
 use estimator_core::masks::{FIRST_STAGE, LAST_STAGE, MASKS, N_MODELS, N_SENSORS, N_STAGES, USED};
 use nalgebra::DMatrix;
 
-use crate::csv::{Calibration, DataError};
 use crate::fit::{fit, FeatureLayout, FitMethod, FittedModel};
 use crate::influence::calibrate;
 use crate::screens::{railed, rails, range_screen, TrainWarning, MIN_RAIL_FREE_ROWS};
 use estimator_core::influence::{Influence, Table};
+use neck_host::{sensor_names, SimError};
+use neck_io::{Calibration, DataError};
 
 /// Default detection level of the influence test, in leave-one-out standard deviations of
 /// the influences (see docs/detection.md for how it was chosen).
@@ -97,7 +98,7 @@ pub enum TrainError {
     #[error(transparent)]
     Data(#[from] DataError),
     /// The least-squares solver failed for a model.
-    #[error("fit of the model masking {} failed: {message}", mask_names(*.mask))]
+    #[error("fit of the model masking {} failed: {message}", sensor_names(*.mask))]
     Fit {
         /// Mask of the model.
         mask: u8,
@@ -109,16 +110,14 @@ pub enum TrainError {
     Blob(estimator_core::Error),
 }
 
-/// `l1,l4` style names of a sensor set.
-pub fn mask_names(mask: u8) -> String {
-    let v: Vec<String> = (0..8)
-        .filter(|i| mask & (1 << i) != 0)
-        .map(|i| format!("l{}", i + 1))
-        .collect();
-    if v.is_empty() {
-        "-".into()
-    } else {
-        v.join(",")
+/// A fit's failure as the tools that fit blobs report it: its bad data pointing into the
+/// file (exit code 2), anything else in the trainer's words (exit code 1).
+impl From<TrainError> for SimError {
+    fn from(e: TrainError) -> Self {
+        match e {
+            TrainError::Data(d) => SimError::from(d),
+            other => SimError::Fit(other.to_string()),
+        }
     }
 }
 
@@ -434,7 +433,7 @@ pub fn train(calib: &Calibration, opts: &TrainOptions) -> Result<Trained, TrainE
     };
     // The influence test is calibrated on the models as the core evaluates them (f32, from
     // the blob).
-    let blob = crate::BlobBuf::new(&trained.to_blob()?);
+    let blob = neck_host::BlobBuf::new(&trained.to_blob()?);
     let set = estimator_core::ModelSet::from_bytes(blob.bytes()).map_err(TrainError::Blob)?;
     // Rows with a sensor on its rail say nothing about how the models that read it agree.
     let (influence, excluded) = calibrate(
@@ -469,5 +468,27 @@ impl Trained {
             .map_err(TrainError::Blob)?;
         out.truncate(n);
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use neck_host::error::{EXIT_INPUT, EXIT_RUNTIME};
+    use std::path::Path;
+
+    #[test]
+    fn a_fits_bad_data_is_bad_input_and_a_failed_fit_a_runtime_failure() {
+        let fit = SimError::from(TrainError::Fit {
+            mask: 3,
+            message: "singular".into(),
+        });
+        assert_eq!(fit.exit_code(), EXIT_RUNTIME);
+        assert_eq!(
+            fit.to_string(),
+            "fit of the model masking l1,l2 failed: singular"
+        );
+        let data = SimError::from(TrainError::Data(DataError::file(Path::new("c"), "x")));
+        assert_eq!(data.exit_code(), EXIT_INPUT);
     }
 }

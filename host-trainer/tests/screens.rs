@@ -5,7 +5,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use estimator_core::{Estimator, Status};
-use host_trainer::{train, BlobBuf, Calibration, TrainOptions, TrainWarning};
+use host_trainer::{train, TrainOptions, TrainWarning};
+use neck_host::BlobBuf;
+use neck_io::Calibration;
 
 const BIN: &str = env!("CARGO_BIN_EXE_host-trainer");
 

@@ -3,8 +3,10 @@
 use std::sync::OnceLock;
 
 use estimator_core::ModelKind;
-use firmware_sim::pipeline::{fit_blob, simulate, split, to_calibration, Simulation};
-use host_trainer::{BlobBuf, Calibration};
+use firmware_sim::pipeline::{fit_blob, simulate, split, Simulation};
+use neck_host::calibration::to_calibration;
+use neck_host::BlobBuf;
+use neck_io::Calibration;
 
 /// Seed of the fixture neck.
 pub const SEED: u64 = 7;

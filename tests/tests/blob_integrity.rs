@@ -11,7 +11,7 @@ use estimator_core::blob::{n_coefficients, n_model_coefficients, Header, MAGIC, 
 use estimator_core::features::{ModelKind, N_DOF};
 use estimator_core::influence::TABLE_ROWS;
 use estimator_core::{Error, ModelSet, FORMAT_VERSION};
-use host_trainer::BlobBuf;
+use neck_host::BlobBuf;
 
 const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
 

@@ -2,9 +2,9 @@
 //! stale and invalid inputs, more faults than can be handled, cost as faults accumulate.
 
 use estimator_core::{Estimator, Event, FaultKind, ModelSet, Status};
-use firmware_sim::faults::{Fault, FaultMode as Inject};
 use firmware_sim::stream::Stream;
 use neck_pose_tests::fixture;
+use neck_sim::faults::{Fault, FaultMode as Inject};
 
 fn models() -> ModelSet<'static> {
     ModelSet::from_bytes(fixture().blob.bytes()).expect("valid blob")
@@ -203,7 +203,7 @@ fn run_trusted(
                 flagged = Some(i);
             }
             (e.status != Status::Unreliable)
-                .then(|| host_trainer::metrics::pose_error(&e.pose.map(f64::from), truth))
+                .then(|| neck_host::metrics::pose_error(&e.pose.map(f64::from), truth))
         })
         .collect();
     (errors, flagged)

@@ -214,7 +214,7 @@ fn a_million_clean_samples_raise_no_flag() {
 fn a_second_neck_design_nothing_was_tuned_on_is_handled_as_well() {
     // GIVEN a taller, wider neck with less skew, a heavier head and twice the sensor noise
     use firmware_sim::matrix::{bench_with, clean_run_on, run_bench};
-    use firmware_sim::neck::NeckParams;
+    use neck_sim::neck::NeckParams;
     let seed = 5;
     let results = run_bench(&bench_with(NeckParams::variant(), seed, 20), seed);
     for (g, sc, r) in &results {

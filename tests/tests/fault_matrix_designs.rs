@@ -9,8 +9,8 @@
 //! `hysteresis` the matrix command's longer clean streams do flag samples, where the neck goes
 //! beyond what 20 calibration poses covered: docs/detection.md.)
 
-use firmware_sim::design::Design;
 use firmware_sim::matrix::{bench_with, clean_run_on, run_bench, Group};
+use neck_sim::design::Design;
 
 #[test]
 fn single_faults_on_every_design() {

@@ -19,11 +19,12 @@
 use std::path::{Path, PathBuf};
 
 use estimator_core::{Config, ModelKind, ModelSet};
-use firmware_sim::faults::{Fault, FaultMode};
-use firmware_sim::pipeline::{fit_blob, simulate, split, to_calibration};
+use firmware_sim::pipeline::{fit_blob, simulate, split};
 use firmware_sim::replay::replay_file;
 use firmware_sim::stream::Stream;
-use host_trainer::BlobBuf;
+use neck_host::calibration::to_calibration;
+use neck_host::BlobBuf;
+use neck_sim::faults::{Fault, FaultMode};
 
 /// Absolute tolerance of a numeric cell (mm, deg, or a ratio).
 const ABS_TOL: f64 = 1e-3;

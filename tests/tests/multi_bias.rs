@@ -10,9 +10,9 @@
 //! in the sixth round did: on `default` it turned three 4 mm biases, never trusted, into a
 //! `degraded` pose 12° off. Each ceiling is today's count plus 2, but `default`'s triples: 0.
 
-use firmware_sim::design::Design;
 use firmware_sim::multi::{MultiBias, Outcome};
 use firmware_sim::replay::config_at;
+use neck_sim::design::Design;
 
 /// (design, ceiling of the 28 pairs, ceiling of the 56 triples) over 2× the clean max late.
 const CEILINGS: [(Design, usize, usize); 5] = [

@@ -1,12 +1,12 @@
 //! End to end: simulate → fit → blob → core → replay, as a user runs it.
 
 use estimator_core::{Error, Estimator, ModelSet, Status};
-use firmware_sim::faults::{Fault, FaultMode};
 use firmware_sim::replay::replay;
 use firmware_sim::stream::Stream;
-use host_trainer::eval::static_accuracy;
-use host_trainer::BlobBuf;
+use neck_host::accuracy::static_accuracy;
+use neck_host::BlobBuf;
 use neck_pose_tests::fixture;
+use neck_sim::faults::{Fault, FaultMode};
 
 fn models() -> ModelSet<'static> {
     ModelSet::from_bytes(fixture().blob.bytes()).expect("valid blob")

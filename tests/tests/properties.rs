@@ -214,7 +214,7 @@ proptest! {
     ) {
         // Two estimators on two model sets read from two copies of the blob.
         let a_set = set(linear_blob);
-        let copy = host_trainer::BlobBuf::new(if linear_blob { fixture().linear.bytes() } else { fixture().quadratic.bytes() });
+        let copy = neck_host::BlobBuf::new(if linear_blob { fixture().linear.bytes() } else { fixture().quadratic.bytes() });
         let b_set = ModelSet::from_bytes(copy.bytes()).expect("valid");
         let mut a = Estimator::new(&a_set);
         let mut b = Estimator::new(&b_set);

@@ -6,7 +6,7 @@ mod common;
 
 use common::{fixture, quadratic};
 use estimator_core::{encode, Config, Estimate, Estimator, Header, ModelSet, Status};
-use host_trainer::BlobBuf;
+use neck_host::BlobBuf;
 
 /// The fixture's quadratic blob with its header edited (and re-encoded, valid CRC).
 fn with_header(edit: impl FnOnce(&mut Header)) -> BlobBuf {
@@ -156,7 +156,7 @@ fn a_sensor_at_its_rail_is_excluded_but_not_a_fault() {
         // read l3 (weighted by the influence test), that of a NaN from the 7 of stage 2.
         assert_eq!((ea.stage, eb.stage), (3, 2));
         for (w, e) in [(&mut worst_a, &ea), (&mut worst_b, &eb)] {
-            let (p, o) = host_trainer::metrics::pose_error(&e.pose.map(f64::from), truth);
+            let (p, o) = neck_host::metrics::pose_error(&e.pose.map(f64::from), truth);
             *w = (w.0.max(p), w.1.max(o));
         }
     }

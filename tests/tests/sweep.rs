@@ -12,10 +12,10 @@
 //! where the influence test is the least sensitive: `variant` reaches 72 % here against
 //! 99.9 % in the full sweep.)
 
-use firmware_sim::design::Design;
 use firmware_sim::matrix::bench_at;
 use firmware_sim::replay::config_at;
 use firmware_sim::sweep::{run, run_recorded, Kind, Recording, Sweep, SweepOptions, TRAJECTORY_S};
+use neck_sim::design::Design;
 
 fn sweep(design: Design, rate_hz: f64) -> Sweep {
     let opts = SweepOptions {

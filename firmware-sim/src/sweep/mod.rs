@@ -15,14 +15,14 @@
 //! readings have no known gain in mm).
 
 use estimator_core::{Config, Estimate, Estimator, ModelSet, Status};
-use host_trainer::metrics::pose_error;
+use neck_host::metrics::pose_error;
 
-use crate::design::Design;
-use crate::faults::{inject, Fault, FaultMode};
 use crate::matrix::{bench_at, Bench};
-use crate::neck::{Pose, Units};
-use crate::progress::{OnProgress, Progress};
-use crate::trajectory::trajectory;
+use neck_host::progress::{OnProgress, WorkCounter};
+use neck_sim::design::Design;
+use neck_sim::faults::{inject, Fault, FaultMode};
+use neck_sim::neck::{Pose, Units};
+use neck_sim::trajectory::trajectory;
 
 /// Seconds scored after an onset for steps (the "following second").
 pub const STEP_WINDOW_S: f64 = 1.0;
@@ -426,7 +426,7 @@ fn run_seed(
     design: Design,
     seed: u64,
     config: Config,
-    progress: &Progress<'_>,
+    progress: &WorkCounter<'_>,
 ) -> SeedResult {
     let mut b: Bench = bench_at(
         design.params(),
@@ -474,7 +474,7 @@ fn run_cases(
     opts: &SweepOptions,
     p: &Prepared<'_, '_>,
     config: Config,
-    progress: &Progress<'_>,
+    progress: &WorkCounter<'_>,
 ) -> SeedResult {
     let (seed, set, units) = (p.seed, p.set, &p.units);
     let (t, clean, truth) = (&p.t, &p.clean, &p.truth);
@@ -612,7 +612,7 @@ pub fn run_with_progress(
     config: Config,
     progress: Option<OnProgress<'_>>,
 ) -> Sweep {
-    let progress = Progress::new(opts.work(), progress);
+    let progress = WorkCounter::new(opts.work(), progress);
     let progress = &progress;
     let design = match opts.source {
         Source::Design(d) => Some(d),
@@ -674,7 +674,7 @@ pub fn run_recorded(
     config: Config,
     progress: Option<OnProgress<'_>>,
 ) -> Sweep {
-    let progress = Progress::new(opts.work(), progress);
+    let progress = WorkCounter::new(opts.work(), progress);
     let n = rec.readings.len().min(rec.poses.len());
     let prepared = Prepared {
         seed: 0,

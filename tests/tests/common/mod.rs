@@ -5,8 +5,9 @@
 use std::sync::OnceLock;
 
 use estimator_core::{ModelKind, ModelSet};
-use firmware_sim::pipeline::{fit_blob, simulate, split, to_calibration};
-use host_trainer::BlobBuf;
+use firmware_sim::pipeline::{fit_blob, simulate, split};
+use neck_host::calibration::to_calibration;
+use neck_host::BlobBuf;
 
 /// Seed of the fixture neck.
 pub const SEED: u64 = 11;

@@ -6,13 +6,13 @@ use std::fmt::Write as _;
 use estimator_core::ModelKind;
 
 use super::{fmt_ms, sensors_label};
-use crate::neck::Neck;
-use crate::report::experiments::SeedResult;
-use crate::report::geometry::{blind_direction, tension_jacobians};
-use crate::report::paper;
-use crate::report::rows::{Learned, SubsetGroup, SubsetPick};
-use crate::report::stats::{spearman, subset_means, subset_seed_errors};
-use crate::report::ReportOptions;
+use crate::experiments::SeedResult;
+use crate::geometry::{blind_direction, tension_jacobians};
+use crate::paper;
+use crate::rows::{Learned, SubsetGroup, SubsetPick};
+use crate::stats::{spearman, subset_means, subset_seed_errors};
+use crate::ReportOptions;
+use neck_sim::neck::Neck;
 
 /// The paper's single-model values in words.
 fn paper_sentence() -> String {

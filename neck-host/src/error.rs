@@ -1,9 +1,9 @@
-//! Typed errors of the firmware-sim library, and the exit code the binary gives each
-//! (0 ok, 1 runtime failure, 2 bad input or usage).
+//! The error type the host tools share (firmware-sim, its report, and host-trainer's fits
+//! seen from them), and the exit code a binary gives each (0 ok, 1 runtime failure, 2 bad
+//! input or usage).
 
 use std::path::{Path, PathBuf};
 
-use host_trainer::train::TrainError;
 use neck_io::DataError;
 
 /// Exit code of a runtime failure (a fit on simulated data, a plot that cannot be drawn).
@@ -11,7 +11,7 @@ pub const EXIT_RUNTIME: u8 = 1;
 /// Exit code of bad input or usage (a file's content, a missing file, an option value).
 pub const EXIT_INPUT: u8 = 2;
 
-/// What went wrong in a firmware-sim command.
+/// What went wrong in a host tool's command.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum SimError {
@@ -43,9 +43,10 @@ pub enum SimError {
         /// The backend's error, in words.
         message: String,
     },
-    /// Fitting or encoding a blob failed.
-    #[error(transparent)]
-    Train(Box<TrainError>),
+    /// Fitting or encoding a blob failed (host-trainer's error, in its words; a fit's bad
+    /// data is [`SimError::Data`]).
+    #[error("{0}")]
+    Fit(String),
     /// A blob the trainer wrote was rejected by the core.
     #[error("invalid blob: {0}")]
     Blob(estimator_core::Error),
@@ -68,12 +69,6 @@ pub enum SimError {
 impl From<DataError> for SimError {
     fn from(e: DataError) -> Self {
         SimError::Data(Box::new(e))
-    }
-}
-
-impl From<TrainError> for SimError {
-    fn from(e: TrainError) -> Self {
-        SimError::Train(Box::new(e))
     }
 }
 
@@ -103,10 +98,6 @@ impl SimError {
             | SimError::Usage(_)
             | SimError::PlotFormat { .. }
             | SimError::NothingToPlot { .. } => EXIT_INPUT,
-            SimError::Train(t) => match t.as_ref() {
-                TrainError::Data(_) => EXIT_INPUT,
-                _ => EXIT_RUNTIME,
-            },
             SimError::Seed { source, .. } => source.exit_code(),
             _ => EXIT_RUNTIME,
         }
@@ -144,13 +135,7 @@ mod tests {
         assert_eq!(read.exit_code(), EXIT_INPUT);
         let write = SimError::from(io("write", std::io::ErrorKind::NotFound));
         assert_eq!(write.exit_code(), EXIT_INPUT);
-        let fit = SimError::from(TrainError::Fit {
-            mask: 3,
-            message: "singular".into(),
-        });
-        assert_eq!(fit.exit_code(), EXIT_RUNTIME);
-        let train_data = SimError::from(TrainError::Data(DataError::file(Path::new("c"), "x")));
-        assert_eq!(train_data.exit_code(), EXIT_INPUT);
+        assert_eq!(SimError::Fit("singular".into()).exit_code(), EXIT_RUNTIME);
         assert!(!write.is_broken_pipe());
         assert!(SimError::from(io("write", std::io::ErrorKind::BrokenPipe)).is_broken_pipe());
         let bad_cell = DataError::at(Path::new("s.csv"), 3, Some("l2"), "not a number");

@@ -10,15 +10,15 @@ mod table2;
 use std::fmt::Write as _;
 use std::time::Instant;
 
-use host_trainer::metrics::MeanSd;
-use host_trainer::train::mask_names;
+use neck_host::metrics::MeanSd;
+use neck_host::sensor_names;
 
 use super::experiments::SeedResult;
 use super::files::Staged;
 use super::geometry::Coefficients;
 use super::timing::{Time, Timing};
 use super::{ReportOptions, BASE_TRAIN, TEST_POSES};
-use crate::error::SimError;
+use neck_host::SimError;
 
 /// Mean ± sd with `p` decimals.
 fn fmt_ms(m: &MeanSd, p: usize) -> String {
@@ -32,7 +32,7 @@ fn fmt_t(t: &Time, p: usize) -> String {
 
 /// The sensors a single model reads (the complement of its mask).
 fn sensors_label(mask: u8) -> String {
-    mask_names(!mask)
+    sensor_names(!mask)
 }
 
 /// A markdown table row of `cells` (an empty cell as `| |`).

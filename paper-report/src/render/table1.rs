@@ -4,15 +4,13 @@
 
 use std::fmt::Write as _;
 
-use host_trainer::metrics::MeanSd;
+use neck_host::metrics::MeanSd;
 
 use super::{fmt_ms, fmt_t, table_row};
-use crate::report::experiments::SeedResult;
-use crate::report::rows::{
-    FitChoice, Learned, Method, Table1Row, Test, TABLE1_COLUMNS, TABLE1_ERRORS,
-};
-use crate::report::stats::{errors_of, pool, status_of, Pooled};
-use crate::report::timing::{Timing, BATCH};
+use crate::experiments::SeedResult;
+use crate::rows::{FitChoice, Learned, Method, Table1Row, Test, TABLE1_COLUMNS, TABLE1_ERRORS};
+use crate::stats::{errors_of, pool, status_of, Pooled};
+use crate::timing::{Timing, BATCH};
 
 /// Table 1's column header.
 fn column_label(m: &Method) -> String {

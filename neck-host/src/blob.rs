@@ -4,7 +4,7 @@ use std::path::Path;
 
 use estimator_core::ModelSet;
 
-use crate::csv::DataError;
+use neck_io::DataError;
 
 /// Blob bytes held in 4-byte-aligned memory.
 #[derive(Debug, Clone)]

@@ -7,7 +7,7 @@ use std::path::Path;
 use estimator_core::masks::{MASKS, STAGE_LEN, STAGE_START};
 use estimator_core::{Estimator, ModelKind, ModelSet};
 use host_trainer::train::train;
-use host_trainer::BlobBuf;
+use neck_host::BlobBuf;
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -16,11 +16,12 @@ use super::rows::{configs, FitChoice, Learned};
 use super::stats::Errors;
 use super::{ReportOptions, BASE_TRAIN, POOL_POSES, TEST_POSES};
 use crate::baseline::ModelBased;
-use crate::error::SimError;
-use crate::neck::{Neck, NeckParams};
-use crate::pipeline::{to_calibration, RATE_HZ};
-use crate::progress::Progress;
-use crate::trajectory::{calibration_poses, trajectory, Sample};
+use neck_host::calibration::to_calibration;
+use neck_host::progress::WorkCounter;
+use neck_host::SimError;
+use neck_host::RATE_HZ;
+use neck_sim::neck::{Neck, NeckParams};
+use neck_sim::trajectory::{calibration_poses, trajectory, Sample};
 
 /// What one seed produced.
 #[derive(Clone, Debug, Default)]
@@ -101,7 +102,7 @@ fn run_seed(
     params: &NeckParams,
     seed: u64,
     seconds: f64,
-    progress: &Progress<'_>,
+    progress: &WorkCounter<'_>,
 ) -> Result<SeedResult, SimError> {
     let d = simulate_seed(params, seed, seconds);
     let mut res = SeedResult::default();
@@ -177,7 +178,7 @@ fn run_seed(
 /// the results in seed order, or the first seed's failure.
 pub(crate) fn run_seeds(
     opts: &ReportOptions,
-    progress: &Progress<'_>,
+    progress: &WorkCounter<'_>,
 ) -> Result<Vec<SeedResult>, SimError> {
     let seeds: Vec<u64> = (1..=opts.seeds).collect();
     let threads = opts.threads.clamp(1, 16);

@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use nalgebra::SMatrix;
 
-use crate::report::geometry::Coefficients;
+use crate::geometry::Coefficients;
 
 fn matrix_md(m: &SMatrix<f64, 6, 4>) -> String {
     let names = [

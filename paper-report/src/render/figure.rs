@@ -6,13 +6,13 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use crate::error::SimError;
-use crate::plot::{init_font, FONT};
-use crate::report::experiments::SeedResult;
-use crate::report::files::Staged;
-use crate::report::rows::{Learned, Method, Test};
-use crate::report::stats::{errors_of, Errors};
-use crate::report::{ReportOptions, BASE_TRAIN, TEST_POSES};
+use crate::experiments::SeedResult;
+use crate::files::Staged;
+use crate::rows::{Learned, Method, Test};
+use crate::stats::{errors_of, Errors};
+use crate::{ReportOptions, BASE_TRAIN, TEST_POSES};
+use neck_host::font::{init_font, FONT};
+use neck_host::SimError;
 
 /// The methods of the figure and their legend.
 const SERIES: [(Method, &str); 3] = [

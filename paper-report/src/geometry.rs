@@ -7,8 +7,8 @@ use nalgebra::{DMatrix, SMatrix};
 
 use super::experiments::{fit_blob, model_set, simulate_seed};
 use super::rows::Learned;
-use crate::error::SimError;
-use crate::neck::{Neck, NeckParams};
+use neck_host::SimError;
+use neck_sim::neck::{Neck, NeckParams};
 
 /// Learned linear coefficients of the tendon-only model vs the linearised geometric model.
 pub(crate) struct Coefficients {

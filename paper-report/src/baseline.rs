@@ -8,9 +8,9 @@
 //! manufacturing offsets and the sensors are not exactly linear, the estimate is biased —
 //! exactly the weakness the paper's learned models remove.
 
-use crate::neck::{Geometry, Pose};
-use crate::trajectory::Sample;
 use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
+use neck_sim::neck::{Geometry, Pose};
+use neck_sim::trajectory::Sample;
 
 /// Result of one model-based estimate.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -4,14 +4,14 @@ use std::time::Instant;
 
 use estimator_core::masks::STAGE_LEN;
 use estimator_core::{Estimator, ModelKind};
-use host_trainer::metrics::MeanSd;
+use neck_host::metrics::MeanSd;
 
 use super::experiments::{f32s, fit_blob, model_set, simulate_seed};
 use super::rows::{Learned, Method};
 use super::BASE_TRAIN;
 use crate::baseline::ModelBased;
-use crate::error::SimError;
-use crate::neck::NeckParams;
+use neck_host::SimError;
+use neck_sim::neck::NeckParams;
 
 /// Calls per timed batch: mean ± sd over batches, per call, in µs.
 pub(crate) const BATCH: usize = 50;

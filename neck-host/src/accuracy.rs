@@ -2,8 +2,8 @@
 
 use estimator_core::{Estimator, ModelSet};
 
-use crate::csv::Calibration;
 use crate::metrics::{pose_error, MeanSd};
+use neck_io::Calibration;
 
 /// Accuracy on a set of static poses.
 #[derive(Debug, Clone, Default)]

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use neck_io::{Output, PendingPath};
 
-use crate::error::SimError;
+use neck_host::SimError;
 
 enum Item {
     Written(Output),

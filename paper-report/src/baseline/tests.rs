@@ -2,8 +2,8 @@
 //! tracking a trajectory.
 
 use super::*;
-use crate::neck::{Neck, NeckParams};
-use crate::trajectory::{calibration_poses, trajectory};
+use neck_sim::neck::{Neck, NeckParams};
+use neck_sim::trajectory::{calibration_poses, trajectory};
 
 /// Mean position error (mm) and mean orientation error (deg, norm of the 3 angles).
 fn errors(est: &[Pose], truth: &[Pose]) -> (f64, f64) {

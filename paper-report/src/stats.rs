@@ -2,11 +2,11 @@
 //! per-subset means, rank correlation.
 
 use estimator_core::masks::MASKS;
-use host_trainer::metrics::{pose_error, MeanSd};
+use neck_host::metrics::{pose_error, MeanSd};
 
 use super::experiments::SeedResult;
 use super::rows::{Learned, Method, Quantity, Test};
-use crate::neck::Pose;
+use neck_sim::neck::Pose;
 
 /// Per-pose errors of one method on one seed.
 #[derive(Clone, Debug, Default)]

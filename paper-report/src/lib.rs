@@ -1,4 +1,4 @@
-//! `firmware-sim report`: the paper's Table 1, Table 2, Figure 6 and eqs. 9–10, reproduced on
+//! paper-report: the paper's reproduction, run as `firmware-sim report`: the paper's Table 1, Table 2, Figure 6 and eqs. 9–10, reproduced on
 //! the simulated neck over several seeds (one seed = one neck with its own manufacturing
 //! offsets, sensor maps, calibration set, test set and trajectory).
 //!
@@ -25,7 +25,11 @@
 //! The files, one concern each: `rows` (the tables' rows as types), `paper` (the paper's
 //! values keyed by them), `experiments` (the seeds, on worker threads), `timing`, `geometry`
 //! (eqs. 9–10 and the blind directions), `stats`, `render` (markdown, CSV, Figure 6) and
-//! `files` (the outputs staged and put in place together).
+//! `files` (the outputs staged and put in place together); [`baseline`] is the model-based
+//! method the tables compare with.
+#![deny(missing_docs)]
+
+pub mod baseline;
 
 mod experiments;
 mod files;
@@ -43,10 +47,10 @@ use std::time::Instant;
 
 use neck_io::DataError;
 
-use crate::error::SimError;
-use crate::neck::NeckParams;
-use crate::progress::{OnProgress, Progress};
 use files::Staged;
+use neck_host::progress::{OnProgress, WorkCounter};
+use neck_host::SimError;
+use neck_sim::neck::NeckParams;
 
 /// Static test poses per seed (as in the paper: 200 poses, 20 for training, 180 for testing).
 pub const TEST_POSES: usize = 180;
@@ -119,7 +123,7 @@ pub fn run_with_progress(
     }
     std::fs::create_dir_all(&opts.out)
         .map_err(|e| DataError::io(&opts.out, "create directory", &e))?;
-    let progress = Progress::new(work(opts), progress);
+    let progress = WorkCounter::new(work(opts), progress);
     let per_seed = experiments::run_seeds(opts, &progress)?;
     let timing = timing::timing(&opts.params, opts.dynamic_seconds)?;
     progress.add(1);

@@ -4,10 +4,10 @@
 use std::fmt::Write as _;
 
 use super::fmt_ms;
-use crate::report::experiments::SeedResult;
-use crate::report::paper;
-use crate::report::rows::{table2_rows, Test};
-use crate::report::stats::{errors_of, pool};
+use crate::experiments::SeedResult;
+use crate::paper;
+use crate::rows::{table2_rows, Test};
+use crate::stats::{errors_of, pool};
 
 /// Table 2 as markdown, and table2.csv.
 pub(super) fn render(r: &[SeedResult]) -> (String, String) {

@@ -1,0 +1,27 @@
+//! Names of sensor sets as the tools print them.
+
+/// `l1,l4` style names of the sensors whose bit is set in `mask` (bit i-1 for li); `-` for
+/// none.
+pub fn sensor_names(mask: u8) -> String {
+    let v: Vec<String> = (0..8)
+        .filter(|i| mask & (1 << i) != 0)
+        .map(|i| format!("l{}", i + 1))
+        .collect();
+    if v.is_empty() {
+        "-".into()
+    } else {
+        v.join(",")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_in_sensor_order() {
+        assert_eq!(sensor_names(0), "-");
+        assert_eq!(sensor_names(0b1001), "l1,l4");
+        assert_eq!(sensor_names(0xff), "l1,l2,l3,l4,l5,l6,l7,l8");
+    }
+}
