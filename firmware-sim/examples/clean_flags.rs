@@ -5,9 +5,9 @@
 //!
 //! `cargo run --release -p firmware-sim --example clean_flags -- DESIGN RATE SEED SECONDS
 //! [TRAIN_ROWS]`, e.g. `-- hysteresis 300 3 900` (the sweep's benches: the blob of seed SEED
-//! fitted on TRAIN_ROWS calibration poses, 20 by default; the stream is the bench's trajectory).
+//! fitted on TRAIN_ROWS calibration poses, 20 by default; the stream is the fitted neck's trajectory).
 use estimator_core::{Estimator, Status};
-use firmware_sim::matrix::bench_at;
+use firmware_sim::fitted::fitted_neck_at;
 use firmware_sim::replay::config_at;
 use firmware_sim::stream::Stream;
 use neck_sim::design::Design;
@@ -23,11 +23,11 @@ fn main() {
     let seed: u64 = a[3].parse().expect("a seed");
     let seconds: f64 = a[4].parse().expect("a duration in s");
     let rows: usize = a.get(5).map_or(20, |r| r.parse().expect("a row count"));
-    let b = bench_at(design.params(), seed, rows, rate, seconds);
+    let b = fitted_neck_at(design.params(), seed, rows, rate, seconds);
     let set = b
         .blob
         .models(std::path::Path::new("m"))
-        .expect("the bench's blob");
+        .expect("the fitted neck's blob");
     let h = set.header();
     println!(
         "calibrated range lo {:?}\ncalibrated range hi {:?}\nrails lo {:?}\nrails hi {:?}",

@@ -7,8 +7,8 @@
 //! `cargo run --release -p firmware-sim --example extrapolation -- DESIGN RATE SECONDS`
 //! (docs/detection.md: `-- default 300 300` and `-- incremental-adc 300 300`).
 use estimator_core::{Estimator, ModelKind};
-use firmware_sim::pipeline::split;
 use firmware_sim::replay::config_at;
+use firmware_sim::simulation::split;
 use firmware_sim::stream::Stream;
 use host_trainer::influence::Reach;
 use host_trainer::train::{train, TrainOptions};

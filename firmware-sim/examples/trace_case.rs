@@ -8,7 +8,7 @@
 //! `-- default 300 1 4 step 8 7.2233` (the rows of `sweep.csv`); an optional ninth argument is
 //! the number of calibration poses the blob is fitted on (20, as the sweep's default).
 use estimator_core::Estimator;
-use firmware_sim::matrix::bench_at;
+use firmware_sim::fitted::fitted_neck_at;
 use firmware_sim::multi::alternating;
 use firmware_sim::replay::config_at;
 use firmware_sim::stream::Stream;
@@ -33,7 +33,7 @@ fn main() {
         _ => |_| FaultMode::Zero,
     };
     let rows: usize = a.get(8).map_or(20, |r| r.parse().unwrap());
-    let b = bench_at(design.params(), seed, rows, rate, 12.0);
+    let b = fitted_neck_at(design.params(), seed, rows, rate, 12.0);
     let set = b.blob.models(std::path::Path::new("m")).unwrap();
     let faults = alternating(sensors, size, mode, onset);
     let st = Stream::from_samples(&b.trajectory, &faults, &b.neck.units(), seed);

@@ -15,7 +15,7 @@
 //! `cargo run --release -p firmware-sim --example two_model_subensembles [-- SEEDS]` (4 by
 //! default).
 use estimator_core::masks::{model_of_mask, MASKS, N_SENSORS, STAGE_START};
-use firmware_sim::pipeline::split;
+use firmware_sim::simulation::split;
 use host_trainer::train::{train, TrainOptions};
 use neck_host::calibration::to_calibration;
 use neck_host::metrics::pose_error;

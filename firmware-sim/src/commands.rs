@@ -5,7 +5,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use estimator_core::Config;
-use firmware_sim::pipeline::{DemoReport, STREAM_SECONDS};
+use firmware_sim::demo::{DemoReport, STREAM_SECONDS};
 use firmware_sim::plot::{fault_figure, stream_truth, EstimatePoint};
 use firmware_sim::replay::{replay_files, ReplayFiles};
 use neck_host::progress::{bar as progress, bar_callback};
@@ -101,15 +101,16 @@ pub(crate) fn matrix_cmd(
     quiet: bool,
 ) -> Result<(), SimError> {
     check_train_rows(train_rows)?;
-    use firmware_sim::matrix::{bench_with, clean_run_on, markdown, run_bench, summarize};
+    use firmware_sim::fitted::fitted_neck_with;
+    use firmware_sim::matrix::{clean_run_on, markdown, run_matrix_on, summarize};
     let design = design_named(design)?;
     let params = design.params();
     let mut results = Vec::new();
     let mut text = String::new();
     let bar = progress(Some(2 * seeds.len() as u64), quiet, "matrix");
     for &seed in seeds {
-        results.extend(run_bench(
-            &bench_with(params.clone(), seed, train_rows),
+        results.extend(run_matrix_on(
+            &fitted_neck_with(params.clone(), seed, train_rows),
             seed,
         ));
         bar.inc(1);
@@ -131,7 +132,7 @@ pub(crate) fn matrix_cmd(
     let (mut samples, mut flagged) = (0, 0);
     for &seed in seeds {
         let (n, f) = clean_run_on(
-            bench_with(params.clone(), seed, train_rows),
+            fitted_neck_with(params.clone(), seed, train_rows),
             seed,
             clean_seconds,
         );
@@ -157,7 +158,7 @@ pub(crate) fn simulate_cmd(
     design: &str,
     rate: f64,
 ) -> Result<(), SimError> {
-    use firmware_sim::pipeline::{simulate_with, write_simulation};
+    use firmware_sim::simulation::{simulate_with, write_simulation};
     if poses < 3 || !(duration > 0.0 && duration <= 3600.0) {
         return Err(usage(format!(
             "--poses must be ≥ 3 and --duration in (0, 3600] s, got {poses} and {duration}"

@@ -4,11 +4,13 @@
 //! crate; the binary runs it as `firmware-sim report`.
 #![deny(missing_docs)]
 
+pub mod demo;
+pub mod fitted;
 pub mod matrix;
 pub mod multi;
-pub mod pipeline;
 pub mod plot;
 pub mod replay;
 pub mod scenario;
+pub mod simulation;
 pub mod stream;
 pub mod sweep;

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use firmware_sim::pipeline::{demo, STREAM_SECONDS};
+use firmware_sim::demo::{demo, STREAM_SECONDS};
 use firmware_sim::replay::ReplayFiles;
 use neck_io::read::ReadOptions;
 

@@ -2,18 +2,13 @@
 //! at once, intermittent faults, and long clean streams — with the figures the detector must
 //! reach (`firmware-sim matrix` prints them; the matrix test asserts them).
 
-use estimator_core::ModelKind;
-use neck_host::BlobBuf;
-
-use crate::pipeline::{fit_blob, split};
+use crate::fitted::{fitted_neck, FittedNeck};
 use crate::replay::{replay, sim_config};
 use crate::scenario::{evaluate, Grace, Scenario, ScenarioResult};
 use crate::stream::Stream;
-use neck_host::calibration::to_calibration;
 use neck_host::RATE_HZ;
 use neck_sim::faults::{Fault, FaultMode};
-use neck_sim::neck::{Neck, NeckParams};
-use neck_sim::trajectory::{calibration_poses, trajectory, Sample};
+use neck_sim::trajectory::trajectory;
 
 /// Onset of the first fault in matrix scenarios (s).
 pub const ONSET: f64 = 3.0;
@@ -135,59 +130,13 @@ pub fn cases(seed: u64) -> Vec<(Group, Scenario)> {
     out
 }
 
-/// A fitted neck for one seed: blob from `train_rows` of 200 calibration poses, and a
-/// trajectory.
-pub struct Bench {
-    /// The blob.
-    pub blob: BlobBuf,
-    /// The simulated neck.
-    pub neck: Neck,
-    /// A clean trajectory of [`SECONDS`].
-    pub trajectory: Vec<Sample>,
-}
-
-/// Builds the bench of one seed on the default neck design.
-pub fn bench(seed: u64, train_rows: usize) -> Bench {
-    bench_with(NeckParams::default(), seed, train_rows)
-}
-
-/// Builds the bench of one seed on a given neck design, at 300 Hz.
-pub fn bench_with(params: NeckParams, seed: u64, train_rows: usize) -> Bench {
-    bench_at(params, seed, train_rows, RATE_HZ, SECONDS)
-}
-
-/// Builds the bench of one seed on a given neck design, with a trajectory of `seconds` at
-/// `rate_hz`.
-pub fn bench_at(
-    params: NeckParams,
-    seed: u64,
-    train_rows: usize,
-    rate_hz: f64,
-    seconds: f64,
-) -> Bench {
-    let mut neck = Neck::with_params(params, seed);
-    let calib = calibration_poses(&mut neck, 200, seed);
-    let c = to_calibration(&calib, std::path::Path::new("calib.csv"));
-    let (train, _) = split(&c, train_rows, seed);
-    let blob = BlobBuf::new(
-        &fit_blob(&train, ModelKind::Quadratic, seed).expect("simulated calibration fits"),
-    );
-    neck.reset_warm_start();
-    let traj = trajectory(&mut neck, seconds, rate_hz, seed.wrapping_add(1000));
-    Bench {
-        blob,
-        neck,
-        trajectory: traj,
-    }
-}
-
 /// Runs every case of one seed.
 pub fn run_seed(seed: u64, train_rows: usize) -> Vec<(Group, Scenario, ScenarioResult)> {
-    run_bench(&bench(seed, train_rows), seed)
+    run_matrix_on(&fitted_neck(seed, train_rows), seed)
 }
 
-/// Runs every case on a bench.
-pub fn run_bench(b: &Bench, seed: u64) -> Vec<(Group, Scenario, ScenarioResult)> {
+/// Runs every case on a fitted neck.
+pub fn run_matrix_on(b: &FittedNeck, seed: u64) -> Vec<(Group, Scenario, ScenarioResult)> {
     let set = b
         .blob
         .models(std::path::Path::new("models.bin"))
@@ -205,11 +154,11 @@ pub fn run_bench(b: &Bench, seed: u64) -> Vec<(Group, Scenario, ScenarioResult)>
 
 /// Samples and flags of a long clean stream (several minutes of motion) for one seed.
 pub fn clean_run(seed: u64, train_rows: usize, seconds: f64) -> (usize, usize) {
-    clean_run_on(bench(seed, train_rows), seed, seconds)
+    clean_run_on(fitted_neck(seed, train_rows), seed, seconds)
 }
 
-/// Samples and flags of a long clean stream on a bench.
-pub fn clean_run_on(mut b: Bench, seed: u64, seconds: f64) -> (usize, usize) {
+/// Samples and flags of a long clean stream on a fitted neck.
+pub fn clean_run_on(mut b: FittedNeck, seed: u64, seconds: f64) -> (usize, usize) {
     b.neck.reset_warm_start();
     let traj = trajectory(&mut b.neck, seconds, RATE_HZ, seed.wrapping_add(2000));
     let set = b

@@ -11,7 +11,7 @@
 use estimator_core::{Config, Estimator, ModelSet, Status};
 use neck_host::metrics::pose_error;
 
-use crate::matrix::bench_at;
+use crate::fitted::fitted_neck_at;
 use crate::stream::Stream;
 use neck_host::SimError;
 use neck_sim::design::Design;
@@ -70,9 +70,9 @@ impl Outcome {
     }
 }
 
-/// One seed's bench for several-bias runs.
+/// One seed's fitted neck for several-bias runs.
 pub struct MultiBias {
-    bench: crate::matrix::Bench,
+    neck: crate::fitted::FittedNeck,
     config: Config,
     seed: u64,
 }
@@ -82,7 +82,7 @@ impl MultiBias {
     /// streamed at `rate_hz` and estimated with `config` (its sample period that rate's).
     pub fn new(design: Design, rate_hz: f64, seed: u64, train_rows: usize, config: Config) -> Self {
         MultiBias {
-            bench: bench_at(design.params(), seed, train_rows, rate_hz, SECONDS),
+            neck: fitted_neck_at(design.params(), seed, train_rows, rate_hz, SECONDS),
             config,
             seed,
         }
@@ -104,7 +104,7 @@ impl MultiBias {
 
     fn models(&self) -> Result<ModelSet<'_>, SimError> {
         Ok(self
-            .bench
+            .neck
             .blob
             .models(std::path::Path::new("multi-bias blob"))?)
     }
@@ -117,9 +117,9 @@ impl MultiBias {
             ONSET_S,
         );
         let st = Stream::from_samples(
-            &self.bench.trajectory,
+            &self.neck.trajectory,
             &faults,
-            &self.bench.neck.units(),
+            &self.neck.neck.units(),
             self.seed,
         );
         let mut est = Estimator::with_config(set, self.config);

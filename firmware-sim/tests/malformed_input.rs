@@ -7,7 +7,7 @@ use std::process::Command;
 use std::sync::OnceLock;
 
 use estimator_core::ModelKind;
-use firmware_sim::pipeline::{fit_blob, simulate, split};
+use firmware_sim::simulation::{fit_blob, simulate, split};
 use neck_host::calibration::to_calibration;
 
 const BIN: &str = env!("CARGO_BIN_EXE_firmware-sim");

@@ -252,7 +252,7 @@ fn sweep_runs_on_a_recording_given_as_files() {
     // standard deviations of the channel; the options that only make sense for simulated
     // necks are refused, and so is `--models` without `--data`.
     let d = scratch("sweep-recording");
-    let b = firmware_sim::matrix::bench_at(
+    let b = firmware_sim::fitted::fitted_neck_at(
         Design::Variant.params(),
         2,
         20,

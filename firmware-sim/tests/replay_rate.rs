@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use estimator_core::{Config, ModelKind, ModelSet};
-use firmware_sim::pipeline::{fit_blob, simulate, split};
 use firmware_sim::replay::{replay_file, stream_rate};
+use firmware_sim::simulation::{fit_blob, simulate, split};
 use neck_host::calibration::to_calibration;
 use neck_io::ESTIMATE_HEADER;
 

@@ -3,7 +3,7 @@
 use std::sync::OnceLock;
 
 use estimator_core::ModelKind;
-use firmware_sim::pipeline::{fit_blob, simulate, split, Simulation};
+use firmware_sim::simulation::{fit_blob, simulate, split, Simulation};
 use neck_host::calibration::to_calibration;
 use neck_host::BlobBuf;
 use neck_io::Calibration;

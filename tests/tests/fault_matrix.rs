@@ -213,10 +213,11 @@ fn a_million_clean_samples_raise_no_flag() {
 #[test]
 fn a_second_neck_design_nothing_was_tuned_on_is_handled_as_well() {
     // GIVEN a taller, wider neck with less skew, a heavier head and twice the sensor noise
-    use firmware_sim::matrix::{bench_with, clean_run_on, run_bench};
+    use firmware_sim::fitted::fitted_neck_with;
+    use firmware_sim::matrix::{clean_run_on, run_matrix_on};
     use neck_sim::neck::NeckParams;
     let seed = 5;
-    let results = run_bench(&bench_with(NeckParams::variant(), seed, 20), seed);
+    let results = run_matrix_on(&fitted_neck_with(NeckParams::variant(), seed, 20), seed);
     for (g, sc, r) in &results {
         no_false_flags(sc, r);
         let min = match g {
@@ -238,6 +239,10 @@ fn a_second_neck_design_nothing_was_tuned_on_is_handled_as_well() {
         );
     }
     // AND 5 minutes of clean motion raise no flag
-    let (n, flagged) = clean_run_on(bench_with(NeckParams::variant(), seed, 20), seed, 300.0);
+    let (n, flagged) = clean_run_on(
+        fitted_neck_with(NeckParams::variant(), seed, 20),
+        seed,
+        300.0,
+    );
     assert_eq!(flagged, 0, "{flagged} of {n} samples flagged");
 }

@@ -9,7 +9,8 @@
 //! `hysteresis` the matrix command's longer clean streams do flag samples, where the neck goes
 //! beyond what 20 calibration poses covered: docs/detection.md.)
 
-use firmware_sim::matrix::{bench_with, clean_run_on, run_bench, Group};
+use firmware_sim::fitted::fitted_neck_with;
+use firmware_sim::matrix::{clean_run_on, run_matrix_on, Group};
 use neck_sim::design::Design;
 
 #[test]
@@ -18,7 +19,7 @@ fn single_faults_on_every_design() {
     let mut report = String::new();
     for design in Design::ALL {
         let seed = 1;
-        let results = run_bench(&bench_with(design.params(), seed, 20), seed);
+        let results = run_matrix_on(&fitted_neck_with(design.params(), seed, 20), seed);
         for (g, sc, r) in &results {
             // Several faults, in sequence or at once: with two or more excluded the variances
             // decide alone, and a healthy sensor must not be blamed on one noisy sample
@@ -48,7 +49,7 @@ fn single_faults_on_every_design() {
                 _ => {}
             }
         }
-        let (n, flagged) = clean_run_on(bench_with(design.params(), seed, 20), seed, 120.0);
+        let (n, flagged) = clean_run_on(fitted_neck_with(design.params(), seed, 20), seed, 120.0);
         report.push_str(&format!(
             "{design}: clean {flagged} of {n} samples flagged\n"
         ));

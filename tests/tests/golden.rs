@@ -19,8 +19,8 @@
 use std::path::{Path, PathBuf};
 
 use estimator_core::{Config, ModelKind, ModelSet};
-use firmware_sim::pipeline::{fit_blob, simulate, split};
 use firmware_sim::replay::replay_file;
+use firmware_sim::simulation::{fit_blob, simulate, split};
 use firmware_sim::stream::Stream;
 use neck_host::calibration::to_calibration;
 use neck_host::BlobBuf;

@@ -12,7 +12,7 @@
 //! where the influence test is the least sensitive: `variant` reaches 72 % here against
 //! 99.9 % in the full sweep.)
 
-use firmware_sim::matrix::bench_at;
+use firmware_sim::fitted::fitted_neck_at;
 use firmware_sim::replay::config_at;
 use firmware_sim::sweep::{run, run_recorded, Kind, Recording, Sweep, SweepOptions, TRAJECTORY_S};
 use neck_sim::design::Design;
@@ -169,9 +169,9 @@ fn with_a_sensor_left_out_faults_on_the_others_are_isolated() {
     assert!(failures.is_empty(), "{}\n{report}", failures.join("\n"));
 }
 
-/// A bench's clean trajectory as a recording: its delivered readings (ADC counts on the
+/// A fitted neck's clean trajectory as a recording: its delivered readings (ADC counts on the
 /// converter sensors) and its poses.
-fn recording(b: &firmware_sim::matrix::Bench) -> Recording {
+fn recording(b: &firmware_sim::fitted::FittedNeck) -> Recording {
     Recording {
         readings: b.trajectory.iter().map(|s| s.readings).collect(),
         poses: b.trajectory.iter().map(|s| s.true_pose).collect(),
@@ -199,7 +199,7 @@ fn a_recording_sweeps_like_the_simulated_stream_it_came_from() {
         },
         config,
     );
-    let b = bench_at(design.params(), 1, 20, rate, TRAJECTORY_S);
+    let b = fitted_neck_at(design.params(), 1, 20, rate, TRAJECTORY_S);
     let set = b.blob.models(std::path::Path::new("m.bin")).unwrap();
     let opts = SweepOptions::recorded("rec.csv".into(), "m.bin".into(), 20, rate);
     let rec = run_recorded(&opts, &set, &recording(&b), config, None);

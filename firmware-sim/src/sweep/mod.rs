@@ -17,7 +17,7 @@
 use estimator_core::{Config, Estimate, Estimator, ModelSet, Status};
 use neck_host::metrics::pose_error;
 
-use crate::matrix::{bench_at, Bench};
+use crate::fitted::{fitted_neck_at, FittedNeck};
 use neck_host::progress::{OnProgress, WorkCounter};
 use neck_sim::design::Design;
 use neck_sim::faults::{inject, Fault, FaultMode};
@@ -220,7 +220,7 @@ impl SweepOptions {
 /// The outcome of one case.
 #[derive(Clone, Debug)]
 pub struct CaseResult {
-    /// Seed of the bench.
+    /// Seed of the fitted neck.
     pub seed: u64,
     /// Faulty sensor (0-based).
     pub sensor: usize,
@@ -428,7 +428,7 @@ fn run_seed(
     config: Config,
     progress: &WorkCounter<'_>,
 ) -> SeedResult {
-    let mut b: Bench = bench_at(
+    let mut b: FittedNeck = fitted_neck_at(
         design.params(),
         seed,
         opts.train_rows,

@@ -5,7 +5,7 @@
 use std::sync::OnceLock;
 
 use estimator_core::{ModelKind, ModelSet};
-use firmware_sim::pipeline::{fit_blob, simulate, split};
+use firmware_sim::simulation::{fit_blob, simulate, split};
 use neck_host::calibration::to_calibration;
 use neck_host::BlobBuf;
 
