@@ -101,7 +101,7 @@ pub(crate) fn matrix_cmd(
     quiet: bool,
 ) -> Result<(), SimError> {
     check_train_rows(train_rows)?;
-    use firmware_sim::fitted::fitted_neck_with;
+    use firmware_sim::matrix::fitted_neck_with;
     use firmware_sim::matrix::{clean_run_on, markdown, run_matrix_on, summarize};
     let design = design_named(design)?;
     let params = design.params();
@@ -430,7 +430,8 @@ pub(crate) fn report_cmd(
     quiet: bool,
 ) -> Result<(), SimError> {
     use neck_sim::neck::NeckParams;
-    use paper_report::{run_with_progress, work, ReportOptions};
+    use paper_report::options::ReportOptions;
+    use paper_report::{run_with_progress, work};
     if !((1..=100).contains(&seeds) && dynamic_seconds > 0.0 && dynamic_seconds <= 600.0) {
         return Err(usage(format!(
             "--seeds must be in 1..=100 and --dynamic-seconds in (0, 600], got {seeds} and {dynamic_seconds}"

@@ -4,11 +4,10 @@
 
 use estimator_core::ModelKind;
 use neck_host::calibration::to_calibration;
-use neck_host::{BlobBuf, RATE_HZ};
+use neck_host::BlobBuf;
 use neck_sim::neck::{Neck, NeckParams};
 use neck_sim::trajectory::{calibration_poses, trajectory, Sample};
 
-use crate::matrix::SECONDS;
 use crate::simulation::{fit_blob, split};
 
 /// A fitted neck for one seed: blob from `train_rows` of 200 calibration poses, and a
@@ -20,18 +19,6 @@ pub struct FittedNeck {
     pub neck: Neck,
     /// A clean trajectory.
     pub trajectory: Vec<Sample>,
-}
-
-/// The fitted neck of one seed on the default neck design, with a trajectory of
-/// [`SECONDS`] at 300 Hz.
-pub fn fitted_neck(seed: u64, train_rows: usize) -> FittedNeck {
-    fitted_neck_with(NeckParams::default(), seed, train_rows)
-}
-
-/// The fitted neck of one seed on a given neck design, with a trajectory of [`SECONDS`] at
-/// 300 Hz.
-pub fn fitted_neck_with(params: NeckParams, seed: u64, train_rows: usize) -> FittedNeck {
-    fitted_neck_at(params, seed, train_rows, RATE_HZ, SECONDS)
 }
 
 /// The fitted neck of one seed on a given neck design, with a trajectory of `seconds` at

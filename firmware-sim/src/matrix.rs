@@ -2,7 +2,9 @@
 //! at once, intermittent faults, and long clean streams — with the figures the detector must
 //! reach (`firmware-sim matrix` prints them; the matrix test asserts them).
 
-use crate::fitted::{fitted_neck, FittedNeck};
+use neck_sim::neck::NeckParams;
+
+use crate::fitted::{fitted_neck_at, FittedNeck};
 use crate::replay::{replay, sim_config};
 use crate::scenario::{evaluate, Grace, Scenario, ScenarioResult};
 use crate::stream::Stream;
@@ -128,6 +130,18 @@ pub fn cases(seed: u64) -> Vec<(Group, Scenario)> {
         ));
     }
     out
+}
+
+/// The fitted neck of one seed on the default neck design, with a matrix trajectory
+/// ([`SECONDS`] at 300 Hz).
+pub fn fitted_neck(seed: u64, train_rows: usize) -> FittedNeck {
+    fitted_neck_with(NeckParams::default(), seed, train_rows)
+}
+
+/// The fitted neck of one seed on a given neck design, with a matrix trajectory
+/// ([`SECONDS`] at 300 Hz).
+pub fn fitted_neck_with(params: NeckParams, seed: u64, train_rows: usize) -> FittedNeck {
+    fitted_neck_at(params, seed, train_rows, RATE_HZ, SECONDS)
 }
 
 /// Runs every case of one seed.

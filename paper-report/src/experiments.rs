@@ -12,41 +12,16 @@ use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+use super::results::{Errors, SeedEvaluation};
 use super::rows::{configs, FitChoice, Learned};
-use super::stats::Errors;
-use super::{ReportOptions, BASE_TRAIN, POOL_POSES, TEST_POSES};
 use crate::baseline::ModelBased;
+use crate::options::{ReportOptions, BASE_TRAIN, POOL_POSES, TEST_POSES};
 use neck_host::calibration::to_calibration;
 use neck_host::progress::WorkCounter;
 use neck_host::SimError;
 use neck_host::RATE_HZ;
 use neck_sim::neck::{Neck, NeckParams};
 use neck_sim::trajectory::{calibration_poses, trajectory, Sample};
-
-/// What one seed produced.
-#[derive(Clone, Debug, Default)]
-pub(crate) struct SeedResult {
-    /// (config, static 8-sensor errors, status counts nominal/degraded/unreliable).
-    pub(crate) static8: Vec<(Learned, Errors, [usize; 3])>,
-    /// (config, dynamic errors, status counts) for the 20-pose configurations.
-    pub(crate) dynamic8: Vec<(Learned, Errors, [usize; 3])>,
-    /// (config, mask, mean position error, mean orientation error) of single stage-4/5 models.
-    pub(crate) singles: Vec<(Learned, u8, f64, f64)>,
-    /// The model-based baseline on the static poses.
-    pub(crate) base_static: Errors,
-    /// The model-based baseline along the trajectory.
-    pub(crate) base_dynamic: Errors,
-    /// Its Levenberg–Marquardt iterations per static pose.
-    pub(crate) base_static_iter: Vec<u32>,
-    /// Its static solves that did not converge.
-    pub(crate) base_static_fail: usize,
-    /// Its iterations per trajectory sample.
-    pub(crate) base_dynamic_iter: Vec<u32>,
-    /// Its trajectory solves that did not converge.
-    pub(crate) base_dynamic_fail: usize,
-    /// Range of the λ chosen at stage 2 for the 20-pose polynomial ridge fit.
-    pub(crate) lambda: ((f64, f64), (f64, f64)),
-}
 
 /// Simulated data of one seed.
 pub(crate) struct SeedData {
@@ -103,9 +78,9 @@ fn run_seed(
     seed: u64,
     seconds: f64,
     progress: &WorkCounter<'_>,
-) -> Result<SeedResult, SimError> {
+) -> Result<SeedEvaluation, SimError> {
     let d = simulate_seed(params, seed, seconds);
-    let mut res = SeedResult::default();
+    let mut res = SeedEvaluation::default();
     for cfg in configs() {
         let (buf, trained) = fit_blob(&cfg, &d.pool, seed)?;
         let set = model_set(&buf)?;
@@ -179,10 +154,10 @@ fn run_seed(
 pub(crate) fn run_seeds(
     opts: &ReportOptions,
     progress: &WorkCounter<'_>,
-) -> Result<Vec<SeedResult>, SimError> {
+) -> Result<Vec<SeedEvaluation>, SimError> {
     let seeds: Vec<u64> = (1..=opts.seeds).collect();
     let threads = opts.threads.clamp(1, 16);
-    let mut results: Vec<(u64, Result<SeedResult, SimError>)> = Vec::new();
+    let mut results: Vec<(u64, Result<SeedEvaluation, SimError>)> = Vec::new();
     std::thread::scope(|sc| {
         let handles: Vec<_> = (0..threads)
             .map(|w| {

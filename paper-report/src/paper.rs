@@ -6,7 +6,7 @@ use std::fmt;
 use estimator_core::ModelKind;
 
 use super::rows::{FitChoice, Learned, Method};
-use super::BASE_TRAIN;
+use crate::options::BASE_TRAIN;
 
 /// Mean ± sd as the paper gives it (one decimal).
 #[derive(Clone, Copy, Debug, PartialEq)]

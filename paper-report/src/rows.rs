@@ -7,7 +7,7 @@ use estimator_core::ModelKind;
 use host_trainer::fit::FitMethod;
 use host_trainer::train::TrainOptions;
 
-use super::{BASE_TRAIN, TRAIN_SIZES};
+use crate::options::{BASE_TRAIN, TRAIN_SIZES};
 
 /// How the learned models are fitted. The names the report prints ([`FitChoice::label`]) are the
 /// command line's (`--fit ridge|plain`) and the paper's; the variants are named as

@@ -2,34 +2,10 @@
 //! per-subset means, rank correlation.
 
 use estimator_core::masks::MASKS;
-use neck_host::metrics::{pose_error, MeanSd};
+use neck_host::metrics::MeanSd;
 
-use super::experiments::SeedResult;
+use super::results::{Errors, SeedEvaluation};
 use super::rows::{Learned, Method, Quantity, Test};
-use neck_sim::neck::Pose;
-
-/// Per-pose errors of one method on one seed.
-#[derive(Clone, Debug, Default)]
-pub(crate) struct Errors {
-    /// Position errors (mm).
-    pub(crate) pos: Vec<f64>,
-    /// Orientation errors (deg).
-    pub(crate) ori: Vec<f64>,
-}
-
-impl Errors {
-    /// Adds the error of `est` against `truth`.
-    pub(crate) fn push(&mut self, est: &Pose, truth: &Pose) {
-        let (p, o) = pose_error(est, truth);
-        self.pos.push(p);
-        self.ori.push(o);
-    }
-
-    /// Mean position and orientation error.
-    pub(crate) fn mean(&self) -> (f64, f64) {
-        (MeanSd::of(&self.pos).mean, MeanSd::of(&self.ori).mean)
-    }
-}
 
 /// Pooled statistics over seeds: mean ± sd over all poses, and sd of the per-seed means.
 pub(crate) struct Pooled {
@@ -74,7 +50,7 @@ pub(crate) fn pool(per_seed: &[&Errors]) -> Pooled {
 }
 
 /// The errors of `method` on `test`, one entry per seed that has them.
-pub(crate) fn errors_of(r: &[SeedResult], method: Method, test: Test) -> Vec<&Errors> {
+pub(crate) fn errors_of(r: &[SeedEvaluation], method: Method, test: Test) -> Vec<&Errors> {
     match method {
         Method::ModelBased => r
             .iter()
@@ -98,7 +74,7 @@ pub(crate) fn errors_of(r: &[SeedResult], method: Method, test: Test) -> Vec<&Er
 
 /// The detector's status counts (nominal, degraded, unreliable) of `cfg` on `test`, summed
 /// over the seeds.
-pub(crate) fn status_of(r: &[SeedResult], cfg: Learned, test: Test) -> [usize; 3] {
+pub(crate) fn status_of(r: &[SeedEvaluation], cfg: Learned, test: Test) -> [usize; 3] {
     let mut out = [0; 3];
     for s in r {
         let list = match test {
@@ -115,7 +91,7 @@ pub(crate) fn status_of(r: &[SeedResult], cfg: Learned, test: Test) -> [usize; 3
 }
 
 /// The per-seed mean errors (position, orientation) of the single model masking `mask`.
-fn single_errors(r: &[SeedResult], cfg: Learned, mask: u8) -> Vec<(f64, f64)> {
+fn single_errors(r: &[SeedEvaluation], cfg: Learned, mask: u8) -> Vec<(f64, f64)> {
     r.iter()
         .flat_map(|s| s.singles.iter())
         .filter(|(c, m, _, _)| *c == cfg && *m == mask)
@@ -124,7 +100,7 @@ fn single_errors(r: &[SeedResult], cfg: Learned, mask: u8) -> Vec<(f64, f64)> {
 }
 
 /// Per mask of a single-model subset, over seeds: mean of the per-seed mean errors.
-pub(crate) fn subset_means(r: &[SeedResult], cfg: Learned, n_used: u32) -> Vec<(u8, f64, f64)> {
+pub(crate) fn subset_means(r: &[SeedEvaluation], cfg: Learned, n_used: u32) -> Vec<(u8, f64, f64)> {
     let mut out: Vec<(u8, f64, f64)> = Vec::new();
     for &mask in MASKS.iter().filter(|m| 8 - m.count_ones() == n_used) {
         let v = single_errors(r, cfg, mask);
@@ -142,7 +118,7 @@ pub(crate) fn subset_means(r: &[SeedResult], cfg: Learned, n_used: u32) -> Vec<(
 }
 
 /// Mean ± sd over the seeds of one single model's mean errors.
-pub(crate) fn subset_seed_errors(r: &[SeedResult], cfg: Learned, mask: u8) -> (MeanSd, MeanSd) {
+pub(crate) fn subset_seed_errors(r: &[SeedEvaluation], cfg: Learned, mask: u8) -> (MeanSd, MeanSd) {
     let v = single_errors(r, cfg, mask);
     (
         MeanSd::of(&v.iter().map(|x| x.0).collect::<Vec<_>>()),

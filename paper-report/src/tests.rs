@@ -6,7 +6,7 @@ use std::collections::HashSet;
 use super::paper::{self, PaperCell};
 use super::rows::{configs, table2_rows, FitChoice, Method, SubsetGroup, TABLE1_COLUMNS};
 use super::stats::spearman;
-use super::BASE_TRAIN;
+use crate::options::BASE_TRAIN;
 
 /// Whether the paper has a value for this Table 2 row: the model-based baseline, every plain
 /// least-squares fit (the paper's only fit), and the 20-pose ridge baselines (shown with the

@@ -8,8 +8,8 @@ use neck_host::metrics::MeanSd;
 
 use super::experiments::{f32s, fit_blob, model_set, simulate_seed};
 use super::rows::{Learned, Method};
-use super::BASE_TRAIN;
 use crate::baseline::ModelBased;
+use crate::options::BASE_TRAIN;
 use neck_host::SimError;
 use neck_sim::neck::NeckParams;
 

@@ -213,7 +213,7 @@ fn a_million_clean_samples_raise_no_flag() {
 #[test]
 fn a_second_neck_design_nothing_was_tuned_on_is_handled_as_well() {
     // GIVEN a taller, wider neck with less skew, a heavier head and twice the sensor noise
-    use firmware_sim::fitted::fitted_neck_with;
+    use firmware_sim::matrix::fitted_neck_with;
     use firmware_sim::matrix::{clean_run_on, run_matrix_on};
     use neck_sim::neck::NeckParams;
     let seed = 5;

@@ -9,7 +9,7 @@
 //! `hysteresis` the matrix command's longer clean streams do flag samples, where the neck goes
 //! beyond what 20 calibration poses covered: docs/detection.md.)
 
-use firmware_sim::fitted::fitted_neck_with;
+use firmware_sim::matrix::fitted_neck_with;
 use firmware_sim::matrix::{clean_run_on, run_matrix_on, Group};
 use neck_sim::design::Design;
 

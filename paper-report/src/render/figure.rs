@@ -6,11 +6,12 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use crate::experiments::SeedResult;
 use crate::files::Staged;
+use crate::options::{ReportOptions, BASE_TRAIN, TEST_POSES};
+use crate::results::Errors;
+use crate::results::SeedEvaluation;
 use crate::rows::{Learned, Method, Test};
-use crate::stats::{errors_of, Errors};
-use crate::{ReportOptions, BASE_TRAIN, TEST_POSES};
+use crate::stats::errors_of;
 use neck_host::font::{init_font, FONT};
 use neck_host::SimError;
 
@@ -24,7 +25,7 @@ const SERIES: [(Method, &str); 3] = [
 /// Stages the figure in `files`; the section describing it, as markdown.
 pub(super) fn render(
     opts: &ReportOptions,
-    r: &[SeedResult],
+    r: &[SeedEvaluation],
     files: &mut Staged,
 ) -> Result<String, SimError> {
     let fig = opts.out.join("fig6_error_distribution.png");
@@ -52,7 +53,7 @@ pub(super) fn render(
 
 /// static_errors.csv: every static error of the model-based baseline and of every 20-pose
 /// learned configuration, per seed and pose.
-pub(super) fn static_errors_csv(r: &[SeedResult]) -> String {
+pub(super) fn static_errors_csv(r: &[SeedEvaluation]) -> String {
     let mut csv = String::from("method,seed,pose,pos_mm,ori_deg\n");
     for (k, s) in r.iter().enumerate() {
         let mut add = |name: &str, e: &Errors| {

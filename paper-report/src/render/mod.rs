@@ -13,11 +13,11 @@ use std::time::Instant;
 use neck_host::metrics::MeanSd;
 use neck_host::sensor_names;
 
-use super::experiments::SeedResult;
 use super::files::Staged;
 use super::geometry::Coefficients;
+use super::results::SeedEvaluation;
 use super::timing::{Time, Timing};
-use super::{ReportOptions, BASE_TRAIN, TEST_POSES};
+use crate::options::{ReportOptions, BASE_TRAIN, TEST_POSES};
 use neck_host::SimError;
 
 /// Mean ± sd with `p` decimals.
@@ -52,7 +52,7 @@ fn table_row(cells: &[String]) -> String {
 /// caller's).
 pub(super) fn render(
     opts: &ReportOptions,
-    r: &[SeedResult],
+    r: &[SeedEvaluation],
     t: &Timing,
     coef: &Coefficients,
     files: &mut Staged,

@@ -6,12 +6,12 @@ use std::fmt::Write as _;
 use estimator_core::ModelKind;
 
 use super::{fmt_ms, sensors_label};
-use crate::experiments::SeedResult;
 use crate::geometry::{blind_direction, tension_jacobians};
+use crate::options::ReportOptions;
 use crate::paper;
+use crate::results::SeedEvaluation;
 use crate::rows::{Learned, SubsetGroup, SubsetPick};
 use crate::stats::{spearman, subset_means, subset_seed_errors};
-use crate::ReportOptions;
 use neck_sim::neck::Neck;
 
 /// The paper's single-model values in words.
@@ -32,7 +32,7 @@ fn paper_sentence() -> String {
 }
 
 /// The table as markdown (with the weak-triples section), and subsets.csv.
-pub(super) fn render(opts: &ReportOptions, r: &[SeedResult]) -> (String, String) {
+pub(super) fn render(opts: &ReportOptions, r: &[SeedEvaluation]) -> (String, String) {
     let mut md = String::new();
     let _ = writeln!(md);
     let _ = writeln!(

@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 use neck_host::metrics::MeanSd;
 
 use super::{fmt_ms, fmt_t, table_row};
-use crate::experiments::SeedResult;
+use crate::results::SeedEvaluation;
 use crate::rows::{FitChoice, Learned, Method, Table1Row, Test, TABLE1_COLUMNS, TABLE1_ERRORS};
 use crate::stats::{errors_of, pool, status_of, Pooled};
 use crate::timing::{Timing, BATCH};
@@ -41,12 +41,12 @@ fn row_label(row: Table1Row) -> &'static str {
 }
 
 /// The pooled errors of a column on a test.
-fn pooled(r: &[SeedResult], m: Method, test: Test) -> Pooled {
+fn pooled(r: &[SeedEvaluation], m: Method, test: Test) -> Pooled {
     pool(&errors_of(r, m, test))
 }
 
 /// One cell of the markdown table.
-fn cell(row: Table1Row, m: &Method, r: &[SeedResult], t: &Timing) -> String {
+fn cell(row: Table1Row, m: &Method, r: &[SeedEvaluation], t: &Timing) -> String {
     let digits = if *m == Method::ModelBased { 1 } else { 2 };
     match (row, m) {
         (Table1Row::Runtime, _) => match (t.step(m), m) {
@@ -62,7 +62,7 @@ fn cell(row: Table1Row, m: &Method, r: &[SeedResult], t: &Timing) -> String {
 }
 
 /// Table 1 and the paragraphs under it, as markdown.
-pub(super) fn markdown(r: &[SeedResult], t: &Timing) -> String {
+pub(super) fn markdown(r: &[SeedEvaluation], t: &Timing) -> String {
     let mut md = String::new();
     let _ = writeln!(md, "## Table 1: runtime and error\n");
     let mut header = vec![String::new()];
@@ -136,7 +136,7 @@ pub(super) fn markdown(r: &[SeedResult], t: &Timing) -> String {
 
 /// The figures to reach: model-based / polynomial ≥ 5×, plain LS / ridge ≥ 1.5×, pooled and per
 /// seed.
-fn targets(md: &mut String, r: &[SeedResult]) {
+fn targets(md: &mut String, r: &[SeedEvaluation]) {
     let (poly, poly_plain) = (Learned::QUADRATIC, Learned::QUADRATIC_PLAIN);
     let bs = pooled(r, Method::ModelBased, Test::Static);
     let sp = pooled(r, Method::Learned(poly), Test::Static);
@@ -170,7 +170,7 @@ fn targets(md: &mut String, r: &[SeedResult]) {
             ok(ori, target)
         );
     }
-    let mean_of = |s: &SeedResult, cfg: Learned| {
+    let mean_of = |s: &SeedEvaluation, cfg: Learned| {
         s.static8
             .iter()
             .find(|(c, _, _)| *c == cfg)
@@ -196,7 +196,7 @@ fn targets(md: &mut String, r: &[SeedResult]) {
 }
 
 /// table1.csv: every column's runtime (mean, sd) and errors (mean, sd per test and quantity).
-pub(super) fn csv(r: &[SeedResult], t: &Timing) -> String {
+pub(super) fn csv(r: &[SeedEvaluation], t: &Timing) -> String {
     let mut csv = String::from("metric");
     for m in &TABLE1_COLUMNS {
         let _ = write!(csv, ",{}", column_tag(m));

@@ -4,13 +4,13 @@
 use std::fmt::Write as _;
 
 use super::fmt_ms;
-use crate::experiments::SeedResult;
 use crate::paper;
+use crate::results::SeedEvaluation;
 use crate::rows::{table2_rows, Test};
 use crate::stats::{errors_of, pool};
 
 /// Table 2 as markdown, and table2.csv.
-pub(super) fn render(r: &[SeedResult]) -> (String, String) {
+pub(super) fn render(r: &[SeedEvaluation]) -> (String, String) {
     let mut md = String::new();
     let _ = writeln!(md, "## Table 2: ablation\n");
     let _ = writeln!(
