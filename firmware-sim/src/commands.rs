@@ -233,7 +233,7 @@ pub(crate) fn sweep_cmd(
     out: Option<&Path>,
     quiet: bool,
 ) -> Result<(), SimError> {
-    use firmware_sim::sweep::{run_recorded, run_with_progress, Recording, SweepOptions};
+    use firmware_sim::sweep::{run_recorded, run_simulated, Recording, SweepOptions};
     if let Some(r) = rate {
         check_rate(r)?;
     }
@@ -279,7 +279,7 @@ pub(crate) fn sweep_cmd(
                 ..SweepOptions::full(design, rate)
             });
             let bar = progress(Some(opts.work()), quiet, "sweep");
-            let sweep = run_with_progress(&opts, config_for(rate)?, Some(&bar_callback(&bar)));
+            let sweep = run_simulated(&opts, config_for(rate)?, Some(&bar_callback(&bar)));
             bar.finish_and_clear();
             sweep
         }
@@ -431,7 +431,7 @@ pub(crate) fn report_cmd(
 ) -> Result<(), SimError> {
     use neck_sim::neck::NeckParams;
     use paper_report::options::ReportOptions;
-    use paper_report::{run_with_progress, work};
+    use paper_report::{run_counted, work};
     if !((1..=100).contains(&seeds) && dynamic_seconds > 0.0 && dynamic_seconds <= 600.0) {
         return Err(usage(format!(
             "--seeds must be in 1..=100 and --dynamic-seconds in (0, 600], got {seeds} and {dynamic_seconds}"
@@ -449,7 +449,7 @@ pub(crate) fn report_cmd(
         ..ReportOptions::default()
     };
     let bar = progress(Some(work(&opts)), quiet, "report");
-    let r = run_with_progress(&opts, Some(&bar_callback(&bar)));
+    let r = run_counted(&opts, Some(&bar_callback(&bar)));
     bar.finish_and_clear();
     let r = r?;
     say!("{}", r.markdown);

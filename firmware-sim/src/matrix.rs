@@ -2,6 +2,7 @@
 //! at once, intermittent faults, and long clean streams — with the figures the detector must
 //! reach (`firmware-sim matrix` prints them; the matrix test asserts them).
 
+use neck_host::sensor_name;
 use neck_sim::neck::NeckParams;
 
 use crate::fitted::{fitted_neck_at, FittedNeck};
@@ -65,7 +66,7 @@ pub fn cases(seed: u64) -> Vec<(Group, Scenario)> {
             out.push((
                 Group::Single(k.name()),
                 Scenario::new(
-                    format!("l{}_{}", s + 1, k.name()),
+                    format!("{}_{}", sensor_name(s), k.name()),
                     vec![Fault::new(s, k, ONSET)],
                 ),
             ));
@@ -84,7 +85,7 @@ pub fn cases(seed: u64) -> Vec<(Group, Scenario)> {
                     Fault::new(s, kinds[(i + variant as usize) % 4], ONSET + 1.5 * i as f64)
                 })
                 .collect();
-            let names: Vec<String> = sensors.iter().map(|s| format!("l{}", s + 1)).collect();
+            let names: Vec<String> = sensors.iter().map(|&s| sensor_name(s)).collect();
             out.push((
                 Group::Sequence(n),
                 Scenario::new(format!("seq_{}", names.join("_")), seq),
@@ -104,7 +105,7 @@ pub fn cases(seed: u64) -> Vec<(Group, Scenario)> {
         out.push((
             Group::Intermittent,
             Scenario::new(
-                format!("l{}_intermittent", s + 1),
+                format!("{}_intermittent", sensor_name(s)),
                 vec![Fault {
                     sensor: s,
                     kind: Intermittent {
@@ -119,7 +120,7 @@ pub fn cases(seed: u64) -> Vec<(Group, Scenario)> {
         out.push((
             Group::NoiseBurst,
             Scenario::new(
-                format!("l{}_noise", s + 1),
+                format!("{}_noise", sensor_name(s)),
                 vec![Fault {
                     sensor: s,
                     kind: NoiseBurst(2.0),
@@ -145,7 +146,7 @@ pub fn fitted_neck_with(params: NeckParams, seed: u64, train_rows: usize) -> Fit
 }
 
 /// Runs every case of one seed.
-pub fn run_seed(seed: u64, train_rows: usize) -> Vec<(Group, Scenario, ScenarioResult)> {
+pub fn run_matrix(seed: u64, train_rows: usize) -> Vec<(Group, Scenario, ScenarioResult)> {
     run_matrix_on(&fitted_neck(seed, train_rows), seed)
 }
 

@@ -8,7 +8,7 @@ use std::process::Command;
 use std::sync::Mutex;
 
 use firmware_sim::replay::config_at;
-use firmware_sim::sweep::{run_with_progress, CaseResult, CleanStats, Kind, Sweep, SweepOptions};
+use firmware_sim::sweep::{run_simulated, CaseResult, CleanStats, Kind, Sweep, SweepOptions};
 use neck_sim::design::Design;
 
 const BIN: &str = env!("CARGO_BIN_EXE_firmware-sim");
@@ -120,7 +120,7 @@ fn sweep_reports_its_progress_up_to_the_total() {
     assert_eq!(opts.work(), 1 + 8 + 1);
     let seen = Mutex::new(Vec::new());
     let cb = |done: u64, total: u64| seen.lock().unwrap().push((done, total));
-    let sweep = run_with_progress(&opts, config_at(300.0).unwrap(), Some(&cb));
+    let sweep = run_simulated(&opts, config_at(300.0).unwrap(), Some(&cb));
     assert_eq!(sweep.cases.len(), 8);
     let seen = seen.into_inner().unwrap();
     assert_eq!(seen.first(), Some(&(0, 10)));

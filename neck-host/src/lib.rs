@@ -19,7 +19,7 @@ pub mod table;
 pub use blob::BlobBuf;
 pub use error::SimError;
 pub use metrics::{pose_error, MeanSd};
-pub use sensors::sensor_names;
+pub use sensors::{sensor_name, sensor_names};
 
 /// Sample rate of the neck (Hz): the simulated streams', and a replay's when the stream has
 /// no `t` column and no `--rate` is given. The core's default sample period

@@ -57,7 +57,7 @@ pub(crate) fn f32s(r: &[f64; 8]) -> [f32; 8] {
 }
 
 /// Fits `cfg` on the first rows of `pool`: the blob and the trainer's result.
-pub(crate) fn fit_blob(
+pub(crate) fn fit_learned(
     cfg: &Learned,
     pool: &[Sample],
     seed: u64,
@@ -73,7 +73,7 @@ pub(crate) fn model_set(buf: &BlobBuf) -> Result<ModelSet<'_>, SimError> {
     ModelSet::from_bytes(buf.bytes()).map_err(SimError::Blob)
 }
 
-fn run_seed(
+fn evaluate_seed(
     params: &NeckParams,
     seed: u64,
     seconds: f64,
@@ -82,7 +82,7 @@ fn run_seed(
     let d = simulate_seed(params, seed, seconds);
     let mut res = SeedEvaluation::default();
     for cfg in configs() {
-        let (buf, trained) = fit_blob(&cfg, &d.pool, seed)?;
+        let (buf, trained) = fit_learned(&cfg, &d.pool, seed)?;
         let set = model_set(&buf)?;
         let mut errs = Errors::default();
         let mut status = [0usize; 3];
@@ -169,7 +169,7 @@ pub(crate) fn run_seeds(
                         .iter()
                         .skip(w)
                         .step_by(threads)
-                        .map(|&s| (s, run_seed(params, s, secs, progress)))
+                        .map(|&s| (s, evaluate_seed(params, s, secs, progress)))
                         .collect::<Vec<_>>()
                 })
             })

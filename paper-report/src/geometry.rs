@@ -5,7 +5,7 @@
 use estimator_core::masks::MASKS;
 use nalgebra::{DMatrix, SMatrix};
 
-use super::experiments::{fit_blob, model_set, simulate_seed};
+use super::experiments::{fit_learned, model_set, simulate_seed};
 use super::rows::Learned;
 use neck_host::SimError;
 use neck_sim::neck::{Neck, NeckParams};
@@ -23,7 +23,7 @@ pub(crate) struct Coefficients {
 /// The coefficients on seed 1's neck (linear, ridge, 20 poses).
 pub(crate) fn coefficients(params: &NeckParams) -> Result<Coefficients, SimError> {
     let d = simulate_seed(params, 1, 1.0);
-    let (buf, _) = fit_blob(&Learned::LINEAR, &d.pool, 1)?;
+    let (buf, _) = fit_learned(&Learned::LINEAR, &d.pool, 1)?;
     let set = model_set(&buf)?;
     let model = MASKS
         .iter()

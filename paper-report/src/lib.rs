@@ -69,7 +69,7 @@ pub struct Report {
 /// The files are written together at the end (each to a temporary file renamed into place):
 /// a report that fails leaves the old files as they were and no partial file.
 pub fn run(opts: &ReportOptions) -> Result<Report, SimError> {
-    run_with_progress(opts, None)
+    run_counted(opts, None)
 }
 
 /// Units of work of [`run`] as its progress counts them: every fitted configuration of every
@@ -79,7 +79,7 @@ pub fn work(opts: &ReportOptions) -> u64 {
 }
 
 /// [`run`], telling `progress` (if any) the units of work done ([`work`]).
-pub fn run_with_progress(
+pub fn run_counted(
     opts: &ReportOptions,
     progress: Option<OnProgress<'_>>,
 ) -> Result<Report, SimError> {

@@ -6,7 +6,7 @@ use estimator_core::masks::STAGE_LEN;
 use estimator_core::{Estimator, ModelKind};
 use neck_host::metrics::MeanSd;
 
-use super::experiments::{f32s, fit_blob, model_set, simulate_seed};
+use super::experiments::{f32s, fit_learned, model_set, simulate_seed};
 use super::rows::{Learned, Method};
 use crate::baseline::ModelBased;
 use crate::options::BASE_TRAIN;
@@ -82,7 +82,7 @@ pub(crate) fn timing(params: &NeckParams, seconds: f64) -> Result<Timing, SimErr
         std::hint::black_box(mb.estimate(&d.traj[k].readings));
     });
     for cfg in [Learned::LINEAR, Learned::QUADRATIC] {
-        let (buf, _) = fit_blob(&cfg, &d.pool, 1)?;
+        let (buf, _) = fit_learned(&cfg, &d.pool, 1)?;
         let set = model_set(&buf)?;
         let mut est = Estimator::new(&set);
         let step = time_batches(readings.len(), |k| {

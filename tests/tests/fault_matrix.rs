@@ -7,14 +7,14 @@
 
 use std::sync::OnceLock;
 
-use firmware_sim::matrix::{clean_run, run_seed, Group, ONSET, SECONDS};
+use firmware_sim::matrix::{clean_run, run_matrix, Group, ONSET, SECONDS};
 use firmware_sim::scenario::{Scenario, ScenarioResult};
 
 const SEEDS: [u64; 3] = [1, 2, 3];
 
 fn results() -> &'static Vec<(Group, Scenario, ScenarioResult)> {
     static R: OnceLock<Vec<(Group, Scenario, ScenarioResult)>> = OnceLock::new();
-    R.get_or_init(|| SEEDS.iter().flat_map(|&s| run_seed(s, 20)).collect())
+    R.get_or_init(|| SEEDS.iter().flat_map(|&s| run_matrix(s, 20)).collect())
 }
 
 fn group(g: Group) -> impl Iterator<Item = &'static (Group, Scenario, ScenarioResult)> {

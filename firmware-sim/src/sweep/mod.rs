@@ -341,7 +341,7 @@ fn max2(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
 }
 
 /// What one seed gave.
-struct SeedResult {
+struct SeedSweep {
     cases: Vec<CaseResult>,
     clean_max: (f64, f64),
     without: [(f64, f64); 8],
@@ -421,13 +421,13 @@ struct Prepared<'s, 'a> {
 }
 
 /// Runs one seed: its clean streams and every case.
-fn run_seed(
+fn sweep_seed(
     opts: &SweepOptions,
     design: Design,
     seed: u64,
     config: Config,
     progress: &WorkCounter<'_>,
-) -> SeedResult {
+) -> SeedSweep {
     let mut b: FittedNeck = fitted_neck_at(
         design.params(),
         seed,
@@ -475,7 +475,7 @@ fn run_cases(
     p: &Prepared<'_, '_>,
     config: Config,
     progress: &WorkCounter<'_>,
-) -> SeedResult {
+) -> SeedSweep {
     let (seed, set, units) = (p.seed, p.set, &p.units);
     let (t, clean, truth) = (&p.t, &p.clean, &p.truth);
     let starts = onsets(&p.moving, opts.rate_hz, opts.onsets);
@@ -592,7 +592,7 @@ fn run_cases(
             }
         }
     }
-    SeedResult {
+    SeedSweep {
         cases: out,
         clean_max,
         without,
@@ -603,11 +603,11 @@ fn run_cases(
 /// Runs the sweep on a design's simulated necks (seeds in parallel). A recorded source runs
 /// through [`run_recorded`]; here it has no seeds to run and gives no cases.
 pub fn run(opts: &SweepOptions, config: Config) -> Sweep {
-    run_with_progress(opts, config, None)
+    run_simulated(opts, config, None)
 }
 
 /// [`run`], telling `progress` (if any) the units of work done ([`SweepOptions::work`]).
-pub fn run_with_progress(
+pub fn run_simulated(
     opts: &SweepOptions,
     config: Config,
     progress: Option<OnProgress<'_>>,
@@ -622,7 +622,9 @@ pub fn run_with_progress(
         let handles: Vec<_> = design
             .iter()
             .flat_map(|&d| opts.seeds.iter().map(move |&seed| (d, seed)))
-            .map(|(d, seed)| scope.spawn(move || (seed, run_seed(opts, d, seed, config, progress))))
+            .map(|(d, seed)| {
+                scope.spawn(move || (seed, sweep_seed(opts, d, seed, config, progress)))
+            })
             .collect();
         handles
             .into_iter()
@@ -691,7 +693,7 @@ pub fn run_recorded(
 
 impl Sweep {
     /// The sweep of `opts` from each seed's result.
-    fn gather(opts: &SweepOptions, results: Vec<(u64, SeedResult)>) -> Sweep {
+    fn gather(opts: &SweepOptions, results: Vec<(u64, SeedSweep)>) -> Sweep {
         let mut sweep = Sweep {
             options: opts.clone(),
             clean_max: Vec::new(),

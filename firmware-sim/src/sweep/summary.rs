@@ -1,5 +1,7 @@
 //! The sweep's summary: rows per kind and magnitude, the goals of issue 9, markdown and CSV.
 
+use neck_host::sensor_name;
+
 use super::*;
 
 /// One row of the summary: all cases of a kind and magnitude.
@@ -301,8 +303,8 @@ impl Sweep {
         if let Some(l) = o.left_out {
             let _ = writeln!(
                 s,
-                "With l{} left out: it reads NaN throughout, clean streams included, as a sensor resting at its rail; the faults go on the other sensors.\n",
-                l + 1
+                "With {} left out: it reads NaN throughout, clean streams included, as a sensor resting at its rail; the faults go on the other sensors.\n",
+                sensor_name(l)
             );
         }
         let hz = crate::replay::shown_hz(o.rate_hz);
@@ -404,7 +406,7 @@ impl Sweep {
                 };
                 r.clear()
                     .cell(c.seed)
-                    .cell(format_args!("l{}", c.sensor + 1))
+                    .cell(sensor_name(c.sensor))
                     .cell(name)
                     .cell(size)
                     .fixed(c.onset_s, 4)
