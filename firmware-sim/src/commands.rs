@@ -10,6 +10,7 @@ use firmware_sim::plot::{fault_figure, stream_truth, EstimatePoint};
 use firmware_sim::replay::{replay_files, ReplayFiles};
 use neck_host::progress::{bar as progress, bar_callback};
 use neck_host::sensor_names;
+use neck_host::table;
 use neck_host::BlobBuf;
 use neck_host::SimError;
 use neck_io::read::is_dash;
@@ -356,17 +357,32 @@ pub(crate) fn print_demo(r: &DemoReport, out: &Path) {
         "Static accuracy on the other {} poses (as Table 1):",
         r.rows.1
     );
-    say!("| position error (mm) | orientation error (deg) |");
-    say!("|---|---|");
     say!(
-        "| {:.3} | {:.3} |",
-        r.static_nominal.position,
-        r.static_nominal.orientation
+        "{}",
+        table::header(["position error (mm)", "orientation error (deg)"])
+    );
+    say!(
+        "{}",
+        table::row([
+            format!("{:.3}", r.static_nominal.position),
+            format!("{:.3}", r.static_nominal.orientation),
+        ])
     );
     say!("");
     say!("Fault scenarios ({STREAM_SECONDS} s at 300 Hz; latency in samples from onset to flag; mask agreement from 0.5 s after each change):");
-    say!("| scenario | injected (onset s) | latency (samples) | isolated at end | mask agreement | false-flag samples | unreliable samples | pose error while isolated (mm / deg) |");
-    say!("|---|---|---|---|---|---|---|---|");
+    say!(
+        "{}",
+        table::header([
+            "scenario",
+            "injected (onset s)",
+            "latency (samples)",
+            "isolated at end",
+            "mask agreement",
+            "false-flag samples",
+            "unreliable samples",
+            "pose error while isolated (mm / deg)",
+        ])
+    );
     for (sc, res) in &r.scenarios {
         let injected = if sc.faults.is_empty() {
             "-".to_string()
@@ -404,15 +420,17 @@ pub(crate) fn print_demo(r: &DemoReport, out: &Path) {
             )
         };
         say!(
-            "| {} | {} | {} | {} | {:.1}% | {} | {} | {} |",
-            sc.name,
-            injected,
-            lat,
-            sensor_names(res.final_mask),
-            100.0 * res.agreement(),
-            res.false_flags,
-            res.unreliable,
-            iso
+            "{}",
+            table::row([
+                sc.name.clone(),
+                injected,
+                lat,
+                sensor_names(res.final_mask),
+                format!("{:.1}%", 100.0 * res.agreement()),
+                res.false_flags.to_string(),
+                res.unreliable.to_string(),
+                iso,
+            ])
         );
     }
     say!("");

@@ -3,6 +3,7 @@
 //! reach (`firmware-sim matrix` prints them; the matrix test asserts them).
 
 use neck_host::sensor_name;
+use neck_host::table;
 use neck_sim::neck::NeckParams;
 
 use crate::fitted::{fitted_neck_at, FittedNeck};
@@ -262,8 +263,21 @@ pub fn markdown(summary: &[(Group, GroupSummary)], seeds: &[u64]) -> String {
     let mut o = String::new();
     let _ = writeln!(o, "Fault matrix: {} s streams at 300 Hz, first onset at {ONSET} s, seeds {seeds:?}; mask agreement counted from 0.5 s after every change of the injected mask.", SECONDS);
     let _ = writeln!(o);
-    let _ = writeln!(o, "| case | runs | faults flagged | latency median / max (samples) | mask agreement (all / worst run) | false-flag samples | unreliable samples | pose error while isolated, worst run (mm / deg) | re-admitted after (samples, max) |");
-    let _ = writeln!(o, "|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        o,
+        "{}",
+        table::header([
+            "case",
+            "runs",
+            "faults flagged",
+            "latency median / max (samples)",
+            "mask agreement (all / worst run)",
+            "false-flag samples",
+            "unreliable samples",
+            "pose error while isolated, worst run (mm / deg)",
+            "re-admitted after (samples, max)",
+        ])
+    );
     for (g, s) in summary {
         let lat = if s.latencies.is_empty() {
             "-".into()
@@ -290,19 +304,22 @@ pub fn markdown(summary: &[(Group, GroupSummary)], seeds: &[u64]) -> String {
         };
         let _ = writeln!(
             o,
-            "| {} | {} | {} / {} | {} | {:.2}% / {:.2}% | {} | {} | {:.3} / {:.3} | {} |",
-            g.label(),
-            s.cases,
-            s.detected,
-            s.faults,
-            lat,
-            100.0 * s.agreement,
-            100.0 * s.min_agreement,
-            s.false_flags,
-            s.unreliable,
-            s.max_pos,
-            s.max_ang,
-            re
+            "{}",
+            table::row([
+                g.label(),
+                s.cases.to_string(),
+                format!("{} / {}", s.detected, s.faults),
+                lat,
+                format!(
+                    "{:.2}% / {:.2}%",
+                    100.0 * s.agreement,
+                    100.0 * s.min_agreement
+                ),
+                s.false_flags.to_string(),
+                s.unreliable.to_string(),
+                format!("{:.3} / {:.3}", s.max_pos, s.max_ang),
+                re,
+            ])
         );
     }
     o

@@ -12,7 +12,7 @@ use estimator_core::{ModelKind, N_MODELS};
 use host_trainer::fit::FitMethod;
 use host_trainer::train::{train, TrainError, TrainOptions};
 use neck_host::accuracy::static_accuracy;
-use neck_host::{sensor_names, BlobBuf};
+use neck_host::{sensor_names, table, BlobBuf};
 use neck_io::read::ReadOptions;
 use neck_io::{Calibration, DataError, Output};
 use rand::seq::SliceRandom;
@@ -330,25 +330,33 @@ fn eval(models: &Path, data: &Path, read: &ReadOptions) -> Result<(), Failure> {
         test.len(),
         data.display()
     )?;
-    writeln!(so, "| failed sensor | position error (mm) | orientation error (deg) | nominal / degraded / unreliable | faulty mask right |")?;
-    writeln!(so, "|---|---|---|---|---|")?;
+    writeln!(
+        so,
+        "{}",
+        table::header([
+            "failed sensor",
+            "position error (mm)",
+            "orientation error (deg)",
+            "nominal / degraded / unreliable",
+            "faulty mask right",
+        ])
+    )?;
     for masked in std::iter::once(0u8).chain((0..8).map(|i| 1u8 << i)) {
         let a = static_accuracy(&set, &test, masked);
         writeln!(
             so,
-            "| {} | {:.3} | {:.3} | {} / {} / {} | {} / {} |",
-            if masked == 0 {
-                "none".to_string()
-            } else {
-                sensor_names(masked)
-            },
-            a.position,
-            a.orientation,
-            a.status[0],
-            a.status[1],
-            a.status[2],
-            a.mask_correct,
-            test.len()
+            "{}",
+            table::row([
+                if masked == 0 {
+                    "none".to_string()
+                } else {
+                    sensor_names(masked)
+                },
+                format!("{:.3}", a.position),
+                format!("{:.3}", a.orientation),
+                format!("{} / {} / {}", a.status[0], a.status[1], a.status[2]),
+                format!("{} / {}", a.mask_correct, test.len()),
+            ])
         )?;
     }
     Ok(())

@@ -1,6 +1,7 @@
 //! The sweep's summary: rows per kind and magnitude, the goals of issue 9, markdown and CSV.
 
 use neck_host::sensor_name;
+use neck_host::table::{self, Table};
 
 use super::*;
 
@@ -331,45 +332,52 @@ impl Sweep {
             "{what}; clean max{worst} {:.3} mm / {:.3}°, with one sensor left out (worst {worst_sensor}) {:.3} mm / {:.3}°; largest influence score on clean streams {:.2} (detection at 1).\n",
             cm.0, cm.1, lost.0, lost.1, self.clean.influence_max
         );
-        s.push_str("| case | cases | isolated ≤ 10 samples | ≤ 0.5 s | ≤ 1.5 s | latency median / max (s) | trusted max 0–1 s (mm / deg) | 0.5–1 s (mm / deg) | 0.5–1 s ÷ clean max | 0.5–1 s ÷ clean max without the sensor | unreliable (worst case) | cases flagging another sensor |\n");
-        s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+        let mut table = Table::new([
+            "case",
+            "cases",
+            "isolated ≤ 10 samples",
+            "≤ 0.5 s",
+            "≤ 1.5 s",
+            "latency median / max (s)",
+            "trusted max 0–1 s (mm / deg)",
+            "0.5–1 s (mm / deg)",
+            "0.5–1 s ÷ clean max",
+            "0.5–1 s ÷ clean max without the sensor",
+            "unreliable (worst case)",
+            "cases flagging another sensor",
+        ]);
+        let pair = |(a, b): (f64, f64), p: usize| format!("{a:.p$} / {b:.p$}");
         for r in self.rows() {
-            let _ = writeln!(
-                s,
-                "| {} | {} | {} | {} | {} | {:.3} / {:.3} | {:.2} / {:.2} | {:.2} / {:.2} | {:.2} / {:.2} | {:.2} / {:.2} | {:.1} % | {} |",
-                r.label,
-                r.cases,
-                r.within_10,
-                r.within_half_s,
-                r.within_1_5_s,
-                r.latency_s.0,
-                r.latency_s.1,
-                r.trusted_max.0,
-                r.trusted_max.1,
-                r.trusted_late.0,
-                r.trusted_late.1,
-                r.late_ratio.0,
-                r.late_ratio.1,
-                r.late_ratio_without.0,
-                r.late_ratio_without.1,
-                100.0 * r.unreliable_worst,
-                r.other_flagged,
-            );
+            table.row([
+                r.label.to_string(),
+                r.cases.to_string(),
+                r.within_10.to_string(),
+                r.within_half_s.to_string(),
+                r.within_1_5_s.to_string(),
+                pair(r.latency_s, 3),
+                pair(r.trusted_max, 2),
+                pair(r.trusted_late, 2),
+                pair(r.late_ratio, 2),
+                pair(r.late_ratio_without, 2),
+                format!("{:.1} %", 100.0 * r.unreliable_worst),
+                r.other_flagged.to_string(),
+            ]);
         }
+        s.push_str(table.text());
         let goals = self.goals();
         if matches!(o.source, Source::Recorded { .. }) {
-            s.push_str("\n| figure | measured |\n|---|---|\n");
+            let _ = writeln!(s, "\n{}", table::header(["figure", "measured"]));
         } else {
-            s.push_str("\n| goal | measured | met |\n|---|---|---|\n");
+            let _ = writeln!(s, "\n{}", table::header(["goal", "measured", "met"]));
         }
         for (goal, measured, met) in goals {
             let _ = match met {
                 Some(met) => writeln!(
                     s,
-                    "| {goal} | {measured} | {} |",
-                    if met { "yes" } else { "**no**" }
+                    "{}",
+                    table::row([goal, measured, (if met { "yes" } else { "**no**" }).into()])
                 ),
-                None => writeln!(s, "| {goal} | {measured} |"),
+                None => writeln!(s, "{}", table::row([goal, measured])),
             };
         }
         let causes: Vec<String> = CleanStats::CAUSES

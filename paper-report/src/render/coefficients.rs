@@ -5,6 +5,8 @@ use std::fmt::Write as _;
 
 use nalgebra::SMatrix;
 
+use neck_host::table::Table;
+
 use crate::geometry::Coefficients;
 
 fn matrix_md(m: &SMatrix<f64, 6, 4>) -> String {
@@ -16,18 +18,11 @@ fn matrix_md(m: &SMatrix<f64, 6, 4>) -> String {
         "θy (deg/mm)",
         "θz (deg/mm)",
     ];
-    let mut s = String::from("| | l1 | l2 | l3 | l4 |\n|---|---|---|---|---|\n");
+    let mut t = Table::new(["", "l1", "l2", "l3", "l4"]);
     for (r, name) in names.iter().enumerate() {
-        let _ = writeln!(
-            s,
-            "| {name} | {:.2} | {:.2} | {:.2} | {:.2} |",
-            m[(r, 0)],
-            m[(r, 1)],
-            m[(r, 2)],
-            m[(r, 3)]
-        );
+        t.row(std::iter::once(name.to_string()).chain((0..4).map(|c| format!("{:.2}", m[(r, c)]))));
     }
-    s
+    t.text().to_string()
 }
 
 /// The section on eqs. 9–10.

@@ -35,19 +35,6 @@ fn sensors_label(mask: u8) -> String {
     sensor_names(!mask)
 }
 
-/// A markdown table row of `cells` (an empty cell as `| |`).
-fn table_row(cells: &[String]) -> String {
-    let mut s = String::from("|");
-    for c in cells {
-        if c.is_empty() {
-            s.push_str(" |");
-        } else {
-            let _ = write!(s, " {c} |");
-        }
-    }
-    s
-}
-
 /// report.md's text; stages the figure and the CSV files in `files` (report.md is the
 /// caller's).
 pub(super) fn render(

@@ -1,6 +1,7 @@
 //! The 3- and 4-sensor table (single stage-5 / stage-4 models) with the paper's values, why
 //! some triples are weak (their blind directions), and subsets.csv.
 
+use neck_host::table;
 use std::fmt::Write as _;
 
 use estimator_core::ModelKind;
@@ -43,9 +44,14 @@ pub(super) fn render(opts: &ReportOptions, r: &[SeedEvaluation]) -> (String, Str
     );
     let _ = writeln!(
         md,
-        "{}\n\n\
-         | | sensors | Position error (mm) | Orientation error (deg) |\n|---|---|---|---|",
-        paper_sentence()
+        "{}\n\n{}",
+        paper_sentence(),
+        table::header([
+            "",
+            "sensors",
+            "Position error (mm)",
+            "Orientation error (deg)"
+        ])
     );
     let mut csv = String::from("kind,fit,n_sensors,sensors,pos_mean_mm,ori_mean_deg\n");
     let mut weak = Vec::new();
@@ -71,9 +77,13 @@ pub(super) fn render(opts: &ReportOptions, r: &[SeedEvaluation]) -> (String, Str
         let label = group.label();
         let _ = writeln!(
             md,
-            "| {label}, {} | {} sets | {all_p:.3} | {all_o:.3} |",
-            SubsetPick::All.label(),
-            means.len()
+            "{}",
+            table::row([
+                format!("{label}, {}", SubsetPick::All.label()),
+                format!("{} sets", means.len()),
+                format!("{all_p:.3}"),
+                format!("{all_o:.3}"),
+            ])
         );
         let fmt_row = |mask: u8| {
             let (p, o) = subset_seed_errors(r, cfg, mask);
@@ -89,9 +99,8 @@ pub(super) fn render(opts: &ReportOptions, r: &[SeedEvaluation]) -> (String, Str
             let (p, o) = fmt_row(m);
             let _ = writeln!(
                 md,
-                "| {label}, {} | {} | {p} | {o} |",
-                pick.label(),
-                sensors_label(m)
+                "{}",
+                table::row([format!("{label}, {}", pick.label()), sensors_label(m), p, o,])
             );
         }
         if n_used == 3 && cfg == Learned::QUADRATIC {
@@ -123,7 +132,15 @@ fn weak_triples(md: &mut String, opts: &ReportOptions, weak: &[(u8, f64, f64)]) 
     );
     let _ = writeln!(
         md,
-        "| rank | sensors | measured error (mm / deg) | blind direction: position (mm) | orientation (deg) | largest component |\n|---|---|---|---|---|---|"
+        "{}",
+        table::header([
+            "rank",
+            "sensors",
+            "measured error (mm / deg)",
+            "blind direction: position (mm)",
+            "orientation (deg)",
+            "largest component",
+        ])
     );
     let used = |mask: u8| -> Vec<usize> { (0..8).filter(|s| mask & (1 << s) == 0).collect() };
     let nshow = 5.min(weak.len() / 2);
@@ -133,9 +150,15 @@ fn weak_triples(md: &mut String, opts: &ReportOptions, weak: &[(u8, f64, f64)]) 
         let (bp, bo, comp) = blind_direction(&dq, &dl, &used(mask), t_sd);
         let _ = writeln!(
             md,
-            "| {} | {} | {p:.3} / {o:.3} | {bp:.2} | {bo:.2} | {comp} |",
-            i + 1,
-            sensors_label(mask)
+            "{}",
+            table::row([
+                (i + 1).to_string(),
+                sensors_label(mask),
+                format!("{p:.3} / {o:.3}"),
+                format!("{bp:.2}"),
+                format!("{bo:.2}"),
+                comp.to_string(),
+            ])
         );
     }
     // Correlation between predicted and measured.

@@ -6,7 +6,9 @@ use std::fmt::Write as _;
 
 use neck_host::metrics::MeanSd;
 
-use super::{fmt_ms, fmt_t, table_row};
+use neck_host::table;
+
+use super::{fmt_ms, fmt_t};
 use crate::results::SeedEvaluation;
 use crate::rows::{FitChoice, Learned, Method, Table1Row, Test, TABLE1_COLUMNS, TABLE1_ERRORS};
 use crate::stats::{errors_of, pool, status_of, Pooled};
@@ -67,12 +69,11 @@ pub(super) fn markdown(r: &[SeedEvaluation], t: &Timing) -> String {
     let _ = writeln!(md, "## Table 1: runtime and error\n");
     let mut header = vec![String::new()];
     header.extend(TABLE1_COLUMNS.iter().map(column_label));
-    let _ = writeln!(md, "{}", table_row(&header));
-    let _ = writeln!(md, "|{}", "---|".repeat(header.len()));
+    let _ = writeln!(md, "{}", table::header(&header));
     let row = |row: Table1Row| -> String {
         let mut cells = vec![row_label(row).to_string()];
         cells.extend(TABLE1_COLUMNS.iter().map(|m| cell(row, m, r, t)));
-        table_row(&cells)
+        table::row(&cells)
     };
     for runtime in [Table1Row::Runtime, Table1Row::Ensemble] {
         let _ = writeln!(md, "{}", row(runtime));
@@ -80,7 +81,7 @@ pub(super) fn markdown(r: &[SeedEvaluation], t: &Timing) -> String {
     for test in [Test::Static, Test::Dynamic] {
         let mut section = vec![format!("**{}**", test.label())];
         section.extend(TABLE1_COLUMNS.iter().map(|_| String::new()));
-        let _ = writeln!(md, "{}", table_row(&section));
+        let _ = writeln!(md, "{}", table::row(&section));
         for q in TABLE1_ERRORS {
             let _ = writeln!(md, "{}", row(Table1Row::Error(test, q)));
         }
@@ -157,7 +158,8 @@ fn targets(md: &mut String, r: &[SeedEvaluation]) {
     );
     let _ = writeln!(
         md,
-        "| ratio of mean errors | position | orientation | target |\n|---|---|---|---|"
+        "{}",
+        table::header(["ratio of mean errors", "position", "orientation", "target"])
     );
     for (label, (pos, ori), target) in [
         ("model-based / polynomial", rb, 5.0),
@@ -165,9 +167,13 @@ fn targets(md: &mut String, r: &[SeedEvaluation]) {
     ] {
         let _ = writeln!(
             md,
-            "| {label} | {pos:.1}× ({}) | {ori:.1}× ({}) | ≥ {target}× |",
-            ok(pos, target),
-            ok(ori, target)
+            "{}",
+            table::row([
+                label.to_string(),
+                format!("{pos:.1}× ({})", ok(pos, target)),
+                format!("{ori:.1}× ({})", ok(ori, target)),
+                format!("≥ {target}×"),
+            ])
         );
     }
     let mean_of = |s: &SeedEvaluation, cfg: Learned| {

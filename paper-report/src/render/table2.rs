@@ -1,6 +1,7 @@
 //! Table 2 (the ablation: fits and training-set sizes, 8 sensors) with the paper's column, and
 //! table2.csv.
 
+use neck_host::table;
 use std::fmt::Write as _;
 
 use super::fmt_ms;
@@ -15,7 +16,14 @@ pub(super) fn render(r: &[SeedEvaluation]) -> (String, String) {
     let _ = writeln!(md, "## Table 2: ablation\n");
     let _ = writeln!(
         md,
-        "| | Position error (mm) | Orientation error (deg) | sd of seed means (mm / deg) | paper, real neck (mm / deg) |\n|---|---|---|---|---|"
+        "{}",
+        table::header([
+            "",
+            "Position error (mm)",
+            "Orientation error (deg)",
+            "sd of seed means (mm / deg)",
+            "paper, real neck (mm / deg)",
+        ])
     );
     let mut csv = String::from(
         "row,pos_mean_mm,pos_sd_mm,ori_mean_deg,ori_sd_deg,seed_sd_pos_mm,seed_sd_ori_deg\n",
@@ -26,13 +34,17 @@ pub(super) fn render(r: &[SeedEvaluation]) -> (String, String) {
         let paper = paper::table2(&row)
             .map(|v| v.to_string())
             .unwrap_or_default();
+        // The paper's cell is appended by hand: a row without a paper value has always ended
+        // in `|  |` (two spaces), where the writer's empty cell is `| |`.
         let _ = writeln!(
             md,
-            "| {name} | {} | {} | {:.3} / {:.3} | {paper} |",
-            fmt_ms(&p.pos, 3),
-            fmt_ms(&p.ori, 3),
-            p.seed_pos_sd,
-            p.seed_ori_sd,
+            "{} {paper} |",
+            table::row([
+                name.to_string(),
+                fmt_ms(&p.pos, 3),
+                fmt_ms(&p.ori, 3),
+                format!("{:.3} / {:.3}", p.seed_pos_sd, p.seed_ori_sd),
+            ])
         );
         let _ = writeln!(
             csv,
