@@ -270,64 +270,6 @@ pub struct Sweep {
     pub cases: Vec<CaseResult>,
 }
 
-/// The poses before and after sample `i` (the sample itself at either end).
-fn neighbours(poses: &[Pose], i: usize) -> (&Pose, &Pose) {
-    (
-        &poses[i.saturating_sub(1)],
-        &poses[(i + 1).min(poses.len() - 1)],
-    )
-}
-
-/// Whether a simulated neck moves at sample `i` (its holds are exactly still).
-fn is_moving(traj: &[Pose], i: usize) -> bool {
-    let (a, b) = neighbours(traj, i);
-    a.iter().zip(b).any(|(x, y)| (x - y).abs() > 1e-9)
-}
-
-/// Where a recorded neck moves: a tracked pose is never exactly still, so a sample "moves"
-/// when its pose changes from its neighbours by more than twice the stream's median change
-/// (in position, mm, or in orientation, deg): on a recording that mostly holds, the median is
-/// the tracker's jitter.
-fn moving_recorded(poses: &[Pose]) -> Vec<bool> {
-    let change = |i: usize| {
-        let (a, b) = neighbours(poses, i);
-        let d = |r: std::ops::Range<usize>| r.map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt();
-        (d(0..3), d(3..6))
-    };
-    let changes: Vec<(f64, f64)> = (0..poses.len()).map(change).collect();
-    let median = |mut v: Vec<f64>| {
-        v.sort_by(|a, b| a.total_cmp(b));
-        v.get(v.len() / 2).copied().unwrap_or(0.0).max(1e-12)
-    };
-    let mp = median(changes.iter().map(|c| c.0).collect());
-    let mo = median(changes.iter().map(|c| c.1).collect());
-    changes
-        .iter()
-        .map(|&(p, o)| (p / mp).max(o / mo) > 2.0)
-        .collect()
-}
-
-/// Onsets (sample indices): `n` during holds and `n` during moves, spread over the stream,
-/// each leaving room for the longest window.
-fn onsets(moving: &[bool], rate_hz: f64, n: usize) -> Vec<(usize, bool)> {
-    let first = (2.0 * rate_hz) as usize;
-    let last = moving
-        .len()
-        .saturating_sub((SLOW_WINDOW_S * rate_hz).ceil() as usize + 1);
-    let mut out = Vec::new();
-    for m in [false, true] {
-        let cands: Vec<usize> = (first..last).filter(|&i| moving[i] == m).collect();
-        for k in 0..n {
-            if cands.is_empty() {
-                break;
-            }
-            let i = cands[(cands.len() * (2 * k + 1)) / (2 * n)];
-            out.push((i, m));
-        }
-    }
-    out
-}
-
 fn trusted(e: &Estimate) -> bool {
     e.status != Status::Unreliable
 }
@@ -407,199 +349,6 @@ impl CleanStats {
     }
 }
 
-/// A stream the cases run on: its blob, readings, reference poses and where it moves.
-struct Prepared<'s, 'a> {
-    seed: u64,
-    set: &'s ModelSet<'a>,
-    /// How a fault of one [`Source::unit`] shows on each delivered reading, its quantisation
-    /// and its rails.
-    units: [Units; 8],
-    t: Vec<f64>,
-    clean: Vec<[f64; 8]>,
-    truth: Vec<Pose>,
-    moving: Vec<bool>,
-}
-
-/// Runs one seed: its clean streams and every case.
-fn sweep_seed(
-    opts: &SweepOptions,
-    design: Design,
-    seed: u64,
-    config: Config,
-    progress: &WorkCounter<'_>,
-) -> SeedSweep {
-    let mut b: FittedNeck = fitted_neck_at(
-        design.params(),
-        seed,
-        opts.train_rows,
-        opts.rate_hz,
-        TRAJECTORY_S,
-    );
-    let set = b
-        .blob
-        .models(std::path::Path::new("models.bin"))
-        .expect("a blob the trainer wrote is valid");
-    let truth: Vec<Pose> = b.trajectory.iter().map(|s| s.true_pose).collect();
-    let prepared = Prepared {
-        seed,
-        set: &set,
-        units: b.neck.units(),
-        t: b.trajectory.iter().map(|s| s.t).collect(),
-        clean: b.trajectory.iter().map(|s| s.readings).collect(),
-        moving: (0..truth.len()).map(|i| is_moving(&truth, i)).collect(),
-        truth,
-    };
-    let mut result = run_cases(opts, &prepared, config, progress);
-    if opts.clean_seconds > 0.0 {
-        b.neck.reset_warm_start();
-        let long = trajectory(
-            &mut b.neck,
-            opts.clean_seconds,
-            opts.rate_hz,
-            seed.wrapping_add(2000),
-        );
-        let mut est = Estimator::with_config(&set, config);
-        for s in &long {
-            result
-                .clean
-                .observe(&est.step(&opts.deliver(&s.readings)), opts.known());
-        }
-        progress.add(1);
-    }
-    result
-}
-
-/// The clean pass of a stream and every case on it.
-fn run_cases(
-    opts: &SweepOptions,
-    p: &Prepared<'_, '_>,
-    config: Config,
-    progress: &WorkCounter<'_>,
-) -> SeedSweep {
-    let (seed, set, units) = (p.seed, p.set, &p.units);
-    let (t, clean, truth) = (&p.t, &p.clean, &p.truth);
-    let starts = onsets(&p.moving, opts.rate_hz, opts.onsets);
-
-    // Clean pass, with snapshots at the onsets.
-    let mut est = Estimator::with_config(set, config);
-    let mut snaps = Vec::new();
-    let mut clean_max = (0.0f64, 0.0f64);
-    let mut stats = CleanStats::default();
-    for (i, r) in clean.iter().enumerate() {
-        if starts.iter().any(|&(o, _)| o == i) {
-            snaps.push((i, est.clone()));
-        }
-        let e = est.step(&opts.deliver(r));
-        if trusted(&e) {
-            clean_max = max2(clean_max, error(&e, &truth[i]));
-        }
-        stats.observe(&e, opts.known());
-    }
-    // The same clean stream with each swept sensor left out.
-    let mut without = [(0.0f64, 0.0f64); 8];
-    for &s in &opts.sensors {
-        let mut est = Estimator::with_config(set, config);
-        for (i, r) in clean.iter().enumerate() {
-            let mut x = opts.deliver(r);
-            x[s] = f32::NAN;
-            let e = est.step(&x);
-            if trusted(&e) {
-                without[s] = max2(without[s], error(&e, &truth[i]));
-            }
-        }
-    }
-    progress.add(1);
-
-    let kinds = opts.kinds();
-    // Onsets that fell on the same sample run once: count the ones skipped as done.
-    let missing = (2 * opts.onsets).saturating_sub(snaps.len()) * opts.sensors.len() * kinds.len();
-    progress.add(missing as u64);
-
-    let mut out = Vec::new();
-    for (onset, snap) in &snaps {
-        let moving = starts.iter().any(|&(o, m)| o == *onset && m);
-        for &sensor in &opts.sensors {
-            let bit = 1u8 << sensor;
-            let known = opts.known();
-            for &kind in &kinds {
-                let n =
-                    ((kind.window_s() * opts.rate_hz).round() as usize).min(clean.len() - onset);
-                let tw = &t[*onset..onset + n];
-                let fault = Fault::new(sensor, kind.fault(), tw[0]);
-                let (faulty, _) = inject(tw, &clean[*onset..onset + n], &[fault], units, seed);
-                let frozen = clean[*onset][sensor];
-                let (rail_lo, rail_hi) = units[sensor].rail;
-                let due = match kind {
-                    Kind::Freeze => (0..n).find(|&k| {
-                        (clean[onset + k][sensor] - frozen).abs()
-                            >= opts.source.freeze_due() * units[sensor].per_mm
-                    }),
-                    // A reading at its converter's rail is screened as saturated and left out
-                    // of the pose, fault or not: the fault shows once it reads inside them.
-                    Kind::Step(_) | Kind::Drift(_) => (0..n).find(|&k| {
-                        let v = faulty[k][sensor];
-                        v > rail_lo && v < rail_hi
-                    }),
-                    Kind::Zero => Some(0),
-                };
-                let mut e = snap.clone();
-                let late = (LATE_S * opts.rate_hz).round() as usize;
-                let step_end = (STEP_WINDOW_S * opts.rate_hz).round() as usize;
-                let mut r = CaseResult {
-                    seed,
-                    sensor,
-                    kind,
-                    onset_s: tw[0],
-                    moving,
-                    latency: None,
-                    due,
-                    trusted_max: (0.0, 0.0),
-                    trusted_late: (0.0, 0.0),
-                    unreliable: 0,
-                    samples: n,
-                    other_flagged: 0,
-                    out_of_range: false,
-                };
-                for k in 0..n {
-                    let x = e.step(&opts.deliver(&faulty[k]));
-                    if k == 0 && kind == Kind::Zero {
-                        r.out_of_range = x.invalid & bit != 0;
-                    }
-                    let isolated = x.faulty & !known == bit && x.status == Status::Degraded;
-                    if isolated && r.latency.is_none() {
-                        if let Some(d) = due {
-                            if k >= d {
-                                r.latency = Some(k - d);
-                            }
-                        }
-                    }
-                    if x.status == Status::Unreliable {
-                        r.unreliable += 1;
-                    }
-                    if x.faulty & !bit & !known != 0 {
-                        r.other_flagged += 1;
-                    }
-                    if trusted(&x) {
-                        let err = error(&x, &truth[onset + k]);
-                        r.trusted_max = max2(r.trusted_max, err);
-                        if k >= late && k < step_end {
-                            r.trusted_late = max2(r.trusted_late, err);
-                        }
-                    }
-                }
-                out.push(r);
-                progress.add(1);
-            }
-        }
-    }
-    SeedSweep {
-        cases: out,
-        clean_max,
-        without,
-        clean: stats,
-    }
-}
-
 /// Runs the sweep on a design's simulated necks (seeds in parallel). A recorded source runs
 /// through [`run_recorded`]; here it has no seeds to run and gives no cases.
 pub fn run(opts: &SweepOptions, config: Config) -> Sweep {
@@ -634,63 +383,6 @@ pub fn run_simulated(
     Sweep::gather(opts, results)
 }
 
-/// A recorded stream: readings `l1..l8` as delivered, and the reference pose of each sample
-/// (from a tracking system; the trusted error is measured against it, noise included).
-#[derive(Clone, Debug, Default)]
-pub struct Recording {
-    /// Readings, one row per sample.
-    pub readings: Vec<[f64; 8]>,
-    /// Reference poses (mm, deg).
-    pub poses: Vec<Pose>,
-}
-
-/// How a fault of one standard deviation shows on each channel of `rec` read through `set`:
-/// the blob's standardisation scale (the channel's spread over its calibration), whole-number
-/// steps where every recorded reading is a whole number (converter counts: a bias is rounded
-/// like the converter would), and the blob's rails (a biased reading is clipped at them).
-fn recorded_units(set: &ModelSet<'_>, rec: &Recording) -> [Units; 8] {
-    let scale = set.header().scale;
-    let (lo, hi) = set.rails();
-    std::array::from_fn(|s| {
-        let counts = rec
-            .readings
-            .iter()
-            .all(|r| r[s].is_finite() && r[s].fract() == 0.0);
-        Units {
-            per_mm: f64::from(scale[s]),
-            step: if counts { 1.0 } else { 0.0 },
-            rail: (f64::from(lo[s]), f64::from(hi[s])),
-        }
-    })
-}
-
-/// The sweep on a recording with the blob `set` fitted on its neck's calibration: every case
-/// of `opts` (sizes in standard deviations of each channel, [`Source::Recorded`]) injected on
-/// the recorded readings at onsets spread over the stream, half where the neck holds (or
-/// moves slowly) and half where it moves; the recording itself is the clean stream. Its sample
-/// times are `i / opts.rate_hz`.
-pub fn run_recorded(
-    opts: &SweepOptions,
-    set: &ModelSet<'_>,
-    rec: &Recording,
-    config: Config,
-    progress: Option<OnProgress<'_>>,
-) -> Sweep {
-    let progress = WorkCounter::new(opts.work(), progress);
-    let n = rec.readings.len().min(rec.poses.len());
-    let prepared = Prepared {
-        seed: 0,
-        set,
-        units: recorded_units(set, rec),
-        t: (0..n).map(|i| i as f64 / opts.rate_hz).collect(),
-        clean: rec.readings[..n].to_vec(),
-        truth: rec.poses[..n].to_vec(),
-        moving: moving_recorded(&rec.poses[..n]),
-    };
-    let result = run_cases(opts, &prepared, config, &progress);
-    Sweep::gather(opts, vec![(0, result)])
-}
-
 impl Sweep {
     /// The sweep of `opts` from each seed's result.
     fn gather(opts: &SweepOptions, results: Vec<(u64, SeedSweep)>) -> Sweep {
@@ -711,7 +403,13 @@ impl Sweep {
     }
 }
 
+mod motion;
+mod recorded;
+mod run;
 mod summary;
+use motion::{is_moving, moving_recorded, onsets};
+pub use recorded::{run_recorded, Recording};
+use run::sweep_seed;
 pub use summary::{Row, SWEEP_COLUMNS};
 
 #[cfg(test)]
