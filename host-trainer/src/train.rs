@@ -272,130 +272,23 @@ pub fn train(calib: &Calibration, opts: &TrainOptions) -> Result<Trained, TrainE
     // Per model, whether it was fitted on each row.
     let mut fitted_on: Vec<Vec<bool>> = Vec::with_capacity(N_MODELS);
     for (model, &mask) in MASKS.iter().enumerate() {
-        let x = feature_matrix(kind, model, &z);
-        let k = x.ncols() - 1;
-        let n_lin = N_SENSORS - mask.count_ones() as usize;
-        let layout = FeatureLayout {
-            n_lin,
-            n_quad: k - n_lin,
+        let rows = Rows {
+            z: &z,
+            y: &y,
+            railed: &railed,
         };
-        let mut on: Vec<bool> = railed.iter().map(|&r| r & !mask == 0).collect();
-        let rail_free = on.iter().filter(|&&b| b).count();
-        if rail_free < n && rail_free < MIN_RAIL_FREE_ROWS {
-            warnings.push(TrainWarning::RailRowsKept { mask, rail_free });
-            on = vec![true; n];
-        }
-        let fit_err = |e: crate::fit::FitError| TrainError::Fit {
-            mask,
-            message: e.to_string(),
-        };
-        let f = if on.iter().all(|&b| b) {
-            fit(&x, &y, layout, &opts.method).map_err(fit_err)?
-        } else {
-            let rows: Vec<usize> = (0..n).filter(|&r| on[r]).collect();
-            let sub = fit(
-                &x.select_rows(&rows),
-                &y.select_rows(&rows),
-                layout,
-                &opts.method,
-            )
-            .map_err(fit_err)?;
-            // Back to one row per calibration row: the rows left out are predicted by the
-            // model, which never saw them.
-            let pred = &x * &sub.coef;
-            let (mut loo_pred, mut train_pred) = (pred.clone(), pred);
-            for (i, &r) in rows.iter().enumerate() {
-                loo_pred.set_row(r, &sub.loo_pred.row(i));
-                train_pred.set_row(r, &sub.train_pred.row(i));
-            }
-            FittedModel {
-                loo_pred,
-                train_pred,
-                ..sub
-            }
-        };
+        let (f, on) = fit_model(kind, model, mask, rows, &opts.method, &mut warnings)?;
         fits.push(f);
         fitted_on.push(on);
     }
-    let mut coefficients = Vec::with_capacity(n_coefficients(kind));
-    for f in &fits {
-        for r in 0..f.coef.nrows() {
-            for d in 0..N_DOF {
-                coefficients.push(f.coef[(r, d)] as f32);
-            }
-        }
-    }
-    // The influence test's exclusion tables, calibrated below on the blob's own models.
-    for _ in 0..N_SENSORS {
-        coefficients.extend(Table::INERT.values());
-    }
+    let coefficients = coefficients_of(kind, &fits);
     let z_alpha = normal_quantile_upper(opts.false_alarm_rate);
     let mut stages = Vec::new();
     let mut threshold = [[0f32; N_DOF]; N_STAGES];
     let mut accuracy = [[0f32; N_DOF]; N_STAGES];
     for (s, m) in (FIRST_STAGE..=LAST_STAGE).enumerate() {
-        let models: Vec<usize> = (0..N_MODELS)
-            .filter(|&i| MASKS[i].count_ones() == m as u32)
-            .collect();
-        let mut st = StageSummary {
-            stage: m,
-            lambda_lin: (f64::MAX, 0.0),
-            lambda_quad: (f64::MAX, 0.0),
-            ..Default::default()
-        };
-        for &i in &models {
-            let f = &fits[i];
-            let rows: Vec<usize> = (0..n).filter(|&r| fitted_on[i][r]).collect();
-            for d in 0..N_DOF {
-                let e: f64 = rows
-                    .iter()
-                    .map(|&r| (f.train_pred[(r, d)] - y[(r, d)]).powi(2))
-                    .sum::<f64>()
-                    / rows.len() as f64;
-                st.train_rmse[d] += e.sqrt() / models.len() as f64;
-                st.loo_rmse[d] += f.loo_rmse[d] / models.len() as f64;
-            }
-            for &(ll, lq) in &f.lambda_per_output {
-                st.lambda_lin = (st.lambda_lin.0.min(ll), st.lambda_lin.1.max(ll));
-                st.lambda_quad = (st.lambda_quad.0.min(lq), st.lambda_quad.1.max(lq));
-            }
-        }
-        // Sub-ensembles: hypotheses of m-1 sensors.
-        let mut logs: Vec<Vec<f64>> = vec![Vec::new(); N_DOF];
-        let mut sq_err = [0.0; N_DOF];
-        let mut count = 0usize;
-        for h in 1u16..256 {
-            let h = h as u8;
-            if h.count_ones() != m as u32 - 1 {
-                continue;
-            }
-            let members: Vec<usize> = (0..N_MODELS)
-                .filter(|&i| MASKS[i].count_ones() == m as u32 && MASKS[i] & h == h)
-                .collect();
-            for r in 0..n {
-                // A row with a member's sensor on its rail: at run time that sensor would be
-                // excluded and this sub-ensemble not evaluated.
-                if members.iter().any(|&i| !fitted_on[i][r]) {
-                    continue;
-                }
-                for d in 0..N_DOF {
-                    let p: Vec<f64> = members.iter().map(|&i| fits[i].loo_pred[(r, d)]).collect();
-                    let mean = p.iter().sum::<f64>() / p.len() as f64;
-                    let var = p.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / p.len() as f64;
-                    logs[d].push(var.max(1e-12).ln());
-                    sq_err[d] += (mean - y[(r, d)]).powi(2);
-                }
-                count += 1;
-            }
-        }
+        let st = stage_summary(m, &fits, &fitted_on, &y, z_alpha, opts.threshold_scale);
         for d in 0..N_DOF {
-            let v = &logs[d];
-            let mu = v.iter().sum::<f64>() / v.len() as f64;
-            let sd = (v.iter().map(|x| (x - mu).powi(2)).sum::<f64>()
-                / (v.len() as f64 - 1.0).max(1.0))
-            .sqrt();
-            st.threshold[d] = (mu + z_alpha * sd).exp() * opts.threshold_scale;
-            st.ensemble_loo_rmse[d] = (sq_err[d] / count as f64).sqrt();
             threshold[s][d] = st.threshold[d] as f32;
             accuracy[s][d] = st.ensemble_loo_rmse[d] as f32;
         }
@@ -431,8 +324,202 @@ pub fn train(calib: &Calibration, opts: &TrainOptions) -> Result<Trained, TrainE
         loo,
         warnings,
     };
-    // The influence test is calibrated on the models as the core evaluates them (f32, from
-    // the blob).
+    calibrate_influence(&mut trained, calib, &railed, opts)?;
+    Ok(trained)
+}
+
+/// The calibration rows as the fits see them: standardised readings, poses, and the sensors
+/// on their rail in each row.
+#[derive(Clone, Copy)]
+struct Rows<'a> {
+    z: &'a [[f32; N_SENSORS]],
+    y: &'a DMatrix<f64>,
+    railed: &'a [u8],
+}
+
+/// Fits the model `model` (masking `mask`) on the rows where none of its sensors is on its
+/// rail (on every row when fewer than [`MIN_RAIL_FREE_ROWS`] are, with a warning); returns
+/// the fit, with one prediction per calibration row, and the rows it was fitted on.
+fn fit_model(
+    kind: ModelKind,
+    model: usize,
+    mask: u8,
+    rows: Rows<'_>,
+    method: &FitMethod,
+    warnings: &mut Vec<TrainWarning>,
+) -> Result<(FittedModel, Vec<bool>), TrainError> {
+    let (z, y) = (rows.z, rows.y);
+    let n = y.nrows();
+    let x = feature_matrix(kind, model, z);
+    let k = x.ncols() - 1;
+    let n_lin = N_SENSORS - mask.count_ones() as usize;
+    let layout = FeatureLayout {
+        n_lin,
+        n_quad: k - n_lin,
+    };
+    let mut on: Vec<bool> = rows.railed.iter().map(|&r| r & !mask == 0).collect();
+    let rail_free = on.iter().filter(|&&b| b).count();
+    if rail_free < n && rail_free < MIN_RAIL_FREE_ROWS {
+        warnings.push(TrainWarning::RailRowsKept { mask, rail_free });
+        on = vec![true; n];
+    }
+    let fit_err = |e: crate::fit::FitError| TrainError::Fit {
+        mask,
+        message: e.to_string(),
+    };
+    if on.iter().all(|&b| b) {
+        return Ok((fit(&x, y, layout, method).map_err(fit_err)?, on));
+    }
+    let used: Vec<usize> = (0..n).filter(|&r| on[r]).collect();
+    let sub = fit(&x.select_rows(&used), &y.select_rows(&used), layout, method).map_err(fit_err)?;
+    // Back to one row per calibration row: the rows left out are predicted by the
+    // model, which never saw them.
+    let pred = &x * &sub.coef;
+    let (mut loo_pred, mut train_pred) = (pred.clone(), pred);
+    for (i, &r) in used.iter().enumerate() {
+        loo_pred.set_row(r, &sub.loo_pred.row(i));
+        train_pred.set_row(r, &sub.train_pred.row(i));
+    }
+    let f = FittedModel {
+        loo_pred,
+        train_pred,
+        ..sub
+    };
+    Ok((f, on))
+}
+
+/// The blob's coefficients: every model's, feature-major, then the influence test's 8
+/// exclusion tables, inert until [`calibrate_influence`] fills them.
+fn coefficients_of(kind: ModelKind, fits: &[FittedModel]) -> Vec<f32> {
+    let mut coefficients = Vec::with_capacity(n_coefficients(kind));
+    for f in fits {
+        for r in 0..f.coef.nrows() {
+            for d in 0..N_DOF {
+                coefficients.push(f.coef[(r, d)] as f32);
+            }
+        }
+    }
+    // The influence test's exclusion tables, calibrated below on the blob's own models.
+    for _ in 0..N_SENSORS {
+        coefficients.extend(Table::INERT.values());
+    }
+    coefficients
+}
+
+/// Stage `m`'s errors, penalties and thresholds: the mean training and leave-one-out RMSE of
+/// its models, the range of the penalties chosen, and per component the threshold on the
+/// sub-ensembles' variance (the upper quantile at `z_alpha` of a log-normal fitted to their
+/// leave-one-out variances, times `threshold_scale`).
+fn stage_summary(
+    m: u8,
+    fits: &[FittedModel],
+    fitted_on: &[Vec<bool>],
+    y: &DMatrix<f64>,
+    z_alpha: f64,
+    threshold_scale: f64,
+) -> StageSummary {
+    let n = y.nrows();
+    let models: Vec<usize> = (0..N_MODELS)
+        .filter(|&i| MASKS[i].count_ones() == m as u32)
+        .collect();
+    let mut st = StageSummary {
+        stage: m,
+        lambda_lin: (f64::MAX, 0.0),
+        lambda_quad: (f64::MAX, 0.0),
+        ..Default::default()
+    };
+    for &i in &models {
+        let f = &fits[i];
+        let rows: Vec<usize> = (0..n).filter(|&r| fitted_on[i][r]).collect();
+        for d in 0..N_DOF {
+            let e: f64 = rows
+                .iter()
+                .map(|&r| (f.train_pred[(r, d)] - y[(r, d)]).powi(2))
+                .sum::<f64>()
+                / rows.len() as f64;
+            st.train_rmse[d] += e.sqrt() / models.len() as f64;
+            st.loo_rmse[d] += f.loo_rmse[d] / models.len() as f64;
+        }
+        for &(ll, lq) in &f.lambda_per_output {
+            st.lambda_lin = (st.lambda_lin.0.min(ll), st.lambda_lin.1.max(ll));
+            st.lambda_quad = (st.lambda_quad.0.min(lq), st.lambda_quad.1.max(lq));
+        }
+    }
+    let spread = sub_ensemble_spread(m, fits, fitted_on, y);
+    for d in 0..N_DOF {
+        let v = &spread.logs[d];
+        let mu = v.iter().sum::<f64>() / v.len() as f64;
+        let sd = (v.iter().map(|x| (x - mu).powi(2)).sum::<f64>()
+            / (v.len() as f64 - 1.0).max(1.0))
+        .sqrt();
+        st.threshold[d] = (mu + z_alpha * sd).exp() * threshold_scale;
+        st.ensemble_loo_rmse[d] = (spread.sq_err[d] / spread.count as f64).sqrt();
+    }
+    st
+}
+
+/// What stage `m`'s sub-ensembles show on the calibration rows, from their members'
+/// leave-one-out predictions.
+struct Spread {
+    /// Per component, the log of each sub-ensemble's variance on each row.
+    logs: Vec<Vec<f64>>,
+    /// Per component, the sum of the squared errors of the sub-ensembles' means.
+    sq_err: [f64; N_DOF],
+    /// Sub-ensemble rows counted.
+    count: usize,
+}
+
+/// [`Spread`] of stage `m`: its sub-ensembles are the hypotheses of m-1 sensors.
+fn sub_ensemble_spread(
+    m: u8,
+    fits: &[FittedModel],
+    fitted_on: &[Vec<bool>],
+    y: &DMatrix<f64>,
+) -> Spread {
+    let n = y.nrows();
+    let mut logs: Vec<Vec<f64>> = vec![Vec::new(); N_DOF];
+    let mut sq_err = [0.0; N_DOF];
+    let mut count = 0usize;
+    for h in 1u16..256 {
+        let h = h as u8;
+        if h.count_ones() != m as u32 - 1 {
+            continue;
+        }
+        let members: Vec<usize> = (0..N_MODELS)
+            .filter(|&i| MASKS[i].count_ones() == m as u32 && MASKS[i] & h == h)
+            .collect();
+        for r in 0..n {
+            // A row with a member's sensor on its rail: at run time that sensor would be
+            // excluded and this sub-ensemble not evaluated.
+            if members.iter().any(|&i| !fitted_on[i][r]) {
+                continue;
+            }
+            for d in 0..N_DOF {
+                let p: Vec<f64> = members.iter().map(|&i| fits[i].loo_pred[(r, d)]).collect();
+                let mean = p.iter().sum::<f64>() / p.len() as f64;
+                let var = p.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / p.len() as f64;
+                logs[d].push(var.max(1e-12).ln());
+                sq_err[d] += (mean - y[(r, d)]).powi(2);
+            }
+            count += 1;
+        }
+    }
+    Spread {
+        logs,
+        sq_err,
+        count,
+    }
+}
+
+/// Calibrates the influence test on the models as the core evaluates them (f32, from the
+/// blob) and puts its exclusion tables in place of the inert ones.
+fn calibrate_influence(
+    trained: &mut Trained,
+    calib: &Calibration,
+    railed: &[u8],
+    opts: &TrainOptions,
+) -> Result<(), TrainError> {
+    let kind = trained.header.kind;
     let blob = neck_host::BlobBuf::new(&trained.to_blob()?);
     let set = estimator_core::ModelSet::from_bytes(blob.bytes()).map_err(TrainError::Blob)?;
     // Rows with a sensor on its rail say nothing about how the models that read it agree.
@@ -440,7 +527,7 @@ pub fn train(calib: &Calibration, opts: &TrainOptions) -> Result<Trained, TrainE
         &set,
         &calib.readings,
         &calib.poses,
-        &railed,
+        railed,
         MIN_RAIL_FREE_ROWS,
         &trained.loo,
         opts.influence_k,
@@ -451,7 +538,7 @@ pub fn train(calib: &Calibration, opts: &TrainOptions) -> Result<Trained, TrainE
     for t in &excluded {
         trained.coefficients.extend(t.values());
     }
-    Ok(trained)
+    Ok(())
 }
 
 impl Trained {
