@@ -145,152 +145,14 @@ impl Sweep {
     /// least 0.25 and 0.1 sd, about 2 and 1 mm on the simulated necks, and every drift), and
     /// no verdict (`None`).
     pub fn goals(&self) -> Vec<(String, String, Option<bool>)> {
-        let rate = self.options.rate_hz;
-        let recorded = matches!(self.options.source, Source::Recorded { .. });
-        let unit = self.options.source.unit();
-        let (large, small) = if recorded { (0.25, 0.1) } else { (2.0, 1.0) };
-        let verdict = |met: bool| (!recorded).then_some(met);
-        let steps = |min: f64| -> Vec<&CaseResult> {
-            self.cases
-                .iter()
-                .filter(|c| matches!(c.kind, Kind::Step(s) if s.abs() >= min))
-                .collect()
-        };
-        // Of the cases that became due (a fault hidden at a rail throughout is not).
-        let share = |cs: &[&CaseResult], within: f64| -> (usize, usize) {
-            let n = cs.iter().filter(|c| c.due.is_some()).count();
-            let k = cs
-                .iter()
-                .filter(|c| c.latency.is_some_and(|l| l as f64 <= within))
-                .count();
-            (k, n)
-        };
-        let pct = |(k, n): (usize, usize)| 100.0 * k as f64 / n.max(1) as f64;
-        let hidden = |cs: &[&CaseResult]| {
-            let h = cs.iter().filter(|c| c.due.is_none()).count();
-            if h == 0 {
-                String::new()
-            } else {
-                format!("; {h} more at a rail throughout")
-            }
-        };
-        let shown = |cs: &[&CaseResult], (k, n): (usize, usize)| {
-            format!("{k} / {n} ({:.1} %){}", pct((k, n)), hidden(cs))
-        };
-        // A goal's text on a design, the figure's alone on a recording.
-        let goal = |what: String, target: &str, figure: &str| {
-            if recorded {
-                format!("{what}{figure}")
-            } else {
-                format!("{what} {target}")
-            }
-        };
-        let mut g = Vec::new();
-        for (min, within, when, floor) in [
-            (large, 10.0, "10 samples", 95.0),
-            (small, 0.5 * rate, "0.5 s", 90.0),
-        ] {
-            let cs = steps(min);
-            let sh = share(&cs, within);
-            g.push((
-                goal(
-                    format!("steps ≥ {min} {unit} isolated within {when}"),
-                    &format!("in ≥ {floor} %"),
-                    "",
-                ),
-                shown(&cs, sh),
-                verdict(pct(sh) >= floor),
-            ));
-        }
-        let late = self
-            .rows()
-            .iter()
-            .filter(|r| r.label.starts_with("step"))
-            .fold((0.0f64, 0.0f64), |a, r| max2(a, r.late_ratio));
-        g.push((
-            goal(
-                "0.5–1 s after any step: trusted error".to_string(),
-                "≤ 2 × clean max",
-                " ÷ clean max",
-            ),
-            format!(
-                "worst {:.2} × (position), {:.2} × (orientation)",
-                late.0, late.1
-            ),
-            verdict(late.0 <= 2.0 && late.1 <= 2.0),
-        ));
-        let single: Vec<&CaseResult> = self.cases.iter().collect();
-        let unrel = single
-            .iter()
-            .map(|c| c.unreliable as f64 / c.samples.max(1) as f64)
-            .fold(0.0, f64::max);
-        let others = single.iter().filter(|c| c.other_flagged > 0).count();
-        g.push((
-            goal(
-                "single faults:".to_string(),
-                "≤ 5 % of samples unreliable, no other sensor flagged",
-                " samples unreliable, other sensors flagged",
-            ),
-            format!(
-                "worst case {:.1} % unreliable; {others} of {} cases flag another sensor",
-                100.0 * unrel,
-                single.len()
-            ),
-            verdict(unrel <= 0.05 && others == 0),
-        ));
-        // The goal's drift is 1 mm/s; on a recording every drift counts.
-        let drifts: Vec<&CaseResult> = self
-            .cases
-            .iter()
-            .filter(|c| match c.kind {
-                Kind::Drift(r) => recorded || (r.abs() - 1.0).abs() < 1e-9,
-                _ => false,
-            })
-            .collect();
-        if !drifts.is_empty() {
-            let d = share(&drifts, 1.5 * rate);
-            let what = if recorded {
-                "drifts isolated within 1.5 s".to_string()
-            } else {
-                "drift 1 mm/s isolated within 1.5 s in ≥ 90 %".to_string()
-            };
-            g.push((what, shown(&drifts, d), verdict(pct(d) >= 90.0)));
-        }
-        let freezes: Vec<&CaseResult> = self
-            .cases
-            .iter()
-            .filter(|c| c.kind == Kind::Freeze && c.due.is_some())
-            .collect();
-        let f = share(&freezes, 0.5 * rate);
-        g.push((
-            format!(
-                "freeze isolated within 0.5 s of being {} {unit} off",
-                self.options.source.freeze_due()
-            ),
-            format!("{} / {} due cases", f.0, f.1),
-            verdict(f.0 == f.1),
-        ));
-        let zeros: Vec<&CaseResult> = self
-            .cases
-            .iter()
-            .filter(|c| c.kind == Kind::Zero && c.out_of_range)
-            .collect();
-        let z = share(&zeros, 0.0);
-        g.push((
-            "zero out of range isolated at latency 0".to_string(),
-            format!("{} / {}", z.0, z.1),
-            verdict(z.0 == z.1),
-        ));
-        let (f, n) = (self.clean.flagged, self.clean.samples);
-        g.push((
-            if recorded {
-                "clean recording: samples flagged".to_string()
-            } else {
-                "clean streams: no sample flagged".to_string()
-            },
-            format!("{f} of {n} samples"),
-            verdict(f == 0),
-        ));
+        let j = Judge::of(self);
+        let mut g = j.step_goals();
+        g.push(j.late_goal());
+        g.push(j.single_goal());
+        g.extend(j.drift_goal());
+        g.push(j.freeze_goal());
+        g.push(j.zero_goal());
+        g.push(j.clean_goal());
         g
     }
 
@@ -453,3 +315,211 @@ pub const SWEEP_COLUMNS: [&str; 15] = [
     "samples",
     "other_flagged_samples",
 ];
+
+/// One headline figure: `(what, measured, met)` ([`Sweep::goals`]).
+type Goal = (String, String, Option<bool>);
+
+/// How [`Sweep::goals`] judges a sweep: on a design against the goals of issue 9, on a
+/// recording by its figures alone.
+struct Judge<'a> {
+    sweep: &'a Sweep,
+    rate: f64,
+    recorded: bool,
+    unit: &'static str,
+}
+
+impl<'a> Judge<'a> {
+    fn of(sweep: &'a Sweep) -> Self {
+        Judge {
+            sweep,
+            rate: sweep.options.rate_hz,
+            recorded: matches!(sweep.options.source, Source::Recorded { .. }),
+            unit: sweep.options.source.unit(),
+        }
+    }
+
+    /// No verdict on a recording.
+    fn verdict(&self, met: bool) -> Option<bool> {
+        (!self.recorded).then_some(met)
+    }
+
+    /// A goal's text on a design, the figure's alone on a recording.
+    fn goal(&self, what: String, target: &str, figure: &str) -> String {
+        if self.recorded {
+            format!("{what}{figure}")
+        } else {
+            format!("{what} {target}")
+        }
+    }
+
+    /// The cases of `filter`.
+    fn cases(&self, filter: impl Fn(&CaseResult) -> bool) -> Vec<&'a CaseResult> {
+        self.sweep.cases.iter().filter(|c| filter(c)).collect()
+    }
+
+    /// Steps of at least `min` (both signs).
+    fn steps(&self, min: f64) -> Vec<&'a CaseResult> {
+        self.cases(|c| matches!(c.kind, Kind::Step(s) if s.abs() >= min))
+    }
+
+    /// Steps isolated in time: large steps within 10 samples, small ones within 0.5 s.
+    fn step_goals(&self) -> Vec<Goal> {
+        let (large, small) = if self.recorded {
+            (0.25, 0.1)
+        } else {
+            (2.0, 1.0)
+        };
+        let unit = self.unit;
+        let mut g = Vec::new();
+        for (min, within, when, floor) in [
+            (large, 10.0, "10 samples", 95.0),
+            (small, 0.5 * self.rate, "0.5 s", 90.0),
+        ] {
+            let cs = self.steps(min);
+            let sh = share(&cs, within);
+            g.push((
+                self.goal(
+                    format!("steps ≥ {min} {unit} isolated within {when}"),
+                    &format!("in ≥ {floor} %"),
+                    "",
+                ),
+                shown(&cs, sh),
+                self.verdict(pct(sh) >= floor),
+            ));
+        }
+        g
+    }
+
+    /// The trusted error 0.5–1 s after any step, against the clean stream's worst.
+    fn late_goal(&self) -> Goal {
+        let late = self
+            .sweep
+            .rows()
+            .iter()
+            .filter(|r| r.label.starts_with("step"))
+            .fold((0.0f64, 0.0f64), |a, r| max2(a, r.late_ratio));
+        (
+            self.goal(
+                "0.5–1 s after any step: trusted error".to_string(),
+                "≤ 2 × clean max",
+                " ÷ clean max",
+            ),
+            format!(
+                "worst {:.2} × (position), {:.2} × (orientation)",
+                late.0, late.1
+            ),
+            self.verdict(late.0 <= 2.0 && late.1 <= 2.0),
+        )
+    }
+
+    /// Single faults: the worst share of unreliable samples, and cases flagging another
+    /// sensor.
+    fn single_goal(&self) -> Goal {
+        let single = self.cases(|_| true);
+        let unrel = single
+            .iter()
+            .map(|c| c.unreliable as f64 / c.samples.max(1) as f64)
+            .fold(0.0, f64::max);
+        let others = single.iter().filter(|c| c.other_flagged > 0).count();
+        (
+            self.goal(
+                "single faults:".to_string(),
+                "≤ 5 % of samples unreliable, no other sensor flagged",
+                " samples unreliable, other sensors flagged",
+            ),
+            format!(
+                "worst case {:.1} % unreliable; {others} of {} cases flag another sensor",
+                100.0 * unrel,
+                single.len()
+            ),
+            self.verdict(unrel <= 0.05 && others == 0),
+        )
+    }
+
+    /// Drifts isolated within 1.5 s: the goal's drift is 1 mm/s; on a recording every drift
+    /// counts. None when no drift was swept.
+    fn drift_goal(&self) -> Option<Goal> {
+        let recorded = self.recorded;
+        let drifts = self.cases(|c| match c.kind {
+            Kind::Drift(r) => recorded || (r.abs() - 1.0).abs() < 1e-9,
+            _ => false,
+        });
+        if drifts.is_empty() {
+            return None;
+        }
+        let d = share(&drifts, 1.5 * self.rate);
+        let what = if recorded {
+            "drifts isolated within 1.5 s".to_string()
+        } else {
+            "drift 1 mm/s isolated within 1.5 s in ≥ 90 %".to_string()
+        };
+        Some((what, shown(&drifts, d), self.verdict(pct(d) >= 90.0)))
+    }
+
+    /// Freezes isolated within 0.5 s of being due.
+    fn freeze_goal(&self) -> Goal {
+        let freezes = self.cases(|c| c.kind == Kind::Freeze && c.due.is_some());
+        let f = share(&freezes, 0.5 * self.rate);
+        (
+            format!(
+                "freeze isolated within 0.5 s of being {} {} off",
+                self.sweep.options.source.freeze_due(),
+                self.unit
+            ),
+            format!("{} / {} due cases", f.0, f.1),
+            self.verdict(f.0 == f.1),
+        )
+    }
+
+    /// Zeros out of range isolated at once.
+    fn zero_goal(&self) -> Goal {
+        let zeros = self.cases(|c| c.kind == Kind::Zero && c.out_of_range);
+        let z = share(&zeros, 0.0);
+        (
+            "zero out of range isolated at latency 0".to_string(),
+            format!("{} / {}", z.0, z.1),
+            self.verdict(z.0 == z.1),
+        )
+    }
+
+    /// Samples flagged on the clean streams.
+    fn clean_goal(&self) -> Goal {
+        let (f, n) = (self.sweep.clean.flagged, self.sweep.clean.samples);
+        (
+            if self.recorded {
+                "clean recording: samples flagged".to_string()
+            } else {
+                "clean streams: no sample flagged".to_string()
+            },
+            format!("{f} of {n} samples"),
+            self.verdict(f == 0),
+        )
+    }
+}
+
+/// Of the cases that became due (a fault hidden at a rail throughout is not), how many were
+/// isolated within `within` samples: `(isolated, due)`.
+fn share(cs: &[&CaseResult], within: f64) -> (usize, usize) {
+    let n = cs.iter().filter(|c| c.due.is_some()).count();
+    let k = cs
+        .iter()
+        .filter(|c| c.latency.is_some_and(|l| l as f64 <= within))
+        .count();
+    (k, n)
+}
+
+/// `k` of `n` in percent.
+fn pct((k, n): (usize, usize)) -> f64 {
+    100.0 * k as f64 / n.max(1) as f64
+}
+
+/// `k / n (p %)`, and how many more cases stayed at a rail throughout.
+fn shown(cs: &[&CaseResult], (k, n): (usize, usize)) -> String {
+    let h = cs.iter().filter(|c| c.due.is_none()).count();
+    let hidden = if h == 0 {
+        String::new()
+    } else {
+        format!("; {h} more at a rail throughout")
+    };
+    format!("{k} / {n} ({:.1} %){hidden}", pct((k, n)))
+}
