@@ -2,42 +2,54 @@
 //! option checks, progress bars, printing. Part of the binary, not of the library.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use estimator_core::Config;
 use firmware_sim::demo::{DemoReport, STREAM_SECONDS};
 use firmware_sim::plot::{fault_figure, stream_truth, EstimatePoint};
-use firmware_sim::replay::{replay_files, ReplayFiles};
+use firmware_sim::replay::{replay_files, sim_config, ReplayFiles};
+use firmware_sim::sweep::{run_recorded, run_simulated, Recording, Sweep, SweepOptions};
 use neck_host::progress::{bar as progress, bar_callback};
 use neck_host::sensor_names;
 use neck_host::table;
 use neck_host::BlobBuf;
 use neck_host::SimError;
-use neck_io::read::is_dash;
+use neck_io::read::{is_dash, ReadOptions};
+
+use crate::args::{MatrixArgs, ReplayArgs, ReportArgs, SimulateArgs, SweepArgs};
 
 /// A bad option value (exit code 2).
 pub(crate) fn usage(msg: impl Into<String>) -> SimError {
     SimError::Usage(msg.into())
 }
 
-pub(crate) fn replay_cmd(
-    models: &Path,
-    files: &ReplayFiles<'_>,
-    (threshold_scale, rate, quiet): (f32, Option<f64>, bool),
-    plot: Option<&Path>,
-) -> Result<(), SimError> {
+pub(crate) fn replay_cmd(a: &ReplayArgs) -> Result<(), SimError> {
+    let models = a.models.as_path();
+    let files = &ReplayFiles {
+        input: &a.input,
+        output: &a.output,
+        other_inputs: &[models],
+        read: ReadOptions {
+            delimiter: a.delimiter,
+        },
+    };
+    let (rate, quiet, plot) = (a.rate, a.display.quiet, a.plot.as_deref());
+    // Both checked once, by the core's own setters: any rate whose period it accepts.
     if let Some(hz) = rate {
-        if !(hz.is_finite() && hz > 0.0 && (1.0 / hz as f32).is_finite()) {
+        if firmware_sim::replay::config_at(hz).is_err() {
             return Err(usage(format!(
                 "--rate must be a positive sample rate in Hz, got {hz}"
             )));
         }
     }
-    if !(threshold_scale.is_finite() && threshold_scale > 0.0) {
-        return Err(usage(format!(
-            "--threshold-scale must be a finite number > 0, got {threshold_scale}"
-        )));
-    }
+    let threshold_scale = a.threshold_scale;
+    let config = Config::default()
+        .with_threshold_scale(threshold_scale)
+        .map_err(|_| {
+            usage(format!(
+                "--threshold-scale must be a finite number > 0, got {threshold_scale}"
+            ))
+        })?;
     if let Some(p) = plot {
         if is_dash(files.input) {
             return Err(usage("--plot needs the input as a file (it reads the stream's truth columns again), not `-`"));
@@ -47,13 +59,6 @@ pub(crate) fn replay_cmd(
     }
     let buf = BlobBuf::read(models)?;
     let set = buf.models(models)?;
-    let config = Config::default()
-        .with_threshold_scale(threshold_scale)
-        .map_err(|_| {
-            usage(format!(
-                "--threshold-scale must be a finite number > 0, got {threshold_scale}"
-            ))
-        })?;
     let mut points = Vec::new();
     let bar = progress(None, quiet, "replay");
     let s = match replay_files(&set, config, rate, files, |t, e| {
@@ -93,15 +98,11 @@ pub(crate) fn replay_cmd(
     Ok(())
 }
 
-pub(crate) fn matrix_cmd(
-    seeds: &[u64],
-    clean_seconds: f64,
-    train_rows: usize,
-    design: &str,
-    out: Option<&Path>,
-    quiet: bool,
-) -> Result<(), SimError> {
-    check_train_rows(train_rows)?;
+pub(crate) fn matrix_cmd(a: &MatrixArgs) -> Result<(), SimError> {
+    let train_rows = a.train_rows.checked()?;
+    let (seeds, clean_seconds, out, quiet) =
+        (&a.seeds, a.clean_seconds, a.out.as_deref(), a.display.quiet);
+    let design = if a.variant { "variant" } else { &a.design };
     use firmware_sim::matrix::fitted_neck_with;
     use firmware_sim::matrix::{clean_run_on, markdown, run_matrix_on, summarize};
     let design = design_named(design)?;
@@ -151,21 +152,16 @@ pub(crate) fn matrix_cmd(
 }
 
 /// `simulate`: a calibration set and the demo's fault streams of a design at a rate.
-pub(crate) fn simulate_cmd(
-    out: &Path,
-    seed: u64,
-    poses: usize,
-    duration: f64,
-    design: &str,
-    rate: f64,
-) -> Result<(), SimError> {
+pub(crate) fn simulate_cmd(a: &SimulateArgs) -> Result<(), SimError> {
+    let (out, seed, poses, duration, design, rate) =
+        (&a.out, a.seed, a.poses, a.duration, &a.design, a.rate);
     use firmware_sim::simulation::{simulate_with, write_simulation};
     if poses < 3 || !(duration > 0.0 && duration <= 3600.0) {
         return Err(usage(format!(
             "--poses must be ≥ 3 and --duration in (0, 3600] s, got {poses} and {duration}"
         )));
     }
-    check_rate(rate)?;
+    checked_rate(rate)?;
     let d = design_named(design)?;
     let sim = simulate_with(d.params(), seed, poses, duration, rate);
     write_simulation(&sim, out)?;
@@ -180,10 +176,11 @@ pub(crate) fn simulate_cmd(
     Ok(())
 }
 
-/// A `--rate` the simulator runs at, or a usage error.
-fn check_rate(rate: f64) -> Result<(), SimError> {
+/// A `--rate` the simulator and the sweep run at (in [1, 10000] Hz): the core's default
+/// [`Config`] at that rate, or a usage error.
+fn checked_rate(rate: f64) -> Result<Config, SimError> {
     if rate.is_finite() && (1.0..=10_000.0).contains(&rate) {
-        Ok(())
+        config_for(rate)
     } else {
         Err(usage(format!(
             "--rate must be in [1, 10000] Hz, got {rate}"
@@ -192,16 +189,6 @@ fn check_rate(rate: f64) -> Result<(), SimError> {
 }
 
 /// A `--train-rows` the simulator's 200 calibration poses allow, or a usage error.
-fn check_train_rows(train_rows: usize) -> Result<(), SimError> {
-    if (3..=200).contains(&train_rows) {
-        Ok(())
-    } else {
-        Err(usage(format!(
-            "--train-rows must be in 3..=200, got {train_rows}"
-        )))
-    }
-}
-
 /// The design of a `--design` name, or a usage error listing the names.
 fn design_named(name: &str) -> Result<neck_sim::design::Design, SimError> {
     use neck_sim::design::Design;
@@ -214,30 +201,13 @@ fn design_named(name: &str) -> Result<neck_sim::design::Design, SimError> {
     })
 }
 
-/// What `sweep` runs on.
-pub(crate) enum SweepOn {
-    /// Simulated necks of a design.
-    Design {
-        name: String,
-        seeds: Vec<u64>,
-        clean_seconds: f64,
-        train_rows: usize,
-    },
-    /// A recording and the blob fitted on its neck's calibration.
-    Recording { models: PathBuf, data: PathBuf },
-}
-
-pub(crate) fn sweep_cmd(
-    on: SweepOn,
-    rate: Option<f64>,
-    (steps, onsets, left_out): (Option<Vec<f64>>, Option<usize>, Option<u8>),
-    out: Option<&Path>,
-    quiet: bool,
-) -> Result<(), SimError> {
-    use firmware_sim::sweep::{run_recorded, run_simulated, Recording, SweepOptions};
-    if let Some(r) = rate {
-        check_rate(r)?;
-    }
+pub(crate) fn sweep_cmd(a: &SweepArgs) -> Result<(), SimError> {
+    let (rate, out, quiet) = (a.rate, a.out.as_deref(), a.display.quiet);
+    let (steps, onsets, left_out) = (&a.steps, a.onsets, a.left_out);
+    let given = match rate {
+        Some(r) => Some((r, checked_rate(r)?)),
+        None => None,
+    };
     if onsets == Some(0) {
         return Err(usage("--onsets must not be zero"));
     }
@@ -247,23 +217,20 @@ pub(crate) fn sweep_cmd(
         }
     }
     let finish = |mut opts: SweepOptions| {
-        if let Some(s) = steps.clone() {
-            opts.steps = s;
+        if let Some(s) = steps {
+            opts.steps = s.clone();
         }
         if let Some(n) = onsets {
             opts.onsets = n;
         }
         opts.with_left_out(left_out.map(|s| usize::from(s) - 1))
     };
-    let sweep = match on {
-        SweepOn::Design {
-            name,
-            seeds,
-            clean_seconds,
-            train_rows,
-        } => {
-            let design = design_named(&name)?;
-            let rate = rate.unwrap_or(neck_host::RATE_HZ);
+    let sweep = match (&a.models, &a.data) {
+        (Some(models), Some(data)) => sweep_recording(models, data, given, quiet, &finish)?,
+        _ => {
+            let (seeds, clean_seconds) = (a.seeds.clone(), a.clean_seconds);
+            let design = design_named(&a.design)?;
+            let (rate, config) = given.unwrap_or((neck_host::RATE_HZ, sim_config()));
             if seeds.is_empty() {
                 return Err(usage("--seeds must not be empty"));
             }
@@ -272,7 +239,7 @@ pub(crate) fn sweep_cmd(
                     "--clean-seconds must be in [0, 36000], got {clean_seconds}"
                 )));
             }
-            check_train_rows(train_rows)?;
+            let train_rows = a.train_rows.checked()?;
             let opts = finish(SweepOptions {
                 seeds,
                 clean_seconds,
@@ -280,56 +247,7 @@ pub(crate) fn sweep_cmd(
                 ..SweepOptions::full(design, rate)
             });
             let bar = progress(Some(opts.work()), quiet, "sweep");
-            let sweep = run_simulated(&opts, config_for(rate)?, Some(&bar_callback(&bar)));
-            bar.finish_and_clear();
-            sweep
-        }
-        SweepOn::Recording { models, data } => {
-            let buf = BlobBuf::read(&models)?;
-            let set = buf.models(&models)?;
-            let cal = neck_io::Calibration::read(&data)?;
-            if cal.is_empty() {
-                return Err(usage(format!("{}: no rows to sweep", data.display())));
-            }
-            // A given `--rate` was checked above; one found from `t` is checked here.
-            let rate = match rate {
-                Some(r) => r,
-                None => {
-                    let r = firmware_sim::replay::stream_rate(&data)?.unwrap_or(neck_host::RATE_HZ);
-                    check_rate(r)?;
-                    r
-                }
-            };
-            // 2 s of history before the first onset, the longest window after the last.
-            let need = (2.0 + firmware_sim::sweep::SLOW_WINDOW_S) * rate;
-            if (cal.len() as f64) < need + 2.0 {
-                return Err(usage(format!(
-                    "{}: {} rows at {} Hz; the sweep needs more than {need:.0} (2 s before the first onset, {} s after the last)",
-                    data.display(),
-                    cal.len(),
-                    firmware_sim::replay::shown_hz(rate),
-                    firmware_sim::sweep::SLOW_WINDOW_S
-                )));
-            }
-            let name = |p: &Path| p.display().to_string();
-            let opts = finish(SweepOptions::recorded(
-                name(&data),
-                name(&models),
-                set.train_rows() as usize,
-                rate,
-            ));
-            let rec = Recording {
-                readings: cal.readings,
-                poses: cal.poses,
-            };
-            let bar = progress(Some(opts.work()), quiet, "sweep");
-            let sweep = run_recorded(
-                &opts,
-                &set,
-                &rec,
-                config_for(rate)?,
-                Some(&bar_callback(&bar)),
-            );
+            let sweep = run_simulated(&opts, config, Some(&bar_callback(&bar)));
             bar.finish_and_clear();
             sweep
         }
@@ -343,6 +261,58 @@ pub(crate) fn sweep_cmd(
         neck_io::write_file(&dir.join("sweep.csv"), sweep.csv().as_bytes(), &[])?;
     }
     Ok(())
+}
+
+/// `sweep --models --data`: the sweep on a recording and the blob fitted on its neck's
+/// calibration; `given` is a checked `--rate` and its configuration.
+fn sweep_recording(
+    models: &Path,
+    data: &Path,
+    given: Option<(f64, Config)>,
+    quiet: bool,
+    finish: &dyn Fn(SweepOptions) -> SweepOptions,
+) -> Result<Sweep, SimError> {
+    let buf = BlobBuf::read(models)?;
+    let set = buf.models(models)?;
+    let cal = neck_io::Calibration::read(data)?;
+    if cal.is_empty() {
+        return Err(usage(format!("{}: no rows to sweep", data.display())));
+    }
+    // A given `--rate` was checked with the other options; one found from `t` is
+    // checked here.
+    let (rate, config) = match given {
+        Some(rc) => rc,
+        None => {
+            let r = firmware_sim::replay::stream_rate(data)?.unwrap_or(neck_host::RATE_HZ);
+            (r, checked_rate(r)?)
+        }
+    };
+    // 2 s of history before the first onset, the longest window after the last.
+    let need = (2.0 + firmware_sim::sweep::SLOW_WINDOW_S) * rate;
+    if (cal.len() as f64) < need + 2.0 {
+        return Err(usage(format!(
+                "{}: {} rows at {} Hz; the sweep needs more than {need:.0} (2 s before the first onset, {} s after the last)",
+                data.display(),
+                cal.len(),
+                firmware_sim::replay::shown_hz(rate),
+                firmware_sim::sweep::SLOW_WINDOW_S
+            )));
+    }
+    let name = |p: &Path| p.display().to_string();
+    let opts = finish(SweepOptions::recorded(
+        name(data),
+        name(models),
+        set.train_rows() as usize,
+        rate,
+    ));
+    let rec = Recording {
+        readings: cal.readings,
+        poses: cal.poses,
+    };
+    let bar = progress(Some(opts.work()), quiet, "sweep");
+    let sweep = run_recorded(&opts, &set, &rec, config, Some(&bar_callback(&bar)));
+    bar.finish_and_clear();
+    Ok(sweep)
 }
 
 /// The default [`Config`] at `rate` Hz, as a usage error if the rate is not one.
@@ -440,13 +410,9 @@ pub(crate) fn print_demo(r: &DemoReport, out: &Path) {
     );
 }
 
-pub(crate) fn report_cmd(
-    out: PathBuf,
-    seeds: u64,
-    dynamic_seconds: f64,
-    variant: bool,
-    quiet: bool,
-) -> Result<(), SimError> {
+pub(crate) fn report_cmd(a: &ReportArgs) -> Result<(), SimError> {
+    let (out, seeds, dynamic_seconds) = (a.out.clone(), a.seeds, a.dynamic_seconds);
+    let (variant, quiet) = (a.variant, a.display.quiet);
     use neck_sim::neck::NeckParams;
     use paper_report::options::ReportOptions;
     use paper_report::{run_counted, work};

@@ -1,0 +1,200 @@
+//! The command line of `firmware-sim`: one clap `Args` struct per subcommand, the options that
+//! several subcommands take as shared structs flattened into them, each checked once.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use firmware_sim::demo::STREAM_SECONDS;
+
+/// The options of `firmware-sim simulate`.
+#[derive(Args)]
+pub(crate) struct SimulateArgs {
+    /// Output directory (created; existing files in it are replaced).
+    #[arg(long)]
+    pub(crate) out: PathBuf,
+    /// Seed of the simulated neck, poses and noise.
+    #[arg(long, default_value_t = 1)]
+    pub(crate) seed: u64,
+    /// Static calibration poses.
+    #[arg(long, default_value_t = 200)]
+    pub(crate) poses: usize,
+    /// Length of each stream (s).
+    #[arg(long, default_value_t = STREAM_SECONDS)]
+    pub(crate) duration: f64,
+    /// Neck design: default, variant, incremental-adc, weak-torsion, hysteresis.
+    #[arg(long, default_value = "default")]
+    pub(crate) design: String,
+    /// Sample rate of the streams (Hz).
+    #[arg(long, default_value_t = 300.0)]
+    pub(crate) rate: f64,
+}
+
+/// The options of `firmware-sim replay`.
+#[derive(Args)]
+pub(crate) struct ReplayArgs {
+    /// Model blob written by `host-trainer fit`.
+    #[arg(long)]
+    pub(crate) models: PathBuf,
+    /// Stream CSV with l1..l8 (NaN, empty or NA: a missing reading) and optional t; other
+    /// columns are ignored. `-`: standard input.
+    #[arg(long)]
+    pub(crate) input: PathBuf,
+    /// Estimate CSV to write (`-`: standard output); an existing file is replaced.
+    #[arg(long)]
+    pub(crate) output: PathBuf,
+    /// Multiplier of the blob's detection thresholds (a finite number > 0).
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub(crate) threshold_scale: f32,
+    /// Cell separator of the stream CSV: one character (e.g. ';'), or `tab`.
+    #[arg(long, default_value = ",", value_parser = neck_io::read::parse_delimiter)]
+    pub(crate) delimiter: u8,
+    #[command(flatten)]
+    pub(crate) display: ProgressDisplay,
+    /// Sample rate of the stream (Hz). Default: from the stream's `t` column (median
+    /// of its first differences over the first rows), else 300 Hz. Sets the estimator's
+    /// sample period (stale and re-admission times) and the output `t` without `t`.
+    #[arg(long)]
+    pub(crate) rate: Option<f64>,
+    /// Also draw estimate vs truth, test ratio and fault flags (as the paper's Figures 8
+    /// and 9) into this PNG or SVG (by extension; replaced if it exists); truth and
+    /// injected faults are taken from the input when it has the simulator's columns, so
+    /// the input must be a file, not `-`.
+    #[arg(long)]
+    pub(crate) plot: Option<PathBuf>,
+}
+
+/// The options of `firmware-sim matrix`.
+#[derive(Args)]
+pub(crate) struct MatrixArgs {
+    /// Seeds (each: a new neck, calibration, blob and trajectory).
+    #[arg(long, default_value = "1,2,3", value_delimiter = ',')]
+    pub(crate) seeds: Vec<u64>,
+    /// Seconds of clean motion per seed.
+    #[arg(long, default_value_t = 600.0)]
+    pub(crate) clean_seconds: f64,
+    #[command(flatten)]
+    pub(crate) train_rows: TrainRows,
+    /// Use the second neck design (taller, wider, less skew, heavier head, noisier) that
+    /// nothing was tuned on: the same as `--design variant`.
+    #[arg(long, conflicts_with = "design")]
+    pub(crate) variant: bool,
+    /// Neck design: default, variant, incremental-adc, weak-torsion, hysteresis.
+    #[arg(long, default_value = "default")]
+    pub(crate) design: String,
+    /// Also write the table to this file (replaced if it exists).
+    #[arg(long)]
+    pub(crate) out: Option<PathBuf>,
+    #[command(flatten)]
+    pub(crate) display: ProgressDisplay,
+}
+
+/// The options of `firmware-sim report`.
+#[derive(Args)]
+pub(crate) struct ReportArgs {
+    /// Output directory: report.md, CSV tables, the Figure 6 PNG.
+    #[arg(long, default_value = "report-out")]
+    pub(crate) out: PathBuf,
+    /// Number of seeds (simulated necks, each with its own manufacturing offsets).
+    #[arg(long, default_value_t = 10)]
+    pub(crate) seeds: u64,
+    /// Length of the dynamic test trajectory at 300 Hz (s).
+    #[arg(long, default_value_t = 20.0)]
+    pub(crate) dynamic_seconds: f64,
+    /// Use the variant neck design (taller, wider, less skew, heavier head, noisier).
+    #[arg(long)]
+    pub(crate) variant: bool,
+    #[command(flatten)]
+    pub(crate) display: ProgressDisplay,
+}
+
+/// The options of `firmware-sim sweep`.
+#[derive(Args)]
+pub(crate) struct SweepArgs {
+    /// Neck design: default, variant, incremental-adc, weak-torsion, hysteresis.
+    #[arg(long, default_value = "default", conflicts_with = "models")]
+    pub(crate) design: String,
+    /// Sample rate of the streams (Hz) [default: 300; a recording: from its `t` column,
+    /// else 300].
+    #[arg(long)]
+    pub(crate) rate: Option<f64>,
+    /// Sweep a recording instead of simulated necks: the blob fitted on its neck's
+    /// calibration (with `--data`).
+    #[arg(long, requires = "data", conflicts_with_all = ["seeds", "clean_seconds", "train_rows"])]
+    pub(crate) models: Option<PathBuf>,
+    /// The recording: a clean stream in the calibration CSV's columns (l1..l8 and the
+    /// tracked pose x_mm..rz_deg, every value finite) with an optional `t` (s). Sizes are
+    /// then standard deviations of each channel over the blob's calibration.
+    #[arg(long, requires = "models")]
+    pub(crate) data: Option<PathBuf>,
+    /// Step sizes (both signs) [default: 0.25,0.5,1,2,4,8 mm; a recording:
+    /// 0.05,0.1,0.25,0.5,1,2,3 sd].
+    #[arg(long, value_delimiter = ',')]
+    pub(crate) steps: Option<Vec<f64>>,
+    /// Seeds (each: a neck, a calibration set, a blob, a trajectory).
+    #[arg(long, default_value = "1,2,3", value_delimiter = ',')]
+    pub(crate) seeds: Vec<u64>,
+    /// Onsets per seed during holds (and as many during moves) [default: 2; a
+    /// recording: 4].
+    #[arg(long)]
+    pub(crate) onsets: Option<usize>,
+    /// Seconds of extra clean motion per seed, counted for false flags.
+    #[arg(long, default_value_t = 0.0)]
+    pub(crate) clean_seconds: f64,
+    #[command(flatten)]
+    pub(crate) train_rows: TrainRows,
+    /// A sensor (1..=8) that reads NaN throughout, as one resting at its rail: the
+    /// faults go on the others.
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=8))]
+    pub(crate) left_out: Option<u8>,
+    /// Output directory: sweep.md (summary and goals) and sweep.csv (every case).
+    #[arg(long)]
+    pub(crate) out: Option<PathBuf>,
+    #[command(flatten)]
+    pub(crate) display: ProgressDisplay,
+}
+
+/// The options of `firmware-sim demo`.
+#[derive(Args)]
+pub(crate) struct DemoArgs {
+    /// Output directory (created; existing files in it are replaced).
+    #[arg(long, default_value = "demo-out")]
+    pub(crate) out: PathBuf,
+    /// Seed of the simulated neck.
+    #[arg(long, default_value_t = 1)]
+    pub(crate) seed: u64,
+    /// Calibration poses used for fitting (the rest are test poses).
+    #[arg(long, default_value_t = 20)]
+    pub(crate) train_rows: usize,
+}
+
+/// Whether a long run shows its progress bar (on a terminal).
+#[derive(Args)]
+pub(crate) struct ProgressDisplay {
+    /// No progress display.
+    #[arg(long)]
+    pub(crate) quiet: bool,
+}
+
+/// `--train-rows` of the evaluation tools that fit their own blobs on simulated necks.
+#[derive(Args)]
+pub(crate) struct TrainRows {
+    /// Calibration poses (of 200 per seed) each blob is fitted on.
+    #[arg(long = "train-rows", id = "train_rows", default_value_t = 20)]
+    rows: usize,
+}
+
+impl TrainRows {
+    /// The rows, checked: a blob needs 3 to fit and validate its models, and a simulated neck
+    /// has 200 calibration poses.
+    pub(crate) fn checked(&self) -> Result<usize, neck_host::SimError> {
+        if (3..=200).contains(&self.rows) {
+            Ok(self.rows)
+        } else {
+            Err(crate::commands::usage(format!(
+                "--train-rows must be in 3..=200, got {}",
+                self.rows
+            )))
+        }
+    }
+}
