@@ -2,6 +2,7 @@
 //! issue 11's table that concern it: outputs that would replace an input, partial outputs,
 //! BOM-hidden columns, NA and empty readings, stdin and stdout, closed pipes, plot formats.
 
+use cli_harness::{edit_lines, with_cell, Cli};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -12,6 +13,12 @@ use firmware_sim::simulation::{fit_blob, simulate, split};
 use neck_host::calibration::to_calibration;
 
 const BIN: &str = env!("CARGO_BIN_EXE_firmware-sim");
+const CLI: Cli = Cli {
+    bin: BIN,
+    name: "firmware-sim",
+    tmp: env!("CARGO_TARGET_TMPDIR"),
+    tag: "fs-c",
+};
 
 /// A blob and a 1 s stream of 300 rows (`t,l1..l8,x_mm..rz_deg,fault_mask`).
 fn base() -> &'static (PathBuf, String) {
@@ -28,36 +35,19 @@ fn base() -> &'static (PathBuf, String) {
     })
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("fs-c-{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
+/// The base stream with line `f(n, line)` for each 1-based line `n`.
 fn edit(f: impl Fn(usize, &str) -> String) -> String {
-    base()
-        .1
-        .lines()
-        .enumerate()
-        .map(|(i, l)| f(i + 1, l) + "\n")
-        .collect()
+    edit_lines(&base().1, f)
 }
 
+/// The base stream with cell `col` of line `row` replaced.
 fn cell(row: usize, col: usize, v: &str) -> String {
-    edit(|n, l| {
-        if n != row {
-            return l.into();
-        }
-        let mut c: Vec<&str> = l.split(',').collect();
-        c[col] = v;
-        c.join(",")
-    })
+    with_cell(&base().1, row, col, v)
 }
 
 /// `replay` of `csv` with `extra` options: (exit code, stdout, stderr, estimates if written).
 fn replay(name: &str, csv: &str, extra: &[&str]) -> (Option<i32>, String, String, Option<String>) {
-    let d = scratch(name);
+    let d = CLI.scratch(name);
     let input = d.join("s.csv");
     std::fs::write(&input, csv).unwrap();
     let output = d.join("e.csv");
@@ -234,7 +224,7 @@ fn malformed_streams_leave_no_partial_output() {
         &["row 7, column t: not a number: \"NA\""],
     );
     // An existing output stays as it was on an error.
-    let d = scratch("kept");
+    let d = CLI.scratch("kept");
     let input = d.join("s.csv");
     std::fs::write(&input, cell(102, 4, "x")).unwrap();
     let output = d.join("e.csv");
@@ -252,19 +242,9 @@ fn malformed_streams_leave_no_partial_output() {
     assert_eq!(std::fs::read_to_string(&output).unwrap(), "old estimates\n");
 }
 
-fn run(args: &[&dyn AsRef<std::ffi::OsStr>]) -> (Option<i32>, String) {
-    let o = Command::new(BIN)
-        .args(args.iter().map(|a| a.as_ref()))
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert!(!err.contains("panicked"), "{err}");
-    (o.status.code(), err)
-}
-
 #[test]
 fn no_output_replaces_an_input() {
-    let d = scratch("same");
+    let d = CLI.scratch("same");
     let input = d.join("s.csv");
     std::fs::write(&input, &base().1).unwrap();
     let blob = d.join("m.bin");
@@ -272,7 +252,7 @@ fn no_output_replaces_an_input() {
     #[cfg(unix)]
     std::os::unix::fs::symlink(&input, d.join("link.csv")).unwrap();
     for out in [input.clone(), d.join("link.csv"), blob.clone()] {
-        let (code, err) = run(&[
+        let (code, err) = CLI.run(&[
             &"replay",
             &"--models",
             &blob,
@@ -284,7 +264,7 @@ fn no_output_replaces_an_input() {
         assert_eq!(code, Some(2), "{err}");
         assert!(err.contains("is also an input"), "{err}");
     }
-    let (code, err) = run(&[
+    let (code, err) = CLI.run(&[
         &"replay",
         &"--models",
         &blob,
@@ -305,7 +285,7 @@ fn no_output_replaces_an_input() {
 
 #[test]
 fn stdin_stdout_pipes_and_plots() {
-    let d = scratch("pipes");
+    let d = CLI.scratch("pipes");
     let mut child = Command::new(BIN)
         .args(["replay", "--models"])
         .arg(&base().0)
@@ -356,7 +336,7 @@ fn stdin_stdout_pipes_and_plots() {
     );
     // Plots: SVG and PNG by extension, another extension an error in words, stdin refused.
     let est = d.join("e.csv");
-    let (code, err) = run(&[
+    let (code, err) = CLI.run(&[
         &"replay",
         &"--models",
         &base().0,
@@ -382,7 +362,7 @@ fn stdin_stdout_pipes_and_plots() {
             && svg.contains("z(mm)"),
         "SVG with l1..l8, legend, y"
     );
-    let (code, err) = run(&[
+    let (code, err) = CLI.run(&[
         &"replay",
         &"--models",
         &base().0,
@@ -397,7 +377,7 @@ fn stdin_stdout_pipes_and_plots() {
     assert!(std::fs::read(d.join("f.png"))
         .unwrap()
         .starts_with(b"\x89PNG"));
-    let (code, err) = run(&[
+    let (code, err) = CLI.run(&[
         &"replay",
         &"--models",
         &base().0,
@@ -410,7 +390,7 @@ fn stdin_stdout_pipes_and_plots() {
     ]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("must end in .png or .svg"), "{err}");
-    let (code, err) = run(&[
+    let (code, err) = CLI.run(&[
         &"replay",
         &"--models",
         &base().0,
@@ -424,7 +404,7 @@ fn stdin_stdout_pipes_and_plots() {
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("--plot needs the input as a file"), "{err}");
     for v in ["0", "-1", "NaN", "inf"] {
-        let (code, err) = run(&[
+        let (code, err) = CLI.run(&[
             &"replay",
             &"--models",
             &base().0,

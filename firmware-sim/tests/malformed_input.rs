@@ -2,8 +2,9 @@
 //! clear line on stderr naming the file (and row and column where they apply), exit code 2,
 //! and no panic. The valid base is a blob fitted on a small simulation and one of its streams.
 
+use cli_harness::write;
+use cli_harness::{edit_lines, Cli};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::sync::OnceLock;
 
 use estimator_core::ModelKind;
@@ -11,6 +12,12 @@ use firmware_sim::simulation::{fit_blob, simulate, split};
 use neck_host::calibration::to_calibration;
 
 const BIN: &str = env!("CARGO_BIN_EXE_firmware-sim");
+const CLI: Cli = Cli {
+    bin: BIN,
+    name: "firmware-sim",
+    tmp: env!("CARGO_TARGET_TMPDIR"),
+    tag: "fs-corpus",
+};
 
 struct Base {
     blob: PathBuf,
@@ -33,53 +40,11 @@ fn base() -> &'static Base {
     })
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("fs-corpus-{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn write(dir: &Path, name: &str, bytes: impl AsRef<[u8]>) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, bytes).unwrap();
-    p
-}
-
-fn run(args: &[&dyn AsRef<std::ffi::OsStr>]) -> (Option<i32>, String) {
-    let out = Command::new(BIN)
-        .args(args.iter().map(|a| a.as_ref()))
-        .env("RUST_BACKTRACE", "1")
-        .output()
-        .expect("run firmware-sim");
-    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
-    assert!(
-        !stderr.contains("panicked") && !stderr.contains("backtrace"),
-        "panic: {stderr}"
-    );
-    (out.status.code(), stderr)
-}
-
-/// Runs the binary; asserts exit code 2 and a single stderr line, which it returns.
-fn fails(args: &[&dyn AsRef<std::ffi::OsStr>]) -> String {
-    let (code, stderr) = run(args);
-    assert_eq!(code, Some(2), "exit code; stderr: {stderr}");
-    let lines: Vec<&str> = stderr.lines().collect();
-    assert_eq!(lines.len(), 1, "one line on stderr: {stderr:?}");
-    assert!(lines[0].starts_with("firmware-sim: error: "), "{stderr}");
-    assert!(
-        lines[0].len() < 400,
-        "a readable line: {} chars",
-        lines[0].len()
-    );
-    lines[0].to_string()
-}
-
 /// `replay` of a stream file with contents `csv`: the error line, which names the file.
 fn replay_fails(name: &str, csv: impl AsRef<[u8]>) -> String {
-    let d = scratch(name);
+    let d = CLI.scratch(name);
     let input = write(&d, "stream.csv", csv);
-    let msg = fails(&[
+    let msg = CLI.fails(&[
         &"replay",
         &"--models",
         &base().blob,
@@ -96,24 +61,12 @@ fn replay_fails(name: &str, csv: impl AsRef<[u8]>) -> String {
 }
 
 fn lines_with(f: impl Fn(usize, &str) -> String) -> String {
-    base()
-        .stream
-        .lines()
-        .enumerate()
-        .map(|(i, l)| f(i + 1, l) + "\n")
-        .collect()
+    edit_lines(&base().stream, f)
 }
 
 /// Replaces cell `col` (0-based; 0 = t, 1 = l1) of file line `row`.
 fn with_cell(row: usize, col: usize, v: &str) -> String {
-    lines_with(|n, l| {
-        if n != row {
-            return l.into();
-        }
-        let mut c: Vec<&str> = l.split(',').collect();
-        c[col] = v;
-        c.join(",")
-    })
+    cli_harness::with_cell(&base().stream, row, col, v)
 }
 
 fn header() -> String {
@@ -122,10 +75,10 @@ fn header() -> String {
 
 #[test]
 fn the_base_stream_replays() {
-    let d = scratch("ok");
+    let d = CLI.scratch("ok");
     let input = write(&d, "stream.csv", &base().stream);
     let out = d.join("est.csv");
-    let (code, stderr) = run(&[
+    let (code, stderr) = CLI.run(&[
         &"replay",
         &"--models",
         &base().blob,
@@ -212,10 +165,10 @@ fn non_numeric_cell() {
 #[test]
 fn nan_in_a_stream_row_is_a_sensor_fault_not_an_error() {
     // DESIGN.md: a reading may be NaN, which the estimator treats as a sensor fault.
-    let d = scratch("nan");
+    let d = CLI.scratch("nan");
     let input = write(&d, "stream.csv", with_cell(7, 6, "NaN"));
     let out = d.join("est.csv");
-    let (code, stderr) = run(&[
+    let (code, stderr) = CLI.run(&[
         &"replay",
         &"--models",
         &base().blob,
@@ -300,9 +253,9 @@ fn non_utf8_bytes() {
 
 #[test]
 fn a_directory_instead_of_a_file() {
-    let d = scratch("dir");
+    let d = CLI.scratch("dir");
     let input = write(&d, "stream.csv", &base().stream);
-    let msg = fails(&[
+    let msg = CLI.fails(&[
         &"replay",
         &"--models",
         &base().blob,
@@ -315,7 +268,7 @@ fn a_directory_instead_of_a_file() {
         msg.contains(&format!("{}: is a directory", d.display())),
         "{msg}"
     );
-    let msg = fails(&[
+    let msg = CLI.fails(&[
         &"replay",
         &"--models",
         &d,
@@ -328,7 +281,7 @@ fn a_directory_instead_of_a_file() {
         msg.contains(&format!("{}: is a directory", d.display())),
         "{msg}"
     );
-    let msg = fails(&[
+    let msg = CLI.fails(&[
         &"replay",
         &"--models",
         &base().blob,
@@ -348,9 +301,9 @@ fn a_directory_instead_of_a_file() {
 
 #[test]
 fn an_unwritable_output_path() {
-    let d = scratch("unwritable");
+    let d = CLI.scratch("unwritable");
     let input = write(&d, "stream.csv", &base().stream);
-    let msg = fails(&[
+    let msg = CLI.fails(&[
         &"replay",
         &"--models",
         &base().blob,
@@ -364,7 +317,7 @@ fn an_unwritable_output_path() {
         "{msg}"
     );
     let under = input.join("est.csv");
-    let msg = fails(&[
+    let msg = CLI.fails(&[
         &"replay",
         &"--models",
         &base().blob,
@@ -378,7 +331,7 @@ fn an_unwritable_output_path() {
         "{msg}"
     );
     // simulate into a directory under a file.
-    let msg = fails(&[
+    let msg = CLI.fails(&[
         &"simulate",
         &"--out",
         &input.join("sim"),
@@ -392,13 +345,13 @@ fn an_unwritable_output_path() {
 
 #[test]
 fn a_corrupt_blob_or_a_csv_as_blob() {
-    let d = scratch("blob");
+    let d = CLI.scratch("blob");
     let input = write(&d, "stream.csv", &base().stream);
     let mut b = std::fs::read(&base().blob).unwrap();
     let mid = b.len() / 2;
     b[mid] ^= 4;
     let bad = write(&d, "bad.bin", b);
-    let msg = fails(&[
+    let msg = CLI.fails(&[
         &"replay",
         &"--models",
         &bad,
@@ -411,7 +364,7 @@ fn a_corrupt_blob_or_a_csv_as_blob() {
         msg.contains("bad.bin: invalid model blob: blob CRC mismatch"),
         "{msg}"
     );
-    let msg = fails(&[
+    let msg = CLI.fails(&[
         &"replay",
         &"--models",
         &input,
@@ -429,7 +382,7 @@ fn a_corrupt_blob_or_a_csv_as_blob() {
         "short.bin",
         &std::fs::read(&base().blob).unwrap()[..1000],
     );
-    let msg = fails(&[
+    let msg = CLI.fails(&[
         &"replay",
         &"--models",
         &short,
@@ -446,18 +399,18 @@ fn a_corrupt_blob_or_a_csv_as_blob() {
 
 #[test]
 fn bad_options_are_usage_errors() {
-    let d = scratch("usage");
-    let msg = fails(&[&"simulate", &"--out", &d, &"--poses", &"1"]);
+    let d = CLI.scratch("usage");
+    let msg = CLI.fails(&[&"simulate", &"--out", &d, &"--poses", &"1"]);
     assert!(msg.contains("--poses"), "{msg}");
-    let msg = fails(&[&"simulate", &"--out", &d, &"--duration=-1"]);
+    let msg = CLI.fails(&[&"simulate", &"--out", &d, &"--duration=-1"]);
     assert!(msg.contains("--duration"), "{msg}");
-    let msg = fails(&[&"simulate", &"--out", &d, &"--design", &"nope"]);
+    let msg = CLI.fails(&[&"simulate", &"--out", &d, &"--design", &"nope"]);
     assert!(
         msg.contains("--design must be one of default, variant"),
         "{msg}"
     );
-    let msg = fails(&[&"simulate", &"--out", &d, &"--rate", &"0"]);
+    let msg = CLI.fails(&[&"simulate", &"--out", &d, &"--rate", &"0"]);
     assert!(msg.contains("--rate"), "{msg}");
-    let (code, _) = run(&[&"replay", &"--models"]);
+    let (code, _) = CLI.run(&[&"replay", &"--models"]);
     assert_eq!(code, Some(2));
 }

@@ -3,43 +3,32 @@
 //! its expected outcome: accepted (with what stderr must say), or the error naming the file,
 //! row and column. Also the rows of issue 11's table that concern `host-trainer`.
 
+use cli_harness::{edit_lines, with_cell, Cli};
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
 
 const BIN: &str = env!("CARGO_BIN_EXE_host-trainer");
+const CLI: Cli = Cli {
+    bin: BIN,
+    name: "host-trainer",
+    tmp: env!("CARGO_TARGET_TMPDIR"),
+    tag: "ht-c",
+};
 
 fn base() -> String {
     std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/calib30.csv"))
         .expect("tests/data/calib30.csv")
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("ht-c-{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 /// The base with line `f(n, line)` for each 1-based line `n`.
 fn edit(f: impl Fn(usize, &str) -> String) -> String {
-    base()
-        .lines()
-        .enumerate()
-        .map(|(i, l)| f(i + 1, l) + "\n")
-        .collect()
+    edit_lines(&base(), f)
 }
 
 /// The base with cell `col` of line `row` replaced.
 fn cell(row: usize, col: usize, v: &str) -> String {
-    edit(|n, l| {
-        if n != row {
-            return l.into();
-        }
-        let mut c: Vec<&str> = l.split(',').collect();
-        c[col] = v;
-        c.join(",")
-    })
+    with_cell(&base(), row, col, v)
 }
 
 enum Expect {
@@ -50,7 +39,7 @@ enum Expect {
 }
 
 fn run(name: &str, csv: &str, extra: &[&str], expect: Expect) {
-    let d = scratch(name);
+    let d = CLI.scratch(name);
     let data = d.join("calib.csv");
     std::fs::write(&data, csv).unwrap();
     let out = d.join("models.bin");
@@ -361,7 +350,7 @@ fn fit(args: &[&dyn AsRef<std::ffi::OsStr>]) -> (Option<i32>, Vec<u8>, String) {
 
 #[test]
 fn outputs_never_replace_an_input_nor_are_half_written() {
-    let d = scratch("links");
+    let d = CLI.scratch("links");
     let data = d.join("c.csv");
     std::fs::write(&data, base()).unwrap();
     // The same path, a symbolic link to it, and a hard link to it.
@@ -405,7 +394,7 @@ fn outputs_never_replace_an_input_nor_are_half_written() {
 
 #[test]
 fn stdin_stdout_and_closed_pipes() {
-    let d = scratch("pipes");
+    let d = CLI.scratch("pipes");
     // Calibration on stdin, blob on stdout (the report then stays off stdout).
     let mut child = Command::new(BIN)
         .args(["fit", "--data", "-", "--out", "-"])
@@ -471,7 +460,7 @@ fn stdin_stdout_and_closed_pipes() {
 
 #[test]
 fn option_values_are_validated() {
-    let d = scratch("options");
+    let d = CLI.scratch("options");
     let data = d.join("c.csv");
     std::fs::write(&data, base()).unwrap();
     let out = d.join("m.bin");

@@ -2,60 +2,29 @@
 //! stderr naming the file (and row and column where they apply), exit code 2, and no panic.
 //! The valid base is `tests/data/calib30.csv`: 30 static poses of the simulated neck.
 
+use cli_harness::write;
+use cli_harness::{edit_lines, Cli};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 const BIN: &str = env!("CARGO_BIN_EXE_host-trainer");
+const CLI: Cli = Cli {
+    bin: BIN,
+    name: "host-trainer",
+    tmp: env!("CARGO_TARGET_TMPDIR"),
+    tag: "ht-corpus",
+};
 
 fn base() -> String {
     std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/calib30.csv"))
         .expect("tests/data/calib30.csv")
 }
 
-/// A scratch directory of its own per test.
-fn scratch(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("ht-corpus-{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn write(dir: &Path, name: &str, bytes: impl AsRef<[u8]>) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, bytes).unwrap();
-    p
-}
-
-/// Runs the binary; asserts exit code 2 and a single stderr line without a panic, which it
-/// returns.
-fn fails(args: &[&dyn AsRef<std::ffi::OsStr>]) -> String {
-    let out = Command::new(BIN)
-        .args(args.iter().map(|a| a.as_ref()))
-        .env("RUST_BACKTRACE", "1")
-        .output()
-        .expect("run host-trainer");
-    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
-    assert!(
-        !stderr.contains("panicked") && !stderr.contains("backtrace"),
-        "panic: {stderr}"
-    );
-    assert_eq!(out.status.code(), Some(2), "exit code; stderr: {stderr}");
-    let lines: Vec<&str> = stderr.lines().collect();
-    assert_eq!(lines.len(), 1, "one line on stderr: {stderr:?}");
-    assert!(lines[0].starts_with("host-trainer: error: "), "{stderr}");
-    assert!(
-        lines[0].len() < 400,
-        "a readable line: {} chars",
-        lines[0].len()
-    );
-    lines[0].to_string()
-}
-
 /// `fit` on a calibration file with contents `csv`: the error line.
 fn fit_fails(name: &str, csv: impl AsRef<[u8]>) -> (PathBuf, String) {
-    let d = scratch(name);
+    let d = CLI.scratch(name);
     let data = write(&d, "calib.csv", csv);
-    let msg = fails(&[&"fit", &"--data", &data, &"--out", &d.join("models.bin")]);
+    let msg = CLI.fails(&[&"fit", &"--data", &data, &"--out", &d.join("models.bin")]);
     assert!(
         msg.contains(&data.display().to_string()),
         "names the file: {msg}"
@@ -65,11 +34,7 @@ fn fit_fails(name: &str, csv: impl AsRef<[u8]>) -> (PathBuf, String) {
 }
 
 fn lines_with(f: impl Fn(usize, &str) -> String) -> String {
-    base()
-        .lines()
-        .enumerate()
-        .map(|(i, l)| f(i + 1, l) + "\n")
-        .collect()
+    edit_lines(&base(), f)
 }
 
 #[test]
@@ -123,14 +88,7 @@ fn duplicated_column() {
 
 /// Replaces cell `col` (0-based) of file line `row`.
 fn with_cell(row: usize, col: usize, v: &str) -> String {
-    lines_with(|n, l| {
-        if n != row {
-            return l.into();
-        }
-        let mut c: Vec<&str> = l.split(',').collect();
-        c[col] = v;
-        c.join(",")
-    })
+    cli_harness::with_cell(&base(), row, col, v)
 }
 
 #[test]
@@ -172,9 +130,9 @@ fn too_few_rows() {
     let (_, msg) = fit_fails("few", few);
     assert!(msg.contains("2 calibration rows"), "{msg}");
     // --rows beyond the file.
-    let d = scratch("rows");
+    let d = CLI.scratch("rows");
     let data = write(&d, "calib.csv", base());
-    let msg = fails(&[
+    let msg = CLI.fails(&[
         &"fit",
         &"--data",
         &data,
@@ -245,20 +203,20 @@ fn non_utf8_bytes() {
 
 #[test]
 fn a_directory_instead_of_a_file() {
-    let d = scratch("dir");
-    let msg = fails(&[&"fit", &"--data", &d, &"--out", &d.join("m.bin")]);
+    let d = CLI.scratch("dir");
+    let msg = CLI.fails(&[&"fit", &"--data", &d, &"--out", &d.join("m.bin")]);
     assert!(
         msg.contains(&format!("{}: is a directory", d.display())),
         "{msg}"
     );
-    let msg = fails(&[&"inspect", &"--models", &d]);
+    let msg = CLI.fails(&[&"inspect", &"--models", &d]);
     assert!(msg.contains("is a directory"), "{msg}");
 }
 
 #[test]
 fn a_missing_file() {
-    let d = scratch("missing_file");
-    let msg = fails(&[
+    let d = CLI.scratch("missing_file");
+    let msg = CLI.fails(&[
         &"fit",
         &"--data",
         &d.join("nope.csv"),
@@ -270,9 +228,9 @@ fn a_missing_file() {
 
 #[test]
 fn an_unwritable_output_path() {
-    let d = scratch("unwritable");
+    let d = CLI.scratch("unwritable");
     let data = write(&d, "calib.csv", base());
-    let msg = fails(&[
+    let msg = CLI.fails(&[
         &"fit",
         &"--data",
         &data,
@@ -285,7 +243,7 @@ fn an_unwritable_output_path() {
     );
     // A path under a regular file.
     let under = data.join("out.bin");
-    let msg = fails(&[&"fit", &"--data", &data, &"--out", &under]);
+    let msg = CLI.fails(&[&"fit", &"--data", &data, &"--out", &under]);
     assert!(
         msg.contains(&format!("{}: cannot write", under.display())),
         "{msg}"
@@ -294,15 +252,15 @@ fn an_unwritable_output_path() {
 
 #[test]
 fn a_corrupt_or_foreign_blob() {
-    let d = scratch("blob");
+    let d = CLI.scratch("blob");
     let not_blob = write(&d, "calib.csv", base());
-    let msg = fails(&[&"inspect", &"--models", &not_blob]);
+    let msg = CLI.fails(&[&"inspect", &"--models", &not_blob]);
     assert!(
         msg.contains("calib.csv: invalid model blob: not a neck-pose model blob"),
         "{msg}"
     );
     let empty = write(&d, "empty.bin", "");
-    let msg = fails(&[&"eval", &"--models", &empty, &"--data", &not_blob]);
+    let msg = CLI.fails(&[&"eval", &"--models", &empty, &"--data", &not_blob]);
     assert!(
         msg.contains("empty.bin: invalid model blob: blob truncated"),
         "{msg}"
@@ -311,10 +269,10 @@ fn a_corrupt_or_foreign_blob() {
 
 #[test]
 fn bad_options_are_usage_errors() {
-    let d = scratch("usage");
+    let d = CLI.scratch("usage");
     let data = write(&d, "calib.csv", base());
     let out = d.join("m.bin");
-    let msg = fails(&[
+    let msg = CLI.fails(&[
         &"fit",
         &"--data",
         &data,
