@@ -10,7 +10,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand, ValueEnum};
 use estimator_core::{ModelKind, N_MODELS};
 use host_trainer::fit::FitMethod;
-use host_trainer::train::{train, TrainError, TrainOptions};
+use host_trainer::train::{train, TrainError, TrainOptions, Trained};
 use neck_host::accuracy::static_accuracy;
 use neck_host::{sensor_names, table, BlobBuf};
 use neck_io::read::ReadOptions;
@@ -180,21 +180,42 @@ fn main() -> ExitCode {
 }
 
 fn fit(args: &FitArgs) -> Result<(), Failure> {
+    let (data, out) = (args.data.as_path(), args.out.as_path());
+    let opts = train_options(args)?;
+    let mut output = Output::create(out, &[data])?;
+    let calib = training_rows(args)?;
+    let t0 = std::time::Instant::now();
+    let sanity = host_trainer::sanity::check(&calib)?;
+    let trained = train(&calib, &opts)?;
+    let fit_time = t0.elapsed();
+    let blob = trained.to_blob()?;
+    output.write_all(&blob).map_err(|e| output.error(&e))?;
+    output.commit()?;
+    for w in sanity
+        .warnings
+        .iter()
+        .map(|w| w as &dyn std::fmt::Display)
+        .chain(trained.warnings.iter().map(|w| w as &dyn std::fmt::Display))
+    {
+        eprintln!("host-trainer: warning: {w}");
+    }
+    eprintln!("host-trainer: {}", sanity.summary);
+    print_fit(args, &calib, &trained, blob.len(), fit_time)?;
+    Ok(())
+}
+
+/// The training options of `fit`, each checked.
+fn train_options(args: &FitArgs) -> Result<TrainOptions, Failure> {
     let &FitArgs {
-        ref data,
-        ref out,
         model,
         seed,
-        rows,
         method,
         threshold_scale,
         false_alarm_rate,
         influence_k,
         max_extrapolation,
-        delimiter,
+        ..
     } = args;
-    let (data, out) = (data.as_path(), out.as_path());
-    let read = &ReadOptions { delimiter };
     if !(influence_k.is_finite() && influence_k > 0.0) {
         return Err(Failure::Input(format!(
             "--influence-k must be a finite number > 0, got {influence_k}"
@@ -215,26 +236,7 @@ fn fit(args: &FitArgs) -> Result<(), Failure> {
             "--false-alarm-rate must be in (0, 0.5), got {false_alarm_rate}"
         )));
     }
-    let mut output = Output::create(out, &[data])?;
-    let all = Calibration::read_with(data, read)?;
-    let calib = match rows {
-        Some(n) if n > all.len() => {
-            return Err(DataError::file(
-                data,
-                format!("--rows {n} asked, the file has {} rows", all.len()),
-            )
-            .into())
-        }
-        Some(n) => {
-            let mut idx: Vec<usize> = (0..all.len()).collect();
-            idx.shuffle(&mut rand_chacha::ChaCha8Rng::seed_from_u64(seed));
-            idx.truncate(n);
-            idx.sort_unstable();
-            all.select(&idx)
-        }
-        None => all,
-    };
-    let opts = TrainOptions {
+    Ok(TrainOptions {
         kind: match model {
             Model::Quadratic => ModelKind::Quadratic,
             Model::Linear => ModelKind::Linear,
@@ -248,23 +250,47 @@ fn fit(args: &FitArgs) -> Result<(), Failure> {
         seed,
         influence_k,
         max_extrapolation,
+    })
+}
+
+/// The calibration rows `fit` trains on: all of `--data`, or `--rows` of them drawn with
+/// `--seed`.
+fn training_rows(args: &FitArgs) -> Result<Calibration, Failure> {
+    let data = args.data.as_path();
+    let read = &ReadOptions {
+        delimiter: args.delimiter,
     };
-    let t0 = std::time::Instant::now();
-    let sanity = host_trainer::sanity::check(&calib)?;
-    let trained = train(&calib, &opts)?;
-    let fit_time = t0.elapsed();
-    let blob = trained.to_blob()?;
-    output.write_all(&blob).map_err(|e| output.error(&e))?;
-    output.commit()?;
-    for w in sanity
-        .warnings
-        .iter()
-        .map(|w| w as &dyn std::fmt::Display)
-        .chain(trained.warnings.iter().map(|w| w as &dyn std::fmt::Display))
-    {
-        eprintln!("host-trainer: warning: {w}");
-    }
-    eprintln!("host-trainer: {}", sanity.summary);
+    let all = Calibration::read_with(data, read)?;
+    Ok(match args.rows {
+        Some(n) if n > all.len() => {
+            return Err(DataError::file(
+                data,
+                format!("--rows {n} asked, the file has {} rows", all.len()),
+            )
+            .into())
+        }
+        Some(n) => {
+            let mut idx: Vec<usize> = (0..all.len()).collect();
+            idx.shuffle(&mut rand_chacha::ChaCha8Rng::seed_from_u64(args.seed));
+            idx.truncate(n);
+            idx.sort_unstable();
+            all.select(&idx)
+        }
+        None => all,
+    })
+}
+
+/// What `fit` prints on standard output: the fit, its stages and thresholds, the blob.
+fn print_fit(
+    args: &FitArgs,
+    calib: &Calibration,
+    trained: &Trained,
+    blob_len: usize,
+    fit_time: std::time::Duration,
+) -> std::io::Result<()> {
+    let (data, out) = (args.data.as_path(), args.out.as_path());
+    let (method, false_alarm_rate, threshold_scale) =
+        (args.method, args.false_alarm_rate, args.threshold_scale);
     // Standard output carries the report unless the blob went there.
     let mut so: Box<dyn Write> = if neck_io::read::is_dash(out) {
         Box::new(std::io::sink())
@@ -274,7 +300,7 @@ fn fit(args: &FitArgs) -> Result<(), Failure> {
     writeln!(
         so,
         "fitted {N_MODELS} {:?} models ({}) on {} rows of {} in {:.0} ms",
-        opts.kind,
+        trained.header.kind,
         match method {
             Method::PerOutputRidge => "ridge, penalties by leave-one-out",
             Method::Plain => "plain least squares",
@@ -312,7 +338,7 @@ fn fit(args: &FitArgs) -> Result<(), Failure> {
         so,
         "wrote {} ({} bytes, {} coefficients)",
         out.display(),
-        blob.len(),
+        blob_len,
         trained.coefficients.len()
     )?;
     Ok(())

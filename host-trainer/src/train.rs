@@ -282,18 +282,7 @@ pub fn train(calib: &Calibration, opts: &TrainOptions) -> Result<Trained, TrainE
         fitted_on.push(on);
     }
     let coefficients = coefficients_of(kind, &fits);
-    let z_alpha = normal_quantile_upper(opts.false_alarm_rate);
-    let mut stages = Vec::new();
-    let mut threshold = [[0f32; N_DOF]; N_STAGES];
-    let mut accuracy = [[0f32; N_DOF]; N_STAGES];
-    for (s, m) in (FIRST_STAGE..=LAST_STAGE).enumerate() {
-        let st = stage_summary(m, &fits, &fitted_on, &y, z_alpha, opts.threshold_scale);
-        for d in 0..N_DOF {
-            threshold[s][d] = st.threshold[d] as f32;
-            accuracy[s][d] = st.ensemble_loo_rmse[d] as f32;
-        }
-        stages.push(st);
-    }
+    let (stages, threshold, accuracy) = stages_of(&fits, &fitted_on, &y, opts);
     let header = Header {
         n_sensors: N_SENSORS as u8,
         kind,
@@ -404,6 +393,35 @@ fn coefficients_of(kind: ModelKind, fits: &[FittedModel]) -> Vec<f32> {
         coefficients.extend(Table::INERT.values());
     }
     coefficients
+}
+
+/// Per stage: its summary, and the blob's thresholds and accuracies (f32) from it.
+type Stages = (
+    Vec<StageSummary>,
+    [[f32; N_DOF]; N_STAGES],
+    [[f32; N_DOF]; N_STAGES],
+);
+
+/// [`stage_summary`] of every stage, and the blob's thresholds and accuracies from them.
+fn stages_of(
+    fits: &[FittedModel],
+    fitted_on: &[Vec<bool>],
+    y: &DMatrix<f64>,
+    opts: &TrainOptions,
+) -> Stages {
+    let z_alpha = normal_quantile_upper(opts.false_alarm_rate);
+    let mut stages = Vec::new();
+    let mut threshold = [[0f32; N_DOF]; N_STAGES];
+    let mut accuracy = [[0f32; N_DOF]; N_STAGES];
+    for (s, m) in (FIRST_STAGE..=LAST_STAGE).enumerate() {
+        let st = stage_summary(m, fits, fitted_on, y, z_alpha, opts.threshold_scale);
+        for d in 0..N_DOF {
+            threshold[s][d] = st.threshold[d] as f32;
+            accuracy[s][d] = st.ensemble_loo_rmse[d] as f32;
+        }
+        stages.push(st);
+    }
+    (stages, threshold, accuracy)
 }
 
 /// Stage `m`'s errors, penalties and thresholds: the mean training and leave-one-out RMSE of
