@@ -416,6 +416,14 @@ fn inspect(models: &Path) -> Result<(), Failure> {
         "  trained on      {} rows (seed {})",
         h.train_rows, h.seed
     )?;
+    print_sensors(&mut so, h)?;
+    print_thresholds(&mut so, h)?;
+    print_influence(&mut so, &set)?;
+    Ok(())
+}
+
+/// `inspect`: each sensor's standardisation, calibrated range and rails.
+fn print_sensors(so: &mut impl Write, h: &estimator_core::blob::Header) -> std::io::Result<()> {
     writeln!(
         so,
         "  sensor  offset     scale    calibrated range        rails"
@@ -440,6 +448,11 @@ fn inspect(models: &Path) -> Result<(), Failure> {
             rail(h.rail_hi[s])
         )?;
     }
+    Ok(())
+}
+
+/// `inspect`: the thresholds and leave-one-out accuracy of each stage.
+fn print_thresholds(so: &mut impl Write, h: &estimator_core::blob::Header) -> std::io::Result<()> {
     writeln!(
         so,
         "  thresholds (variance, per x y z mm² | θx θy θz deg²), false-alarm rate {:e}, scale {}",
@@ -460,7 +473,13 @@ fn inspect(models: &Path) -> Result<(), Failure> {
             f(a)
         )?;
     }
-    let inf = &h.influence;
+    Ok(())
+}
+
+/// `inspect`: the influence test's calibration: K, the spreads, the look-alike sensors, the
+/// directions the single faults span, the exclusion tables and the extrapolation reach.
+fn print_influence(so: &mut impl Write, set: &estimator_core::ModelSet<'_>) -> std::io::Result<()> {
+    let inf = &set.header().influence;
     let spreads = |sigma: &[f32], excluded: Option<usize>| {
         sigma
             .iter()
