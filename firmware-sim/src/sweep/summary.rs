@@ -1,5 +1,7 @@
 //! The sweep's summary: rows per kind and magnitude, the goals of issue 9, markdown and CSV.
 
+use std::fmt::Write as _;
+
 use neck_host::sensor_name;
 use neck_host::table::{self, Table};
 
@@ -158,7 +160,26 @@ impl Sweep {
 
     /// Markdown: the summary table, then the goals (a recording: its headline figures).
     pub fn markdown(&self) -> String {
-        use std::fmt::Write;
+        let mut s = self.preamble();
+        s.push_str(&self.case_table());
+        s.push_str(&self.goal_table());
+        let causes: Vec<String> = CleanStats::CAUSES
+            .iter()
+            .zip(&self.clean.episodes)
+            .map(|(c, n)| format!("{c} {n}"))
+            .collect();
+        let _ = writeln!(
+            s,
+            "\nClean streams: {} samples, {} flagged; episodes of flags by what started them: {}.",
+            self.clean.samples,
+            self.clean.flagged,
+            causes.join(", ")
+        );
+        s
+    }
+
+    /// What was swept, on what, and the clean streams' worst errors.
+    fn preamble(&self) -> String {
         let o = &self.options;
         let mut s = String::new();
         let cm = self.clean_worst();
@@ -194,6 +215,11 @@ impl Sweep {
             "{what}; clean max{worst} {:.3} mm / {:.3}°, with one sensor left out (worst {worst_sensor}) {:.3} mm / {:.3}°; largest influence score on clean streams {:.2} (detection at 1).\n",
             cm.0, cm.1, lost.0, lost.1, self.clean.influence_max
         );
+        s
+    }
+
+    /// The table of the cases, a row per kind of case ([`Sweep::rows`]).
+    fn case_table(&self) -> String {
         let mut table = Table::new([
             "case",
             "cases",
@@ -225,9 +251,14 @@ impl Sweep {
                 r.other_flagged.to_string(),
             ]);
         }
-        s.push_str(table.text());
+        table.text().to_string()
+    }
+
+    /// The table of the goals (a recording: of its headline figures).
+    fn goal_table(&self) -> String {
+        let mut s = String::new();
         let goals = self.goals();
-        if matches!(o.source, Source::Recorded { .. }) {
+        if matches!(self.options.source, Source::Recorded { .. }) {
             let _ = writeln!(s, "\n{}", table::header(["figure", "measured"]));
         } else {
             let _ = writeln!(s, "\n{}", table::header(["goal", "measured", "met"]));
@@ -242,18 +273,6 @@ impl Sweep {
                 None => writeln!(s, "{}", table::row([goal, measured])),
             };
         }
-        let causes: Vec<String> = CleanStats::CAUSES
-            .iter()
-            .zip(&self.clean.episodes)
-            .map(|(c, n)| format!("{c} {n}"))
-            .collect();
-        let _ = writeln!(
-            s,
-            "\nClean streams: {} samples, {} flagged; episodes of flags by what started them: {}.",
-            self.clean.samples,
-            self.clean.flagged,
-            causes.join(", ")
-        );
         s
     }
 
