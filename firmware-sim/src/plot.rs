@@ -139,8 +139,6 @@ impl Figure<'_> {
     where
         DB::ErrorType: 'static,
     {
-        let est = self.est;
-        let (t0, t1) = (est[0].t, est[est.len() - 1].t);
         root.fill(&WHITE).map_err(boxed)?;
         let root = root.titled(self.title, (FONT, 22)).map_err(boxed)?;
         let rows = root.split_evenly((8, 1));
@@ -153,46 +151,82 @@ impl Figure<'_> {
             (5, "θz (deg)"),
         ];
         for (row, (d, label)) in rows.iter().zip(dofs) {
-            let (panel, side) = row.split_horizontally(SIZE.0 - LEGEND_W);
-            let values = est
-                .iter()
-                .map(|e| e.pose[d])
-                .chain(self.truth.into_iter().flatten().map(|q| q[d]))
-                .filter(|v| v.is_finite());
-            let (lo, hi) = values.fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
-            let (lo, hi) = if lo <= hi { (lo, hi) } else { (-1.0, 1.0) };
-            let pad = ((hi - lo) * 0.05).max(0.1);
-            let mut chart = ChartBuilder::on(&panel)
-                .margin(6)
-                .x_label_area_size(22)
-                .y_label_area_size(60)
-                .build_cartesian_2d(t0..t1, (lo - pad)..(hi + pad))
-                .map_err(boxed)?;
-            chart
-                .configure_mesh()
-                .y_desc(label)
-                .label_style((FONT, 13))
-                .light_line_style(WHITE.mix(0.0))
-                .draw()
-                .map_err(boxed)?;
-            let mut entries = Vec::new();
-            if let Some(truth) = self.truth {
-                chart
-                    .draw_series(LineSeries::new(
-                        est.iter().zip(truth).map(|(e, q)| (e.t, q[d])),
-                        BLACK.stroke_width(2),
-                    ))
-                    .map_err(boxed)?;
-                entries.push(("truth", BLACK, false));
-            }
-            chart
-                .draw_series(LineSeries::new(est.iter().map(|e| (e.t, e.pose[d])), BLUE))
-                .map_err(boxed)?;
-            entries.push(("estimate", BLUE, false));
-            legend(&side, &entries)?;
+            self.pose_panel(row, d, label)?;
         }
-        // Test ratio of the sub-ensemble in use (log scale; > 1 rejects).
-        let (panel, side) = rows[6].split_horizontally(SIZE.0 - LEGEND_W);
+        self.ratio_panel(&rows[6])?;
+        self.flag_panel(&rows[7])?;
+        root.present().map_err(boxed)?;
+        Ok(())
+    }
+
+    /// The time axis: the first and last estimate.
+    fn span(&self) -> (f64, f64) {
+        (self.est[0].t, self.est[self.est.len() - 1].t)
+    }
+
+    /// Component `d` of the pose: estimate, and truth where known.
+    fn pose_panel<DB: DrawingBackend>(
+        &self,
+        row: &DrawingArea<DB, plotters::coord::Shift>,
+        d: usize,
+        label: &str,
+    ) -> Result<(), Failed>
+    where
+        DB::ErrorType: 'static,
+    {
+        let est = self.est;
+        let (t0, t1) = self.span();
+        let (panel, side) = row.split_horizontally(SIZE.0 - LEGEND_W);
+        let values = est
+            .iter()
+            .map(|e| e.pose[d])
+            .chain(self.truth.into_iter().flatten().map(|q| q[d]))
+            .filter(|v| v.is_finite());
+        let (lo, hi) = values.fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
+        let (lo, hi) = if lo <= hi { (lo, hi) } else { (-1.0, 1.0) };
+        let pad = ((hi - lo) * 0.05).max(0.1);
+        let mut chart = ChartBuilder::on(&panel)
+            .margin(6)
+            .x_label_area_size(22)
+            .y_label_area_size(60)
+            .build_cartesian_2d(t0..t1, (lo - pad)..(hi + pad))
+            .map_err(boxed)?;
+        chart
+            .configure_mesh()
+            .y_desc(label)
+            .label_style((FONT, 13))
+            .light_line_style(WHITE.mix(0.0))
+            .draw()
+            .map_err(boxed)?;
+        let mut entries = Vec::new();
+        if let Some(truth) = self.truth {
+            chart
+                .draw_series(LineSeries::new(
+                    est.iter().zip(truth).map(|(e, q)| (e.t, q[d])),
+                    BLACK.stroke_width(2),
+                ))
+                .map_err(boxed)?;
+            entries.push(("truth", BLACK, false));
+        }
+        chart
+            .draw_series(LineSeries::new(est.iter().map(|e| (e.t, e.pose[d])), BLUE))
+            .map_err(boxed)?;
+        entries.push(("estimate", BLUE, false));
+        legend(&side, &entries)?;
+        Ok(())
+    }
+
+    /// Test ratio of the sub-ensemble in use (log scale; > 1 rejects).
+    fn ratio_panel<DB: DrawingBackend>(
+        &self,
+        row: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), Failed>
+    where
+        DB::ErrorType: 'static,
+    {
+        let est = self.est;
+        let (t0, t1) = self.span();
+        let (panel, side) = row.split_horizontally(SIZE.0 - LEGEND_W);
         let mut chart = ChartBuilder::on(&panel)
             .margin(6)
             .x_label_area_size(22)
@@ -221,8 +255,21 @@ impl Figure<'_> {
                 ("rejects above", RGBColor(128, 128, 128), false),
             ],
         )?;
-        // Fault flags per sensor, l1 (bottom) to l8.
-        let (panel, side) = rows[7].split_horizontally(SIZE.0 - LEGEND_W);
+        Ok(())
+    }
+
+    /// Fault flags per sensor, l1 (bottom) to l8: estimated, injected where known, and the
+    /// unreliable samples.
+    fn flag_panel<DB: DrawingBackend>(
+        &self,
+        row: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), Failed>
+    where
+        DB::ErrorType: 'static,
+    {
+        let est = self.est;
+        let (t0, t1) = self.span();
+        let (panel, side) = row.split_horizontally(SIZE.0 - LEGEND_W);
         let mut chart = ChartBuilder::on(&panel)
             .margin(6)
             .x_label_area_size(30)
@@ -272,7 +319,6 @@ impl Figure<'_> {
         }
         entries.push(("unreliable", MAGENTA, true));
         legend(&side, &entries)?;
-        root.present().map_err(boxed)?;
         Ok(())
     }
 }
