@@ -191,7 +191,7 @@ impl TrainRows {
         if (3..=200).contains(&self.rows) {
             Ok(self.rows)
         } else {
-            Err(crate::commands::usage(format!(
+            Err(neck_host::SimError::Usage(format!(
                 "--train-rows must be in 3..=200, got {}",
                 self.rows
             )))
