@@ -10,10 +10,10 @@ use firmware_sim::plot::{fault_figure, stream_truth, EstimatePoint};
 use firmware_sim::replay::{replay_files, sim_config, ReplayFiles};
 use firmware_sim::sweep::{run_recorded, run_simulated, Recording, Sweep, SweepOptions};
 use neck_host::progress::{bar as progress, bar_callback};
-use neck_host::sensor_names;
 use neck_host::table;
 use neck_host::BlobBuf;
 use neck_host::SimError;
+use neck_host::{sensor_name, sensor_names};
 use neck_io::read::{is_dash, ReadOptions};
 
 use crate::args::{MatrixArgs, ReplayArgs, ReportArgs, SimulateArgs, SweepArgs};
@@ -354,60 +354,65 @@ pub(crate) fn print_demo(r: &DemoReport, out: &Path) {
         ])
     );
     for (sc, res) in &r.scenarios {
-        let injected = if sc.faults.is_empty() {
-            "-".to_string()
-        } else {
-            sc.faults
-                .iter()
-                .map(|f| format!("l{} {} ({})", f.sensor + 1, f.kind.name(), f.start))
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
-        let lat = if res.latency.is_empty() {
-            "-".to_string()
-        } else {
-            res.latency
-                .iter()
-                .map(|(s, l)| {
-                    format!(
-                        "l{}: {}",
-                        s + 1,
-                        l.map_or("missed".to_string(), |v| v.to_string())
-                    )
-                })
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
-        let iso = if sc.faults.is_empty() {
-            format!(
-                "{:.3} / {:.3} (all samples)",
-                res.pos_all.mean, res.ang_all.mean
-            )
-        } else {
-            format!(
-                "{:.3} / {:.3}",
-                res.pos_isolated.mean, res.ang_isolated.mean
-            )
-        };
-        say!(
-            "{}",
-            table::row([
-                sc.name.clone(),
-                injected,
-                lat,
-                sensor_names(res.final_mask),
-                format!("{:.1}%", 100.0 * res.agreement()),
-                res.false_flags.to_string(),
-                res.unreliable.to_string(),
-                iso,
-            ])
-        );
+        say!("{}", scenario_row(sc, res));
     }
     say!("");
     say!(
         "files in {}: calib.csv, models.bin, <scenario>.csv (streams), <scenario>.estimates.csv",
         out.display()
     );
+}
+
+/// The demo's table row of one scenario.
+fn scenario_row(
+    sc: &firmware_sim::scenario::Scenario,
+    res: &firmware_sim::scenario::ScenarioResult,
+) -> String {
+    let injected = if sc.faults.is_empty() {
+        "-".to_string()
+    } else {
+        sc.faults
+            .iter()
+            .map(|f| format!("{} {} ({})", sensor_name(f.sensor), f.kind.name(), f.start))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let lat = if res.latency.is_empty() {
+        "-".to_string()
+    } else {
+        res.latency
+            .iter()
+            .map(|(s, l)| {
+                format!(
+                    "{}: {}",
+                    sensor_name(*s),
+                    l.map_or("missed".to_string(), |v| v.to_string())
+                )
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let iso = if sc.faults.is_empty() {
+        format!(
+            "{:.3} / {:.3} (all samples)",
+            res.pos_all.mean, res.ang_all.mean
+        )
+    } else {
+        format!(
+            "{:.3} / {:.3}",
+            res.pos_isolated.mean, res.ang_isolated.mean
+        )
+    };
+    table::row([
+        sc.name.clone(),
+        injected,
+        lat,
+        sensor_names(res.final_mask),
+        format!("{:.1}%", 100.0 * res.agreement()),
+        res.false_flags.to_string(),
+        res.unreliable.to_string(),
+        iso,
+    ])
 }
 
 pub(crate) fn report_cmd(a: &ReportArgs) -> Result<(), SimError> {
