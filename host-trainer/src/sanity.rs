@@ -99,6 +99,18 @@ pub fn check(calib: &Calibration) -> Result<Sanity, DataError> {
             }
         }
     }
+    let flat = flat_sensors(calib, &mut warnings);
+    let summary = format!(
+        "{file}: checked {n} rows × {} columns: all finite and within f32; {outliers} value(s) beyond median ± {FENCE_K} robust standard deviations of their column; {flat} sensor(s) barely varying",
+        names.len()
+    );
+    Ok(Sanity { warnings, summary })
+}
+
+/// The sensors whose column barely varies (a warning each, into `warnings`): their count.
+fn flat_sensors(calib: &Calibration, warnings: &mut Vec<String>) -> usize {
+    let file = calib.file.display();
+    let n = calib.len();
     let mut flat = 0;
     for (s, name) in SENSOR_COLUMNS.iter().enumerate() {
         let mean = calib.readings.iter().map(|r| r[s]).sum::<f64>() / n as f64;
@@ -116,9 +128,5 @@ pub fn check(calib: &Calibration) -> Result<Sanity, DataError> {
             ));
         }
     }
-    let summary = format!(
-        "{file}: checked {n} rows × {} columns: all finite and within f32; {outliers} value(s) beyond median ± {FENCE_K} robust standard deviations of their column; {flat} sensor(s) barely varying",
-        names.len()
-    );
-    Ok(Sanity { warnings, summary })
+    flat
 }

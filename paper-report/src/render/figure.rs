@@ -103,31 +103,7 @@ fn error_figure(
             .iter()
             .map(|s| if which == 0 { &s.1 } else { &s.2 })
             .collect();
-        // Range: the 99th percentile of the largest series.
-        let hi = data
-            .iter()
-            .map(|v| {
-                let mut s: Vec<f64> = (*v).clone();
-                s.sort_by(f64::total_cmp);
-                s.get((s.len() as f64 * 0.99) as usize)
-                    .copied()
-                    .unwrap_or(1.0)
-            })
-            .fold(0.0, f64::max)
-            .max(1e-3);
-        let bins = 40usize;
-        let w = hi / bins as f64;
-        let hist: Vec<Vec<f64>> = data
-            .iter()
-            .map(|v| {
-                let mut h = vec![0.0; bins];
-                for &x in v.iter() {
-                    let b = ((x / w) as usize).min(bins - 1);
-                    h[b] += 100.0 / v.len().max(1) as f64;
-                }
-                h
-            })
-            .collect();
+        let Histograms { hi, w, hist } = histograms(&data);
         let top = hist.iter().flatten().copied().fold(0.0, f64::max) * 1.05;
         let mut chart = ChartBuilder::on(panel)
             .margin(12)
@@ -164,4 +140,43 @@ fn error_figure(
     }
     root.present().map_err(|e| err(&e))?;
     Ok(())
+}
+
+/// The histograms of Figure 6's series on one axis: the range (the 99th percentile of the
+/// largest series), the bin width, and per series the share of its values in each of 40
+/// bins (%; values beyond the range in the last).
+struct Histograms {
+    hi: f64,
+    w: f64,
+    hist: Vec<Vec<f64>>,
+}
+
+/// [`Histograms`] of `data`.
+fn histograms(data: &[&Vec<f64>]) -> Histograms {
+    // Range: the 99th percentile of the largest series.
+    let hi = data
+        .iter()
+        .map(|v| {
+            let mut s: Vec<f64> = (*v).clone();
+            s.sort_by(f64::total_cmp);
+            s.get((s.len() as f64 * 0.99) as usize)
+                .copied()
+                .unwrap_or(1.0)
+        })
+        .fold(0.0, f64::max)
+        .max(1e-3);
+    let bins = 40usize;
+    let w = hi / bins as f64;
+    let hist: Vec<Vec<f64>> = data
+        .iter()
+        .map(|v| {
+            let mut h = vec![0.0; bins];
+            for &x in v.iter() {
+                let b = ((x / w) as usize).min(bins - 1);
+                h[b] += 100.0 / v.len().max(1) as f64;
+            }
+            h
+        })
+        .collect();
+    Histograms { hi, w, hist }
 }
