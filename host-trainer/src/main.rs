@@ -9,12 +9,12 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use estimator_core::{ModelKind, N_MODELS};
-use host_trainer::csv::{Calibration, DataError, ReadOptions};
-use host_trainer::eval::static_accuracy;
 use host_trainer::fit::FitMethod;
-use host_trainer::train::{mask_names, train, TrainError, TrainOptions};
-use host_trainer::BlobBuf;
-use neck_io::Output;
+use host_trainer::train::{train, TrainError, TrainOptions, Trained};
+use neck_host::accuracy::static_accuracy;
+use neck_host::{sensor_names, table, BlobBuf};
+use neck_io::read::ReadOptions;
+use neck_io::{Calibration, DataError, Output};
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 
@@ -180,21 +180,42 @@ fn main() -> ExitCode {
 }
 
 fn fit(args: &FitArgs) -> Result<(), Failure> {
+    let (data, out) = (args.data.as_path(), args.out.as_path());
+    let opts = train_options(args)?;
+    let mut output = Output::create(out, &[data])?;
+    let calib = training_rows(args)?;
+    let t0 = std::time::Instant::now();
+    let sanity = host_trainer::sanity::check(&calib)?;
+    let trained = train(&calib, &opts)?;
+    let fit_time = t0.elapsed();
+    let blob = trained.to_blob()?;
+    output.write_all(&blob).map_err(|e| output.error(&e))?;
+    output.commit()?;
+    for w in sanity
+        .warnings
+        .iter()
+        .map(|w| w as &dyn std::fmt::Display)
+        .chain(trained.warnings.iter().map(|w| w as &dyn std::fmt::Display))
+    {
+        eprintln!("host-trainer: warning: {w}");
+    }
+    eprintln!("host-trainer: {}", sanity.summary);
+    print_fit(args, &calib, &trained, blob.len(), fit_time)?;
+    Ok(())
+}
+
+/// The training options of `fit`, each checked.
+fn train_options(args: &FitArgs) -> Result<TrainOptions, Failure> {
     let &FitArgs {
-        ref data,
-        ref out,
         model,
         seed,
-        rows,
         method,
         threshold_scale,
         false_alarm_rate,
         influence_k,
         max_extrapolation,
-        delimiter,
+        ..
     } = args;
-    let (data, out) = (data.as_path(), out.as_path());
-    let read = &ReadOptions { delimiter };
     if !(influence_k.is_finite() && influence_k > 0.0) {
         return Err(Failure::Input(format!(
             "--influence-k must be a finite number > 0, got {influence_k}"
@@ -215,26 +236,7 @@ fn fit(args: &FitArgs) -> Result<(), Failure> {
             "--false-alarm-rate must be in (0, 0.5), got {false_alarm_rate}"
         )));
     }
-    let mut output = Output::create(out, &[data])?;
-    let all = Calibration::read_with(data, read)?;
-    let calib = match rows {
-        Some(n) if n > all.len() => {
-            return Err(DataError::file(
-                data,
-                format!("--rows {n} asked, the file has {} rows", all.len()),
-            )
-            .into())
-        }
-        Some(n) => {
-            let mut idx: Vec<usize> = (0..all.len()).collect();
-            idx.shuffle(&mut rand_chacha::ChaCha8Rng::seed_from_u64(seed));
-            idx.truncate(n);
-            idx.sort_unstable();
-            all.select(&idx)
-        }
-        None => all,
-    };
-    let opts = TrainOptions {
+    Ok(TrainOptions {
         kind: match model {
             Model::Quadratic => ModelKind::Quadratic,
             Model::Linear => ModelKind::Linear,
@@ -248,23 +250,47 @@ fn fit(args: &FitArgs) -> Result<(), Failure> {
         seed,
         influence_k,
         max_extrapolation,
+    })
+}
+
+/// The calibration rows `fit` trains on: all of `--data`, or `--rows` of them drawn with
+/// `--seed`.
+fn training_rows(args: &FitArgs) -> Result<Calibration, Failure> {
+    let data = args.data.as_path();
+    let read = &ReadOptions {
+        delimiter: args.delimiter,
     };
-    let t0 = std::time::Instant::now();
-    let sanity = host_trainer::sanity::check(&calib)?;
-    let trained = train(&calib, &opts)?;
-    let fit_time = t0.elapsed();
-    let blob = trained.to_blob()?;
-    output.write_all(&blob).map_err(|e| output.error(&e))?;
-    output.commit()?;
-    for w in sanity
-        .warnings
-        .iter()
-        .map(|w| w as &dyn std::fmt::Display)
-        .chain(trained.warnings.iter().map(|w| w as &dyn std::fmt::Display))
-    {
-        eprintln!("host-trainer: warning: {w}");
-    }
-    eprintln!("host-trainer: {}", sanity.summary);
+    let all = Calibration::read_with(data, read)?;
+    Ok(match args.rows {
+        Some(n) if n > all.len() => {
+            return Err(DataError::file(
+                data,
+                format!("--rows {n} asked, the file has {} rows", all.len()),
+            )
+            .into())
+        }
+        Some(n) => {
+            let mut idx: Vec<usize> = (0..all.len()).collect();
+            idx.shuffle(&mut rand_chacha::ChaCha8Rng::seed_from_u64(args.seed));
+            idx.truncate(n);
+            idx.sort_unstable();
+            all.select(&idx)
+        }
+        None => all,
+    })
+}
+
+/// What `fit` prints on standard output: the fit, its stages and thresholds, the blob.
+fn print_fit(
+    args: &FitArgs,
+    calib: &Calibration,
+    trained: &Trained,
+    blob_len: usize,
+    fit_time: std::time::Duration,
+) -> std::io::Result<()> {
+    let (data, out) = (args.data.as_path(), args.out.as_path());
+    let (method, false_alarm_rate, threshold_scale) =
+        (args.method, args.false_alarm_rate, args.threshold_scale);
     // Standard output carries the report unless the blob went there.
     let mut so: Box<dyn Write> = if neck_io::read::is_dash(out) {
         Box::new(std::io::sink())
@@ -274,7 +300,7 @@ fn fit(args: &FitArgs) -> Result<(), Failure> {
     writeln!(
         so,
         "fitted {N_MODELS} {:?} models ({}) on {} rows of {} in {:.0} ms",
-        opts.kind,
+        trained.header.kind,
         match method {
             Method::PerOutputRidge => "ridge, penalties by leave-one-out",
             Method::Plain => "plain least squares",
@@ -312,7 +338,7 @@ fn fit(args: &FitArgs) -> Result<(), Failure> {
         so,
         "wrote {} ({} bytes, {} coefficients)",
         out.display(),
-        blob.len(),
+        blob_len,
         trained.coefficients.len()
     )?;
     Ok(())
@@ -330,25 +356,33 @@ fn eval(models: &Path, data: &Path, read: &ReadOptions) -> Result<(), Failure> {
         test.len(),
         data.display()
     )?;
-    writeln!(so, "| failed sensor | position error (mm) | orientation error (deg) | nominal / degraded / unreliable | faulty mask right |")?;
-    writeln!(so, "|---|---|---|---|---|")?;
+    writeln!(
+        so,
+        "{}",
+        table::header([
+            "failed sensor",
+            "position error (mm)",
+            "orientation error (deg)",
+            "nominal / degraded / unreliable",
+            "faulty mask right",
+        ])
+    )?;
     for masked in std::iter::once(0u8).chain((0..8).map(|i| 1u8 << i)) {
         let a = static_accuracy(&set, &test, masked);
         writeln!(
             so,
-            "| {} | {:.3} | {:.3} | {} / {} / {} | {} / {} |",
-            if masked == 0 {
-                "none".to_string()
-            } else {
-                mask_names(masked)
-            },
-            a.position,
-            a.orientation,
-            a.status[0],
-            a.status[1],
-            a.status[2],
-            a.mask_correct,
-            test.len()
+            "{}",
+            table::row([
+                if masked == 0 {
+                    "none".to_string()
+                } else {
+                    sensor_names(masked)
+                },
+                format!("{:.3}", a.position),
+                format!("{:.3}", a.orientation),
+                format!("{} / {} / {}", a.status[0], a.status[1], a.status[2]),
+                format!("{} / {}", a.mask_correct, test.len()),
+            ])
         )?;
     }
     Ok(())
@@ -382,6 +416,14 @@ fn inspect(models: &Path) -> Result<(), Failure> {
         "  trained on      {} rows (seed {})",
         h.train_rows, h.seed
     )?;
+    print_sensors(&mut so, h)?;
+    print_thresholds(&mut so, h)?;
+    print_influence(&mut so, &set)?;
+    Ok(())
+}
+
+/// `inspect`: each sensor's standardisation, calibrated range and rails.
+fn print_sensors(so: &mut impl Write, h: &estimator_core::blob::Header) -> std::io::Result<()> {
     writeln!(
         so,
         "  sensor  offset     scale    calibrated range        rails"
@@ -406,6 +448,11 @@ fn inspect(models: &Path) -> Result<(), Failure> {
             rail(h.rail_hi[s])
         )?;
     }
+    Ok(())
+}
+
+/// `inspect`: the thresholds and leave-one-out accuracy of each stage.
+fn print_thresholds(so: &mut impl Write, h: &estimator_core::blob::Header) -> std::io::Result<()> {
     writeln!(
         so,
         "  thresholds (variance, per x y z mm² | θx θy θz deg²), false-alarm rate {:e}, scale {}",
@@ -426,7 +473,13 @@ fn inspect(models: &Path) -> Result<(), Failure> {
             f(a)
         )?;
     }
-    let inf = &h.influence;
+    Ok(())
+}
+
+/// `inspect`: the influence test's calibration: K, the spreads, the look-alike sensors, the
+/// directions the single faults span, the exclusion tables and the extrapolation reach.
+fn print_influence(so: &mut impl Write, set: &estimator_core::ModelSet<'_>) -> std::io::Result<()> {
+    let inf = &set.header().influence;
     let spreads = |sigma: &[f32], excluded: Option<usize>| {
         sigma
             .iter()
