@@ -1,12 +1,12 @@
 //! Scratch probe: parity ratios of the estimate's pose on a clean stream and under pairs.
 use estimator_core::{parity, Estimator, Status};
-use firmware_sim::design::Design;
-use firmware_sim::faults::FaultMode;
-use firmware_sim::matrix::bench_at;
+use firmware_sim::fitted::fitted_neck_at as bench_at;
 use firmware_sim::multi::alternating;
 use firmware_sim::replay::config_at;
 use firmware_sim::stream::Stream;
-use host_trainer::metrics::pose_error;
+use neck_host::pose_error;
+use neck_sim::design::Design;
+use neck_sim::faults::FaultMode;
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();
@@ -96,7 +96,7 @@ fn main() {
 #[allow(dead_code)]
 pub fn recording(blob: &str, stream: &str) {
     let bytes = std::fs::read(blob).unwrap();
-    let buf = host_trainer::BlobBuf::new(&bytes);
+    let buf = neck_host::BlobBuf::new(&bytes);
     let set = buf.models(std::path::Path::new(blob)).unwrap();
     let (par, prow) = set.parity().unwrap();
     println!("level {:.2} sigma s2 {:?}", par.level, par.sigma[0]);

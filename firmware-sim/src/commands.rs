@@ -1,72 +1,55 @@
 //! The subcommands of the `firmware-sim` binary that do more than call the library once:
 //! option checks, progress bars, printing. Part of the binary, not of the library.
 
-use std::io::{IsTerminal, Write};
-use std::path::{Path, PathBuf};
+use std::io::Write;
+use std::path::Path;
 
 use estimator_core::Config;
-use firmware_sim::error::SimError;
-use firmware_sim::pipeline::{DemoReport, STREAM_SECONDS};
+use firmware_sim::demo::{DemoReport, STREAM_SECONDS};
 use firmware_sim::plot::{fault_figure, stream_truth, EstimatePoint};
-use firmware_sim::replay::{replay_files, ReplayFiles};
-use host_trainer::train::mask_names;
-use host_trainer::BlobBuf;
-use indicatif::{ProgressBar, ProgressStyle};
-use neck_io::read::is_dash;
+use firmware_sim::replay::{replay_files, sim_config, ReplayFiles};
+use firmware_sim::sweep::{run_recorded, run_simulated, Recording, Sweep, SweepOptions};
+use neck_host::progress::{bar as progress, bar_callback};
+use neck_host::table;
+use neck_host::BlobBuf;
+use neck_host::SimError;
+use neck_host::{sensor_name, sensor_names};
+use neck_io::read::{is_dash, ReadOptions};
 
-/// A progress bar on stderr when it is a terminal and not `--quiet`; hidden otherwise.
-fn progress(len: Option<u64>, quiet: bool, what: &str) -> ProgressBar {
-    if quiet || !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
-    }
-    let (bar, template) = match len {
-        Some(n) => (
-            ProgressBar::new(n),
-            "{msg} [{bar:40}] {pos}/{len} {elapsed}",
-        ),
-        None => (
-            ProgressBar::new_spinner(),
-            "{spinner} {msg}: {pos} rows {elapsed}",
-        ),
-    };
-    if let Ok(style) = ProgressStyle::with_template(template) {
-        bar.set_style(style);
-    }
-    bar.set_message(what.to_string());
-    bar
-}
+use crate::args::{MatrixArgs, ReplayArgs, ReportArgs, SimulateArgs, SweepArgs};
 
 /// A bad option value (exit code 2).
 pub(crate) fn usage(msg: impl Into<String>) -> SimError {
     SimError::Usage(msg.into())
 }
 
-/// A progress bar fed by a library run's `(done, total)` reports.
-fn bar_callback(bar: &ProgressBar) -> impl Fn(u64, u64) + Sync + '_ {
-    move |done, total| {
-        bar.set_length(total);
-        bar.set_position(done);
-    }
-}
-
-pub(crate) fn replay_cmd(
-    models: &Path,
-    files: &ReplayFiles<'_>,
-    (threshold_scale, rate, quiet): (f32, Option<f64>, bool),
-    plot: Option<&Path>,
-) -> Result<(), SimError> {
+pub(crate) fn replay_cmd(a: &ReplayArgs) -> Result<(), SimError> {
+    let models = a.models.as_path();
+    let files = &ReplayFiles {
+        input: &a.input,
+        output: &a.output,
+        other_inputs: &[models],
+        read: ReadOptions {
+            delimiter: a.delimiter,
+        },
+    };
+    let (rate, quiet, plot) = (a.rate, a.display.quiet, a.plot.as_deref());
+    // Both checked once, by the core's own setters: any rate whose period it accepts.
     if let Some(hz) = rate {
-        if !(hz.is_finite() && hz > 0.0 && (1.0 / hz as f32).is_finite()) {
+        if firmware_sim::replay::config_at(hz).is_err() {
             return Err(usage(format!(
                 "--rate must be a positive sample rate in Hz, got {hz}"
             )));
         }
     }
-    if !(threshold_scale.is_finite() && threshold_scale > 0.0) {
-        return Err(usage(format!(
-            "--threshold-scale must be a finite number > 0, got {threshold_scale}"
-        )));
-    }
+    let threshold_scale = a.threshold_scale;
+    let config = Config::default()
+        .with_threshold_scale(threshold_scale)
+        .map_err(|_| {
+            usage(format!(
+                "--threshold-scale must be a finite number > 0, got {threshold_scale}"
+            ))
+        })?;
     if let Some(p) = plot {
         if is_dash(files.input) {
             return Err(usage("--plot needs the input as a file (it reads the stream's truth columns again), not `-`"));
@@ -76,13 +59,6 @@ pub(crate) fn replay_cmd(
     }
     let buf = BlobBuf::read(models)?;
     let set = buf.models(models)?;
-    let config = Config::default()
-        .with_threshold_scale(threshold_scale)
-        .map_err(|_| {
-            usage(format!(
-                "--threshold-scale must be a finite number > 0, got {threshold_scale}"
-            ))
-        })?;
     let mut points = Vec::new();
     let bar = progress(None, quiet, "replay");
     let s = match replay_files(&set, config, rate, files, |t, e| {
@@ -112,7 +88,7 @@ pub(crate) fn replay_cmd(
         s.status[0],
         s.status[1],
         s.status[2],
-        mask_names(s.last_faulty)
+        sensor_names(s.last_faulty)
     );
     if is_dash(files.output) {
         eprintln!("{line}");
@@ -122,24 +98,21 @@ pub(crate) fn replay_cmd(
     Ok(())
 }
 
-pub(crate) fn matrix_cmd(
-    seeds: &[u64],
-    clean_seconds: f64,
-    train_rows: usize,
-    design: &str,
-    out: Option<&Path>,
-    quiet: bool,
-) -> Result<(), SimError> {
-    check_train_rows(train_rows)?;
-    use firmware_sim::matrix::{bench_with, clean_run_on, markdown, run_bench, summarize};
+pub(crate) fn matrix_cmd(a: &MatrixArgs) -> Result<(), SimError> {
+    let train_rows = a.train_rows.checked()?;
+    let (seeds, clean_seconds, out, quiet) =
+        (&a.seeds, a.clean_seconds, a.out.as_deref(), a.display.quiet);
+    let design = if a.variant { "variant" } else { &a.design };
+    use firmware_sim::matrix::fitted_neck_with;
+    use firmware_sim::matrix::{clean_run_on, markdown, run_matrix_on, summarize};
     let design = design_named(design)?;
     let params = design.params();
     let mut results = Vec::new();
     let mut text = String::new();
     let bar = progress(Some(2 * seeds.len() as u64), quiet, "matrix");
     for &seed in seeds {
-        results.extend(run_bench(
-            &bench_with(params.clone(), seed, train_rows),
+        results.extend(run_matrix_on(
+            &fitted_neck_with(params.clone(), seed, train_rows),
             seed,
         ));
         bar.inc(1);
@@ -161,7 +134,7 @@ pub(crate) fn matrix_cmd(
     let (mut samples, mut flagged) = (0, 0);
     for &seed in seeds {
         let (n, f) = clean_run_on(
-            bench_with(params.clone(), seed, train_rows),
+            fitted_neck_with(params.clone(), seed, train_rows),
             seed,
             clean_seconds,
         );
@@ -173,27 +146,22 @@ pub(crate) fn matrix_cmd(
     text.push_str(&format!("\nClean streams: {samples} samples ({clean_seconds} s of motion per seed), {flagged} samples with a flag.\n"));
     say!("{}", text.trim_end());
     if let Some(p) = out {
-        host_trainer::csv::write_file(p, text.as_bytes())?;
+        neck_io::write_file(p, text.as_bytes(), &[])?;
     }
     Ok(())
 }
 
 /// `simulate`: a calibration set and the demo's fault streams of a design at a rate.
-pub(crate) fn simulate_cmd(
-    out: &Path,
-    seed: u64,
-    poses: usize,
-    duration: f64,
-    design: &str,
-    rate: f64,
-) -> Result<(), SimError> {
-    use firmware_sim::pipeline::{simulate_with, write_simulation};
+pub(crate) fn simulate_cmd(a: &SimulateArgs) -> Result<(), SimError> {
+    let (out, seed, poses, duration, design, rate) =
+        (&a.out, a.seed, a.poses, a.duration, &a.design, a.rate);
+    use firmware_sim::simulation::{simulate_with, write_simulation};
     if poses < 3 || !(duration > 0.0 && duration <= 3600.0) {
         return Err(usage(format!(
             "--poses must be ≥ 3 and --duration in (0, 3600] s, got {poses} and {duration}"
         )));
     }
-    check_rate(rate)?;
+    checked_rate(rate)?;
     let d = design_named(design)?;
     let sim = simulate_with(d.params(), seed, poses, duration, rate);
     write_simulation(&sim, out)?;
@@ -208,10 +176,11 @@ pub(crate) fn simulate_cmd(
     Ok(())
 }
 
-/// A `--rate` the simulator runs at, or a usage error.
-fn check_rate(rate: f64) -> Result<(), SimError> {
+/// A `--rate` the simulator and the sweep run at (in [1, 10000] Hz): the core's default
+/// [`Config`] at that rate, or a usage error.
+fn checked_rate(rate: f64) -> Result<Config, SimError> {
     if rate.is_finite() && (1.0..=10_000.0).contains(&rate) {
-        Ok(())
+        config_for(rate)
     } else {
         Err(usage(format!(
             "--rate must be in [1, 10000] Hz, got {rate}"
@@ -220,19 +189,9 @@ fn check_rate(rate: f64) -> Result<(), SimError> {
 }
 
 /// A `--train-rows` the simulator's 200 calibration poses allow, or a usage error.
-fn check_train_rows(train_rows: usize) -> Result<(), SimError> {
-    if (3..=200).contains(&train_rows) {
-        Ok(())
-    } else {
-        Err(usage(format!(
-            "--train-rows must be in 3..=200, got {train_rows}"
-        )))
-    }
-}
-
 /// The design of a `--design` name, or a usage error listing the names.
-fn design_named(name: &str) -> Result<firmware_sim::design::Design, SimError> {
-    use firmware_sim::design::Design;
+fn design_named(name: &str) -> Result<neck_sim::design::Design, SimError> {
+    use neck_sim::design::Design;
     Design::from_name(name).ok_or_else(|| {
         let names: Vec<&str> = Design::ALL.iter().map(|d| d.name()).collect();
         usage(format!(
@@ -242,30 +201,13 @@ fn design_named(name: &str) -> Result<firmware_sim::design::Design, SimError> {
     })
 }
 
-/// What `sweep` runs on.
-pub(crate) enum SweepOn {
-    /// Simulated necks of a design.
-    Design {
-        name: String,
-        seeds: Vec<u64>,
-        clean_seconds: f64,
-        train_rows: usize,
-    },
-    /// A recording and the blob fitted on its neck's calibration.
-    Recording { models: PathBuf, data: PathBuf },
-}
-
-pub(crate) fn sweep_cmd(
-    on: SweepOn,
-    rate: Option<f64>,
-    (steps, onsets, left_out): (Option<Vec<f64>>, Option<usize>, Option<u8>),
-    out: Option<&Path>,
-    quiet: bool,
-) -> Result<(), SimError> {
-    use firmware_sim::sweep::{run_recorded, run_with_progress, Recording, SweepOptions};
-    if let Some(r) = rate {
-        check_rate(r)?;
-    }
+pub(crate) fn sweep_cmd(a: &SweepArgs) -> Result<(), SimError> {
+    let (rate, out, quiet) = (a.rate, a.out.as_deref(), a.display.quiet);
+    let (steps, onsets, left_out) = (&a.steps, a.onsets, a.left_out);
+    let given = match rate {
+        Some(r) => Some((r, checked_rate(r)?)),
+        None => None,
+    };
     if onsets == Some(0) {
         return Err(usage("--onsets must not be zero"));
     }
@@ -275,23 +217,20 @@ pub(crate) fn sweep_cmd(
         }
     }
     let finish = |mut opts: SweepOptions| {
-        if let Some(s) = steps.clone() {
-            opts.steps = s;
+        if let Some(s) = steps {
+            opts.steps = s.clone();
         }
         if let Some(n) = onsets {
             opts.onsets = n;
         }
         opts.with_left_out(left_out.map(|s| usize::from(s) - 1))
     };
-    let sweep = match on {
-        SweepOn::Design {
-            name,
-            seeds,
-            clean_seconds,
-            train_rows,
-        } => {
-            let design = design_named(&name)?;
-            let rate = rate.unwrap_or(firmware_sim::replay::DEFAULT_RATE_HZ);
+    let sweep = match (&a.models, &a.data) {
+        (Some(models), Some(data)) => sweep_recording(models, data, given, quiet, &finish)?,
+        _ => {
+            let (seeds, clean_seconds) = (a.seeds.clone(), a.clean_seconds);
+            let design = design_named(&a.design)?;
+            let (rate, config) = given.unwrap_or((neck_host::RATE_HZ, sim_config()));
             if seeds.is_empty() {
                 return Err(usage("--seeds must not be empty"));
             }
@@ -300,7 +239,7 @@ pub(crate) fn sweep_cmd(
                     "--clean-seconds must be in [0, 36000], got {clean_seconds}"
                 )));
             }
-            check_train_rows(train_rows)?;
+            let train_rows = a.train_rows.checked()?;
             let opts = finish(SweepOptions {
                 seeds,
                 clean_seconds,
@@ -308,57 +247,7 @@ pub(crate) fn sweep_cmd(
                 ..SweepOptions::full(design, rate)
             });
             let bar = progress(Some(opts.work()), quiet, "sweep");
-            let sweep = run_with_progress(&opts, config_for(rate)?, Some(&bar_callback(&bar)));
-            bar.finish_and_clear();
-            sweep
-        }
-        SweepOn::Recording { models, data } => {
-            let buf = BlobBuf::read(&models)?;
-            let set = buf.models(&models)?;
-            let cal = host_trainer::csv::Calibration::read(&data)?;
-            if cal.is_empty() {
-                return Err(usage(format!("{}: no rows to sweep", data.display())));
-            }
-            // A given `--rate` was checked above; one found from `t` is checked here.
-            let rate = match rate {
-                Some(r) => r,
-                None => {
-                    let r = firmware_sim::replay::stream_rate(&data)?
-                        .unwrap_or(firmware_sim::replay::DEFAULT_RATE_HZ);
-                    check_rate(r)?;
-                    r
-                }
-            };
-            // 2 s of history before the first onset, the longest window after the last.
-            let need = (2.0 + firmware_sim::sweep::SLOW_WINDOW_S) * rate;
-            if (cal.len() as f64) < need + 2.0 {
-                return Err(usage(format!(
-                    "{}: {} rows at {} Hz; the sweep needs more than {need:.0} (2 s before the first onset, {} s after the last)",
-                    data.display(),
-                    cal.len(),
-                    firmware_sim::replay::shown_hz(rate),
-                    firmware_sim::sweep::SLOW_WINDOW_S
-                )));
-            }
-            let name = |p: &Path| p.display().to_string();
-            let opts = finish(SweepOptions::recorded(
-                name(&data),
-                name(&models),
-                set.train_rows() as usize,
-                rate,
-            ));
-            let rec = Recording {
-                readings: cal.readings,
-                poses: cal.poses,
-            };
-            let bar = progress(Some(opts.work()), quiet, "sweep");
-            let sweep = run_recorded(
-                &opts,
-                &set,
-                &rec,
-                config_for(rate)?,
-                Some(&bar_callback(&bar)),
-            );
+            let sweep = run_simulated(&opts, config, Some(&bar_callback(&bar)));
             bar.finish_and_clear();
             sweep
         }
@@ -368,10 +257,62 @@ pub(crate) fn sweep_cmd(
     if let Some(dir) = out {
         std::fs::create_dir_all(dir)
             .map_err(|e| neck_io::DataError::io(dir, "create directory", &e))?;
-        host_trainer::csv::write_file(&dir.join("sweep.md"), md.as_bytes())?;
-        host_trainer::csv::write_file(&dir.join("sweep.csv"), sweep.csv().as_bytes())?;
+        neck_io::write_file(&dir.join("sweep.md"), md.as_bytes(), &[])?;
+        neck_io::write_file(&dir.join("sweep.csv"), sweep.csv().as_bytes(), &[])?;
     }
     Ok(())
+}
+
+/// `sweep --models --data`: the sweep on a recording and the blob fitted on its neck's
+/// calibration; `given` is a checked `--rate` and its configuration.
+fn sweep_recording(
+    models: &Path,
+    data: &Path,
+    given: Option<(f64, Config)>,
+    quiet: bool,
+    finish: &dyn Fn(SweepOptions) -> SweepOptions,
+) -> Result<Sweep, SimError> {
+    let buf = BlobBuf::read(models)?;
+    let set = buf.models(models)?;
+    let cal = neck_io::Calibration::read(data)?;
+    if cal.is_empty() {
+        return Err(usage(format!("{}: no rows to sweep", data.display())));
+    }
+    // A given `--rate` was checked with the other options; one found from `t` is
+    // checked here.
+    let (rate, config) = match given {
+        Some(rc) => rc,
+        None => {
+            let r = firmware_sim::replay::stream_rate(data)?.unwrap_or(neck_host::RATE_HZ);
+            (r, checked_rate(r)?)
+        }
+    };
+    // 2 s of history before the first onset, the longest window after the last.
+    let need = (2.0 + firmware_sim::sweep::SLOW_WINDOW_S) * rate;
+    if (cal.len() as f64) < need + 2.0 {
+        return Err(usage(format!(
+                "{}: {} rows at {} Hz; the sweep needs more than {need:.0} (2 s before the first onset, {} s after the last)",
+                data.display(),
+                cal.len(),
+                firmware_sim::replay::shown_hz(rate),
+                firmware_sim::sweep::SLOW_WINDOW_S
+            )));
+    }
+    let name = |p: &Path| p.display().to_string();
+    let opts = finish(SweepOptions::recorded(
+        name(data),
+        name(models),
+        set.train_rows() as usize,
+        rate,
+    ));
+    let rec = Recording {
+        readings: cal.readings,
+        poses: cal.poses,
+    };
+    let bar = progress(Some(opts.work()), quiet, "sweep");
+    let sweep = run_recorded(&opts, &set, &rec, config, Some(&bar_callback(&bar)));
+    bar.finish_and_clear();
+    Ok(sweep)
 }
 
 /// The default [`Config`] at `rate` Hz, as a usage error if the rate is not one.
@@ -386,64 +327,34 @@ pub(crate) fn print_demo(r: &DemoReport, out: &Path) {
         "Static accuracy on the other {} poses (as Table 1):",
         r.rows.1
     );
-    say!("| position error (mm) | orientation error (deg) |");
-    say!("|---|---|");
     say!(
-        "| {:.3} | {:.3} |",
-        r.static_nominal.position,
-        r.static_nominal.orientation
+        "{}",
+        table::header(["position error (mm)", "orientation error (deg)"])
+    );
+    say!(
+        "{}",
+        table::row([
+            format!("{:.3}", r.static_nominal.position),
+            format!("{:.3}", r.static_nominal.orientation),
+        ])
     );
     say!("");
     say!("Fault scenarios ({STREAM_SECONDS} s at 300 Hz; latency in samples from onset to flag; mask agreement from 0.5 s after each change):");
-    say!("| scenario | injected (onset s) | latency (samples) | isolated at end | mask agreement | false-flag samples | unreliable samples | pose error while isolated (mm / deg) |");
-    say!("|---|---|---|---|---|---|---|---|");
+    say!(
+        "{}",
+        table::header([
+            "scenario",
+            "injected (onset s)",
+            "latency (samples)",
+            "isolated at end",
+            "mask agreement",
+            "false-flag samples",
+            "unreliable samples",
+            "pose error while isolated (mm / deg)",
+        ])
+    );
     for (sc, res) in &r.scenarios {
-        let injected = if sc.faults.is_empty() {
-            "-".to_string()
-        } else {
-            sc.faults
-                .iter()
-                .map(|f| format!("l{} {} ({})", f.sensor + 1, f.kind.name(), f.start))
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
-        let lat = if res.latency.is_empty() {
-            "-".to_string()
-        } else {
-            res.latency
-                .iter()
-                .map(|(s, l)| {
-                    format!(
-                        "l{}: {}",
-                        s + 1,
-                        l.map_or("missed".to_string(), |v| v.to_string())
-                    )
-                })
-                .collect::<Vec<_>>()
-                .join(", ")
-        };
-        let iso = if sc.faults.is_empty() {
-            format!(
-                "{:.3} / {:.3} (all samples)",
-                res.pos_all.mean, res.ang_all.mean
-            )
-        } else {
-            format!(
-                "{:.3} / {:.3}",
-                res.pos_isolated.mean, res.ang_isolated.mean
-            )
-        };
-        say!(
-            "| {} | {} | {} | {} | {:.1}% | {} | {} | {} |",
-            sc.name,
-            injected,
-            lat,
-            mask_names(res.final_mask),
-            100.0 * res.agreement(),
-            res.false_flags,
-            res.unreliable,
-            iso
-        );
+        say!("{}", scenario_row(sc, res));
     }
     say!("");
     say!(
@@ -452,15 +363,64 @@ pub(crate) fn print_demo(r: &DemoReport, out: &Path) {
     );
 }
 
-pub(crate) fn report_cmd(
-    out: PathBuf,
-    seeds: u64,
-    dynamic_seconds: f64,
-    variant: bool,
-    quiet: bool,
-) -> Result<(), SimError> {
-    use firmware_sim::neck::NeckParams;
-    use firmware_sim::report::{run_with_progress, work, ReportOptions};
+/// The demo's table row of one scenario.
+fn scenario_row(
+    sc: &firmware_sim::scenario::Scenario,
+    res: &firmware_sim::scenario::ScenarioResult,
+) -> String {
+    let injected = if sc.faults.is_empty() {
+        "-".to_string()
+    } else {
+        sc.faults
+            .iter()
+            .map(|f| format!("{} {} ({})", sensor_name(f.sensor), f.kind.name(), f.start))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let lat = if res.latency.is_empty() {
+        "-".to_string()
+    } else {
+        res.latency
+            .iter()
+            .map(|(s, l)| {
+                format!(
+                    "{}: {}",
+                    sensor_name(*s),
+                    l.map_or("missed".to_string(), |v| v.to_string())
+                )
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let iso = if sc.faults.is_empty() {
+        format!(
+            "{:.3} / {:.3} (all samples)",
+            res.pos_all.mean, res.ang_all.mean
+        )
+    } else {
+        format!(
+            "{:.3} / {:.3}",
+            res.pos_isolated.mean, res.ang_isolated.mean
+        )
+    };
+    table::row([
+        sc.name.clone(),
+        injected,
+        lat,
+        sensor_names(res.final_mask),
+        format!("{:.1}%", 100.0 * res.agreement()),
+        res.false_flags.to_string(),
+        res.unreliable.to_string(),
+        iso,
+    ])
+}
+
+pub(crate) fn report_cmd(a: &ReportArgs) -> Result<(), SimError> {
+    let (out, seeds, dynamic_seconds) = (a.out.clone(), a.seeds, a.dynamic_seconds);
+    let (variant, quiet) = (a.variant, a.display.quiet);
+    use neck_sim::neck::NeckParams;
+    use paper_report::options::ReportOptions;
+    use paper_report::{run_counted, work};
     if !((1..=100).contains(&seeds) && dynamic_seconds > 0.0 && dynamic_seconds <= 600.0) {
         return Err(usage(format!(
             "--seeds must be in 1..=100 and --dynamic-seconds in (0, 600], got {seeds} and {dynamic_seconds}"
@@ -478,7 +438,7 @@ pub(crate) fn report_cmd(
         ..ReportOptions::default()
     };
     let bar = progress(Some(work(&opts)), quiet, "report");
-    let r = run_with_progress(&opts, Some(&bar_callback(&bar)));
+    let r = run_counted(&opts, Some(&bar_callback(&bar)));
     bar.finish_and_clear();
     let r = r?;
     say!("{}", r.markdown);

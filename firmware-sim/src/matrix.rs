@@ -2,16 +2,17 @@
 //! at once, intermittent faults, and long clean streams — with the figures the detector must
 //! reach (`firmware-sim matrix` prints them; the matrix test asserts them).
 
-use estimator_core::ModelKind;
-use host_trainer::BlobBuf;
+use neck_host::sensor_name;
+use neck_host::table;
+use neck_sim::neck::NeckParams;
 
-use crate::faults::{Fault, FaultMode};
-use crate::neck::{Neck, NeckParams};
-use crate::pipeline::{fit_blob, split, to_calibration, RATE_HZ};
+use crate::fitted::{fitted_neck_at, FittedNeck};
 use crate::replay::{replay, sim_config};
 use crate::scenario::{evaluate, Grace, Scenario, ScenarioResult};
 use crate::stream::Stream;
-use crate::trajectory::{calibration_poses, trajectory, Sample};
+use neck_host::RATE_HZ;
+use neck_sim::faults::{Fault, FaultMode};
+use neck_sim::trajectory::trajectory;
 
 /// Onset of the first fault in matrix scenarios (s).
 pub const ONSET: f64 = 3.0;
@@ -66,7 +67,7 @@ pub fn cases(seed: u64) -> Vec<(Group, Scenario)> {
             out.push((
                 Group::Single(k.name()),
                 Scenario::new(
-                    format!("l{}_{}", s + 1, k.name()),
+                    format!("{}_{}", sensor_name(s), k.name()),
                     vec![Fault::new(s, k, ONSET)],
                 ),
             ));
@@ -85,7 +86,7 @@ pub fn cases(seed: u64) -> Vec<(Group, Scenario)> {
                     Fault::new(s, kinds[(i + variant as usize) % 4], ONSET + 1.5 * i as f64)
                 })
                 .collect();
-            let names: Vec<String> = sensors.iter().map(|s| format!("l{}", s + 1)).collect();
+            let names: Vec<String> = sensors.iter().map(|&s| sensor_name(s)).collect();
             out.push((
                 Group::Sequence(n),
                 Scenario::new(format!("seq_{}", names.join("_")), seq),
@@ -105,7 +106,7 @@ pub fn cases(seed: u64) -> Vec<(Group, Scenario)> {
         out.push((
             Group::Intermittent,
             Scenario::new(
-                format!("l{}_intermittent", s + 1),
+                format!("{}_intermittent", sensor_name(s)),
                 vec![Fault {
                     sensor: s,
                     kind: Intermittent {
@@ -120,7 +121,7 @@ pub fn cases(seed: u64) -> Vec<(Group, Scenario)> {
         out.push((
             Group::NoiseBurst,
             Scenario::new(
-                format!("l{}_noise", s + 1),
+                format!("{}_noise", sensor_name(s)),
                 vec![Fault {
                     sensor: s,
                     kind: NoiseBurst(2.0),
@@ -133,59 +134,25 @@ pub fn cases(seed: u64) -> Vec<(Group, Scenario)> {
     out
 }
 
-/// A fitted neck for one seed: blob from `train_rows` of 200 calibration poses, and a
-/// trajectory.
-pub struct Bench {
-    /// The blob.
-    pub blob: BlobBuf,
-    /// The simulated neck.
-    pub neck: Neck,
-    /// A clean trajectory of [`SECONDS`].
-    pub trajectory: Vec<Sample>,
+/// The fitted neck of one seed on the default neck design, with a matrix trajectory
+/// ([`SECONDS`] at 300 Hz).
+pub fn fitted_neck(seed: u64, train_rows: usize) -> FittedNeck {
+    fitted_neck_with(NeckParams::default(), seed, train_rows)
 }
 
-/// Builds the bench of one seed on the default neck design.
-pub fn bench(seed: u64, train_rows: usize) -> Bench {
-    bench_with(NeckParams::default(), seed, train_rows)
-}
-
-/// Builds the bench of one seed on a given neck design, at 300 Hz.
-pub fn bench_with(params: NeckParams, seed: u64, train_rows: usize) -> Bench {
-    bench_at(params, seed, train_rows, RATE_HZ, SECONDS)
-}
-
-/// Builds the bench of one seed on a given neck design, with a trajectory of `seconds` at
-/// `rate_hz`.
-pub fn bench_at(
-    params: NeckParams,
-    seed: u64,
-    train_rows: usize,
-    rate_hz: f64,
-    seconds: f64,
-) -> Bench {
-    let mut neck = Neck::with_params(params, seed);
-    let calib = calibration_poses(&mut neck, 200, seed);
-    let c = to_calibration(&calib, std::path::Path::new("calib.csv"));
-    let (train, _) = split(&c, train_rows, seed);
-    let blob = BlobBuf::new(
-        &fit_blob(&train, ModelKind::Quadratic, seed).expect("simulated calibration fits"),
-    );
-    neck.reset_warm_start();
-    let traj = trajectory(&mut neck, seconds, rate_hz, seed.wrapping_add(1000));
-    Bench {
-        blob,
-        neck,
-        trajectory: traj,
-    }
+/// The fitted neck of one seed on a given neck design, with a matrix trajectory
+/// ([`SECONDS`] at 300 Hz).
+pub fn fitted_neck_with(params: NeckParams, seed: u64, train_rows: usize) -> FittedNeck {
+    fitted_neck_at(params, seed, train_rows, RATE_HZ, SECONDS)
 }
 
 /// Runs every case of one seed.
-pub fn run_seed(seed: u64, train_rows: usize) -> Vec<(Group, Scenario, ScenarioResult)> {
-    run_bench(&bench(seed, train_rows), seed)
+pub fn run_matrix(seed: u64, train_rows: usize) -> Vec<(Group, Scenario, ScenarioResult)> {
+    run_matrix_on(&fitted_neck(seed, train_rows), seed)
 }
 
-/// Runs every case on a bench.
-pub fn run_bench(b: &Bench, seed: u64) -> Vec<(Group, Scenario, ScenarioResult)> {
+/// Runs every case on a fitted neck.
+pub fn run_matrix_on(b: &FittedNeck, seed: u64) -> Vec<(Group, Scenario, ScenarioResult)> {
     let set = b
         .blob
         .models(std::path::Path::new("models.bin"))
@@ -203,11 +170,11 @@ pub fn run_bench(b: &Bench, seed: u64) -> Vec<(Group, Scenario, ScenarioResult)>
 
 /// Samples and flags of a long clean stream (several minutes of motion) for one seed.
 pub fn clean_run(seed: u64, train_rows: usize, seconds: f64) -> (usize, usize) {
-    clean_run_on(bench(seed, train_rows), seed, seconds)
+    clean_run_on(fitted_neck(seed, train_rows), seed, seconds)
 }
 
-/// Samples and flags of a long clean stream on a bench.
-pub fn clean_run_on(mut b: Bench, seed: u64, seconds: f64) -> (usize, usize) {
+/// Samples and flags of a long clean stream on a fitted neck.
+pub fn clean_run_on(mut b: FittedNeck, seed: u64, seconds: f64) -> (usize, usize) {
     b.neck.reset_warm_start();
     let traj = trajectory(&mut b.neck, seconds, RATE_HZ, seed.wrapping_add(2000));
     let set = b
@@ -296,8 +263,21 @@ pub fn markdown(summary: &[(Group, GroupSummary)], seeds: &[u64]) -> String {
     let mut o = String::new();
     let _ = writeln!(o, "Fault matrix: {} s streams at 300 Hz, first onset at {ONSET} s, seeds {seeds:?}; mask agreement counted from 0.5 s after every change of the injected mask.", SECONDS);
     let _ = writeln!(o);
-    let _ = writeln!(o, "| case | runs | faults flagged | latency median / max (samples) | mask agreement (all / worst run) | false-flag samples | unreliable samples | pose error while isolated, worst run (mm / deg) | re-admitted after (samples, max) |");
-    let _ = writeln!(o, "|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        o,
+        "{}",
+        table::header([
+            "case",
+            "runs",
+            "faults flagged",
+            "latency median / max (samples)",
+            "mask agreement (all / worst run)",
+            "false-flag samples",
+            "unreliable samples",
+            "pose error while isolated, worst run (mm / deg)",
+            "re-admitted after (samples, max)",
+        ])
+    );
     for (g, s) in summary {
         let lat = if s.latencies.is_empty() {
             "-".into()
@@ -324,19 +304,22 @@ pub fn markdown(summary: &[(Group, GroupSummary)], seeds: &[u64]) -> String {
         };
         let _ = writeln!(
             o,
-            "| {} | {} | {} / {} | {} | {:.2}% / {:.2}% | {} | {} | {:.3} / {:.3} | {} |",
-            g.label(),
-            s.cases,
-            s.detected,
-            s.faults,
-            lat,
-            100.0 * s.agreement,
-            100.0 * s.min_agreement,
-            s.false_flags,
-            s.unreliable,
-            s.max_pos,
-            s.max_ang,
-            re
+            "{}",
+            table::row([
+                g.label(),
+                s.cases.to_string(),
+                format!("{} / {}", s.detected, s.faults),
+                lat,
+                format!(
+                    "{:.2}% / {:.2}%",
+                    100.0 * s.agreement,
+                    100.0 * s.min_agreement
+                ),
+                s.false_flags.to_string(),
+                s.unreliable.to_string(),
+                format!("{:.3} / {:.3}", s.max_pos, s.max_ang),
+                re,
+            ])
         );
     }
     o

@@ -6,6 +6,10 @@ use estimator_core::features::{features, ModelKind, N_DOF};
 use estimator_core::masks::{MASKS, N_MODELS, N_SENSORS, N_STAGES};
 use estimator_core::parity::{Parity, PARITY_FEATURES, PARITY_ROWS};
 use estimator_core::Influence;
+use neck_io::Calibration;
+
+use crate::quantile::student_t_upper;
+use crate::train::{TrainOptions, Trained};
 use nalgebra::{DMatrix, DVector};
 
 /// Ridge penalties tried for the forward model (on the standardised pose's features but the
@@ -29,6 +33,32 @@ pub struct Inputs<'a> {
     /// The influence test's calibration, whose extrapolation scale widens the check at run
     /// time ([`estimator_core::Influence::scale_of`]).
     pub influence: &'a Influence,
+}
+
+/// Calibrates the parity check of a fit whose influence test is calibrated, and appends its
+/// forward model to the blob's coefficients.
+pub fn attach(
+    trained: &mut Trained,
+    z: &[[f32; N_SENSORS]],
+    calib: &Calibration,
+    railed: &[u8],
+    fitted_on: &[Vec<bool>],
+    opts: &TrainOptions,
+) {
+    let (parity, forward) = calibrate(&Inputs {
+        z,
+        poses: &calib.poses,
+        railed,
+        fitted_on,
+        loo: &trained.loo,
+        false_alarm_rate: opts.false_alarm_rate,
+        influence: &trained.header.influence,
+    });
+    trained.header.parity = parity;
+    trained
+        .coefficients
+        .truncate(trained.coefficients.len() - PARITY_ROWS * N_DOF);
+    trained.coefficients.extend(forward);
 }
 
 /// The parity check's calibration and its forward model's rows (blob order).
@@ -178,85 +208,6 @@ pub fn level(false_alarm_rate: f64, n: usize, kurtosis: f64) -> f64 {
     student_t_upper(false_alarm_rate / 2.0, nu) / (nu / (nu - 2.0)).sqrt()
 }
 
-/// The `t` with `P(T > t) = p` for a Student t with `nu` degrees of freedom (bisection on
-/// the tail `I_{ν/(ν+t²)}(ν/2, 1/2) / 2`).
-fn student_t_upper(p: f64, nu: f64) -> f64 {
-    let tail = |t: f64| 0.5 * incomplete_beta(nu / 2.0, 0.5, nu / (nu + t * t));
-    let (mut lo, mut hi) = (0.0f64, 1e6f64);
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if tail(mid) > p {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    0.5 * (lo + hi)
-}
-
-/// The regularised incomplete beta function `I_x(a, b)` (continued fraction, modified Lentz).
-fn incomplete_beta(a: f64, b: f64, x: f64) -> f64 {
-    if x <= 0.0 {
-        return 0.0;
-    }
-    if x >= 1.0 {
-        return 1.0;
-    }
-    let ln_front = ln_gamma(a + b) - ln_gamma(a) - ln_gamma(b) + a * x.ln() + b * (1.0 - x).ln();
-    if x > (a + 1.0) / (a + b + 2.0) {
-        return 1.0 - incomplete_beta(b, a, 1.0 - x);
-    }
-    let tiny = 1e-300;
-    let (mut c, mut d) = (1.0, 1.0 - (a + b) * x / (a + 1.0));
-    d = 1.0 / if d.abs() < tiny { tiny } else { d };
-    let mut f = d;
-    for m in 1..500 {
-        let m = m as f64;
-        for num in [
-            m * (b - m) * x / ((a + 2.0 * m - 1.0) * (a + 2.0 * m)),
-            -(a + m) * (a + b + m) * x / ((a + 2.0 * m) * (a + 2.0 * m + 1.0)),
-        ] {
-            d = 1.0 + num * d;
-            d = 1.0 / if d.abs() < tiny { tiny } else { d };
-            c = 1.0 + num / c;
-            if c.abs() < tiny {
-                c = tiny;
-            }
-            f *= c * d;
-        }
-        if (c * d - 1.0).abs() < 1e-15 {
-            break;
-        }
-    }
-    ln_front.exp() * f / a
-}
-
-/// `ln Γ(x)` for `x > 0` (Lanczos, g = 7).
-#[allow(clippy::excessive_precision)]
-fn ln_gamma(x: f64) -> f64 {
-    const C: [f64; 9] = [
-        0.99999999999980993,
-        676.5203681218851,
-        -1259.1392167224028,
-        771.32342877765313,
-        -176.61502916214059,
-        12.507343278686905,
-        -0.13857109526572012,
-        9.9843695780195716e-6,
-        1.5056327351493116e-7,
-    ];
-    if x < 0.5 {
-        return (std::f64::consts::PI / (std::f64::consts::PI * x).sin()).ln() - ln_gamma(1.0 - x);
-    }
-    let x = x - 1.0;
-    let t = x + 7.5;
-    let s = C[1..]
-        .iter()
-        .enumerate()
-        .fold(C[0], |acc, (i, &c)| acc + c / (x + i as f64 + 1.0));
-    0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + s.ln()
-}
-
 fn pose_standardisation(poses: &[[f64; N_DOF]]) -> ([f64; N_DOF], [f64; N_DOF]) {
     let n = poses.len().max(1) as f64;
     let mean: [f64; N_DOF] = std::array::from_fn(|d| poses.iter().map(|q| q[d]).sum::<f64>() / n);
@@ -345,16 +296,7 @@ fn blob_rows(coef: &DMatrix<f64>) -> Vec<f32> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::train::normal_quantile_upper;
-
-    #[test]
-    fn student_t_quantiles_match_the_tables() {
-        // Two-sided 1e-6 (scipy.stats.t.isf(5e-7, ν)): 28.48 at ν = 5, 10.52 at 10, 6.93 at 20, 4.89 for a normal.
-        for (nu, t) in [(5.0, 28.48), (10.0, 10.52), (20.0, 6.93), (1e6, 4.89)] {
-            let got = student_t_upper(5e-7, nu);
-            assert!((got - t).abs() < 0.01 * t, "ν {nu}: {got} vs {t}");
-        }
-    }
+    use crate::quantile::normal_quantile_upper;
 
     #[test]
     fn the_level_grows_with_heavy_tails_and_small_calibrations() {

@@ -201,7 +201,11 @@ fn search_sets(ens: &mut Ensemble<'_, '_>, forced: SensorSet, spread: f32) -> Op
 /// any of them blames, if it explains every other reading: a pose to trust without blaming
 /// anyone (a fault too small to tell its sensor from a look-alike's costs the pose little
 /// once both are left out).
-fn without_suspects(ens: &mut Ensemble<'_, '_>, suspects: SensorSet, spread: f32) -> Option<SubEnsemble> {
+fn without_suspects(
+    ens: &mut Ensemble<'_, '_>,
+    suspects: SensorSet,
+    spread: f32,
+) -> Option<SubEnsemble> {
     let stage = Stage::of_hypothesis(suspects.bits())?;
     let members = 9 - u16::from(stage.get());
     if ens.evaluations.saturating_add(members) > MAX_STEP_EVALUATIONS {
