@@ -5,6 +5,8 @@
 use estimator_core::features::{features, ModelKind, N_DOF};
 use estimator_core::masks::{MASKS, N_MODELS, N_SENSORS, N_STAGES};
 use estimator_core::parity::{Parity, PARITY_FEATURES, PARITY_ROWS};
+use estimator_core::blob::n_model_coefficients;
+use estimator_core::influence::EXCLUSION_COEFFICIENTS;
 use estimator_core::Influence;
 use neck_io::Calibration;
 
@@ -55,9 +57,11 @@ pub fn attach(
         influence: &trained.header.influence,
     });
     trained.header.parity = parity;
+    // After the models' coefficients and the influence tables, whatever stood there before.
+    let kind = trained.header.kind;
     trained
         .coefficients
-        .truncate(trained.coefficients.len() - PARITY_ROWS * N_DOF);
+        .truncate(n_model_coefficients(kind) + EXCLUSION_COEFFICIENTS);
     trained.coefficients.extend(forward);
 }
 
