@@ -60,11 +60,13 @@ pub const UNRELIABLE_SCORE: f32 = 4.0;
 /// 0.9 s (detection.md, "What was tried", the raw-size rule).
 pub const UNRELIABLE_RAW: f32 = 16.0;
 
-/// Parity ratio from which a pose that does not explain the readings is not trusted unless
-/// the fault set is found (twice the detection level in amplitude, as
-/// [`UNRELIABLE_SCORE`] is in `K²`). Between 1 and this, a fault whose sensor cannot be told
-/// (too small beside its look-alikes) moves the pose little: the decision stands.
-pub const UNRELIABLE_PARITY: f32 = 2.0;
+/// Parity ratio from which a pose that does not explain the readings is acted on (four
+/// times the detection level in amplitude): the fault set is searched, and the estimate
+/// fails closed where none is found. Below it the decision stands: a fault too small to
+/// tell its sensor from its look-alikes moves the pose little, and the forward model's
+/// residual spread, fitted on 20 calibration poses, puts clean ratios of 2–3.5 now and
+/// then on the 834 s clean streams of the fault matrix.
+pub const UNRELIABLE_PARITY: f32 = 4.0;
 
 // ---- The nominal pose (detection.md, "The detector" point 8) ----
 

@@ -9,11 +9,10 @@
 //! decision is trusted, the pose it comes from must explain, within their noise, the
 //! readings of every sensor it does not exclude. Where it does not on two consecutive
 //! samples, the fault sets that extend the sensors excluded before the search by one or two
-//! more are tried, smallest first ([`search_sets`]). Where none explains the readings and
-//! the pose leaves them far unexplained ([`UNRELIABLE_PARITY`]), the estimate is
-//! `unreliable`: failing closed is the answer to a fault the layout cannot isolate. A pose
-//! that leaves them only a little unexplained stands: a fault too small to tell its sensor
-//! moves the pose little.
+//! more are tried, smallest first ([`search_sets`]); where none explains the readings, the
+//! estimate is `unreliable`: failing closed is the answer to a fault the layout cannot
+//! isolate. All this only from [`UNRELIABLE_PARITY`] times the detection level: below it a
+//! fault too small to tell its sensor moves the pose little.
 
 use crate::ensemble::{Ensemble, SubEnsemble};
 use crate::features::N_DOF;
@@ -55,19 +54,20 @@ pub(crate) fn verify(
         return pass;
     }
     let res = residuals(ens, &decision.chosen, decision.faulty, decision.spread);
-    if res.consistent() {
+    // Within [`UNRELIABLE_PARITY`] times the detection level, a fault too small to tell its sensor moves the
+    // pose little, and the check's own tails (a calibration of 20 poses, a workspace edge)
+    // reach that far now and then: the decision stands.
+    if res.max <= UNRELIABLE_PARITY {
         return Verified {
             ratio: res.max,
             ..pass
         };
     }
-    let newly = !decision.faulty.is_subset(forced);
-    let severe = res.max > UNRELIABLE_PARITY;
     let mut d = decision;
     if !alarm {
         // One sample is not evidence enough to act on: the decision stands, but a new
-        // isolation is not latched on a pose that leaves readings far unexplained.
-        if newly && severe {
+        // isolation is not latched on a pose that leaves readings unexplained.
+        if !decision.faulty.is_subset(forced) {
             d.verdict = Verdict::Unreliable;
             d.faulty = forced;
         }
@@ -75,7 +75,7 @@ pub(crate) fn verify(
         d.verdict = found.verdict;
         d.chosen = found.chosen;
         d.faulty = found.faulty;
-    } else if severe {
+    } else {
         d.verdict = Verdict::Unreliable;
         d.faulty = forced;
     }
