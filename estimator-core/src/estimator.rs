@@ -40,7 +40,8 @@ pub enum Status {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum FaultKind {
-    /// NaN, infinite, or far outside the calibrated range.
+    /// NaN, infinite, or far outside the calibrated range (a converter channel's reading
+    /// only beyond its rails: within them it is out of calibration, not a fault).
     Invalid,
     /// Repeats its value exactly while the other sensors move.
     Stale,
@@ -90,15 +91,20 @@ pub struct Estimate {
     pub std: [f32; N_DOF],
     /// Sensors judged faulty (bit `i−1` = sensor `li`): not read by the models used.
     pub faulty: u8,
-    /// Of those, the ones with an invalid reading at this sample.
+    /// Of those, the ones with an invalid reading at this sample: NaN, ±∞, or outside the
+    /// calibrated range widened by [`Config::range_margin`] where that is not out of
+    /// calibration (see `saturated`).
     pub invalid: u8,
     /// Of those, the ones currently stale.
     pub stale: u8,
     /// Sensors at or beyond their ADC rail at this sample (`≤ rail_lo` or `≥ rail_hi` of the
-    /// blob, within the valid range). They are left out of the models for this sample like
-    /// an invalid reading, but they are not faults: not latched, no [`Event::Fault`], not in
-    /// `faulty`, and alone they leave the status nominal. (A latched sensor at its rail stays
-    /// in `faulty`.)
+    /// blob, within the valid range: a converter's 0 or full scale, or a saturation plateau
+    /// the trainer learnt), and converter channels out of calibration (finite rails on both
+    /// sides, a finite reading within them but outside the calibrated range widened by
+    /// [`Config::range_margin`]: a pose the calibration never visited). They are left out of
+    /// the models for this sample like an invalid reading, but they are not faults: not
+    /// latched, no [`Event::Fault`], not in `faulty`, and alone they leave the status
+    /// nominal. (A latched sensor at its rail stays in `faulty`.)
     pub saturated: u8,
     /// Masked sensors of the models that produced the pose (2..=5).
     pub stage: u8,

@@ -174,3 +174,129 @@ fn a_sensor_at_its_rail_is_excluded_but_not_a_fault() {
     let e = a.step(&fixture().trajectory[10]);
     assert_eq!((e.saturated, e.faulty), (0, 0));
 }
+
+/// The trajectory with `l3` read as `v` from sample 100 to 199.
+fn l3_reads(v: f32) -> Vec<[f32; 8]> {
+    fixture()
+        .trajectory
+        .iter()
+        .enumerate()
+        .map(|(k, r)| {
+            let mut r = *r;
+            if (100..200).contains(&k) {
+                r[2] = v;
+            }
+            r
+        })
+        .collect()
+}
+
+#[test]
+fn a_converters_reading_outside_its_calibration_is_left_out_but_not_a_fault() {
+    // l3 as a 10-bit converter channel: rails 0 and 1023, far outside its calibrated range.
+    let blob = with_header(|h| (h.rail_lo[2], h.rail_hi[2]) = (0.0, 1023.0));
+    let set = ModelSet::from_bytes(blob.bytes()).unwrap();
+    let h = set.header();
+    let (lo, hi) = (h.range_lo[2], h.range_hi[2]);
+    let margin = Config::default().range_margin();
+    // Beyond the range widened by the margin, within the rails.
+    let beyond = hi + 1.5 * margin * (hi - lo);
+    assert!(beyond < 1023.0, "{beyond}");
+    let mut est = Estimator::new(&set);
+    for (k, r) in l3_reads(beyond).iter().enumerate() {
+        let e = est.step(r);
+        if (100..200).contains(&k) {
+            assert_eq!(
+                (e.saturated, e.invalid, e.faulty, e.stale),
+                (1 << 2, 0, 0, 0),
+                "sample {k}: {e:?}"
+            );
+            assert_eq!(e.status, Status::Nominal, "sample {k}: {e:?}");
+            assert_eq!(e.stage, 3, "sample {k}: the models that do not read l3");
+        } else if k >= 200 {
+            // In range again: used at once, nothing to re-admit.
+            assert_eq!(e.saturated & (1 << 2), 0, "sample {k}: {e:?}");
+        }
+        assert_eq!(est.latched(), 0, "sample {k}");
+    }
+    assert_eq!(est.pop_event(), None, "no fault event");
+    // Below the range as well, and at the rail itself.
+    for v in [lo - 1.5 * margin * (hi - lo), 0.0, 1023.0] {
+        let mut est = Estimator::new(&set);
+        let e = l3_reads(v)
+            .iter()
+            .take(101)
+            .map(|r| est.step(r))
+            .last()
+            .unwrap();
+        assert_eq!(
+            (e.saturated, e.invalid, e.faulty),
+            (1 << 2, 0, 0),
+            "{v}: {e:?}"
+        );
+    }
+    // Not what a converter delivers (NaN, ±∞, beyond its rails): invalid, a fault.
+    for v in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 1024.0, -1.0] {
+        let mut est = Estimator::new(&set);
+        let e = l3_reads(v)
+            .iter()
+            .take(101)
+            .map(|r| est.step(r))
+            .last()
+            .unwrap();
+        assert_eq!(
+            (e.invalid, e.faulty, e.saturated),
+            (1 << 2, 1 << 2, 0),
+            "{v}: {e:?}"
+        );
+        assert_eq!(est.latched(), 1 << 2, "{v}");
+    }
+}
+
+#[test]
+fn without_rails_a_reading_outside_the_widened_range_is_invalid() {
+    // The fixture's sensors read mm: no rails.
+    let set = quadratic();
+    let h = set.header();
+    assert!(h.rail_hi.iter().all(|r| r.is_infinite()));
+    let (lo, hi) = (h.range_lo[2], h.range_hi[2]);
+    let margin = Config::default().range_margin();
+    for v in [hi + 1.5 * margin * (hi - lo), lo - 1.5 * margin * (hi - lo)] {
+        let mut est = Estimator::new(&set);
+        let e = l3_reads(v)
+            .iter()
+            .take(101)
+            .map(|r| est.step(r))
+            .last()
+            .unwrap();
+        assert_eq!(
+            (e.invalid, e.faulty, e.saturated),
+            (1 << 2, 1 << 2, 0),
+            "{v}: {e:?}"
+        );
+        assert_eq!(e.status, Status::Degraded, "{v}: {e:?}");
+        assert_eq!(est.latched(), 1 << 2, "{v}");
+        assert!(
+            core::iter::from_fn(|| est.pop_event()).any(|ev| matches!(
+                ev,
+                estimator_core::Event::Fault {
+                    sensor: 2,
+                    kind: estimator_core::FaultKind::Invalid,
+                    ..
+                }
+            )),
+            "{v}: an invalid fault event"
+        );
+    }
+    // One rail only (the column's extreme shared bit for bit): not a converter channel.
+    let blob = with_header(|h| h.rail_hi[2] = 1023.0);
+    let set = ModelSet::from_bytes(blob.bytes()).unwrap();
+    let mut est = Estimator::new(&set);
+    let e = l3_reads(hi + 1.5 * margin * (hi - lo))
+        .iter()
+        .take(101)
+        .map(|r| est.step(r))
+        .last()
+        .unwrap();
+    assert_eq!((e.invalid, e.saturated), (1 << 2, 0), "{e:?}");
+}

@@ -126,7 +126,9 @@ impl Config {
         self.readmit_ratio
     }
     /// Margin around the calibrated range of each sensor, as a fraction of that range,
-    /// outside which a reading is invalid. Default 1 (100 % of the span on either side).
+    /// outside which a reading is invalid — or, on a converter channel (finite rails on both
+    /// sides) and within its rails, out of calibration: left out of the pose like a reading
+    /// at a rail, not a fault. Default 1 (100 % of the span on either side).
     pub fn range_margin(&self) -> f32 {
         self.range_margin
     }

@@ -1,6 +1,6 @@
 //! The run-time screens of one sample, before any model is evaluated: invalid readings
-//! (NaN, infinite, far outside the calibrated range), readings at their ADC rail, and stale
-//! (frozen) sensors.
+//! (NaN, infinite, far outside the calibrated range), readings at their ADC rail or, on a
+//! converter channel, outside its calibration, and stale (frozen) sensors.
 
 use super::Estimator;
 use crate::masks::N_SENSORS;
@@ -44,8 +44,17 @@ pub(super) struct Screen {
 impl Estimator<'_, '_> {
     /// Screens the readings.
     ///
-    /// - **Invalid**: NaN, ±∞, or outside the calibrated range widened by `range_margin`.
+    /// - **Invalid**: NaN, ±∞, or outside the calibrated range widened by `range_margin`,
+    ///   unless out of calibration (below).
     /// - **Saturated**: valid, and at or beyond the sensor's rail (`≤ rail_lo`, `≥ rail_hi`).
+    /// - **Out of calibration**, reported as saturated: a finite reading of a sensor with
+    ///   finite rails on both sides (a converter channel: its counts lie between them),
+    ///   within them, but outside the widened range. The converter delivered it, so the
+    ///   sensor is not broken: the stream visits poses the calibration never did, and no
+    ///   model knows what the reading means there. It is left out of the pose like a reading
+    ///   at a rail (not a fault, not latched). A sensor without rails (readings in mm) has no
+    ///   such bound: a reading there far outside the range stays invalid, as does a
+    ///   converter's reading beyond its rails.
     /// - **Stale**: the reading has repeated bit for bit for `stale_samples` samples on which
     ///   at least `moving_sensors` other sensors (valid, not saturated) were moving. A sensor
     ///   is moving while it has moved by more than its dead band (`moving_fraction` of its
@@ -59,9 +68,17 @@ impl Estimator<'_, '_> {
         for (i, (s, &r)) in self.sensors.iter_mut().zip(readings).enumerate() {
             let bit = 1u8 << i;
             let at = |v: &[f32; N_SENSORS], d: f32| v.get(i).copied().unwrap_or(d);
-            if !(r.is_finite() && r >= at(&self.lo, 0.0) && r <= at(&self.hi, 0.0)) {
+            let (rail_lo, rail_hi) = (
+                at(&h.rail_lo, f32::NEG_INFINITY),
+                at(&h.rail_hi, f32::INFINITY),
+            );
+            let calibrated = r >= at(&self.lo, 0.0) && r <= at(&self.hi, 0.0);
+            // Between finite rails, a converter's own reading (NaN fails both comparisons).
+            let converted =
+                rail_lo.is_finite() && rail_hi.is_finite() && r >= rail_lo && r <= rail_hi;
+            if !(r.is_finite() && (calibrated || converted)) {
                 invalid |= bit;
-            } else if r >= at(&h.rail_hi, f32::INFINITY) || r <= at(&h.rail_lo, f32::NEG_INFINITY) {
+            } else if !calibrated || r >= rail_hi || r <= rail_lo {
                 saturated |= bit;
             } else {
                 if s.anchor.is_nan() {
