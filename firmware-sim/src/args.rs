@@ -43,9 +43,8 @@ pub(crate) struct ReplayArgs {
     /// Estimate CSV to write (`-`: standard output); an existing file is replaced.
     #[arg(long)]
     pub(crate) output: PathBuf,
-    /// Multiplier of the blob's detection thresholds (a finite number > 0).
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    pub(crate) threshold_scale: f32,
+    #[command(flatten)]
+    pub(crate) config: ConfigArgs,
     /// Cell separator of the stream CSV: one character (e.g. ';'), or `tab`.
     #[arg(long, default_value = ",", value_parser = neck_io::read::parse_delimiter)]
     pub(crate) delimiter: u8,
@@ -147,9 +146,12 @@ pub(crate) struct SweepArgs {
     /// faults go on the others.
     #[arg(long, value_parser = clap::value_parser!(u8).range(1..=8))]
     pub(crate) left_out: Option<u8>,
-    /// Output directory: sweep.md (summary and goals) and sweep.csv (every case).
+    /// Output directory: sweep.md (summary and goals), sweep.csv (every case) and
+    /// sweep.csv.config.toml (the estimator's configuration, with `--data` the blob).
     #[arg(long)]
     pub(crate) out: Option<PathBuf>,
+    #[command(flatten)]
+    pub(crate) config: ConfigArgs,
     #[command(flatten)]
     pub(crate) display: ProgressDisplay,
 }
@@ -166,6 +168,116 @@ pub(crate) struct DemoArgs {
     /// Calibration poses used for fitting (the rest are test poses).
     #[arg(long, default_value_t = 20)]
     pub(crate) train_rows: usize,
+}
+
+/// The estimator's run-time configuration ([`estimator_core::Config`]), as the firmware sets
+/// it: each option left out keeps the core's default; the sample period comes from the rate.
+/// Each value is checked once, by `Config`'s own setter.
+#[derive(Args)]
+pub(crate) struct ConfigArgs {
+    /// How long a reading may repeat bit for bit while the others move before it is stale
+    /// (s; > 0) [default: 0.5].
+    #[arg(long, allow_negative_numbers = true)]
+    pub(crate) stale_s: Option<f32>,
+    /// How long a latched sensor must stay consistent before it is re-admitted (s; > 0)
+    /// [default: 1].
+    #[arg(long, allow_negative_numbers = true)]
+    pub(crate) readmit_s: Option<f32>,
+    /// Other sensors that must be moving for a repeated reading to count as stuck (1..=7)
+    /// [default: 3].
+    #[arg(long, allow_negative_numbers = true)]
+    pub(crate) moving_sensors: Option<i64>,
+    /// How far a sensor must move to count as moving, as a fraction of its calibrated span
+    /// (≥ 0) [default: 0.002].
+    #[arg(long, allow_negative_numbers = true)]
+    pub(crate) moving_fraction: Option<f32>,
+    /// Largest test ratio of the re-admission check (in (0, 1]) [default: 0.5].
+    #[arg(long, allow_negative_numbers = true)]
+    pub(crate) readmit_ratio: Option<f32>,
+    /// Margin around each sensor's calibrated range, as a fraction of it, outside which a
+    /// reading is invalid (or, on a converter channel, out of calibration) (≥ 0) [default: 1].
+    #[arg(long, allow_negative_numbers = true)]
+    pub(crate) range_margin: Option<f32>,
+    /// Multiplier of the blob's detection thresholds (a finite number > 0).
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub(crate) threshold_scale: f32,
+}
+
+impl ConfigArgs {
+    /// `base` (the default configuration at the run's rate) with every option given, each
+    /// checked by its setter; a value out of its domain is a usage error naming the option.
+    pub(crate) fn apply(
+        &self,
+        base: estimator_core::Config,
+    ) -> Result<estimator_core::Config, neck_host::SimError> {
+        fn set<T: std::fmt::Display + Copy>(
+            c: estimator_core::Config,
+            v: Option<T>,
+            option: &str,
+            domain: &str,
+            f: impl FnOnce(estimator_core::Config, T) -> Option<estimator_core::Config>,
+        ) -> Result<estimator_core::Config, neck_host::SimError> {
+            match v {
+                None => Ok(c),
+                Some(v) => f(c, v).ok_or_else(|| {
+                    neck_host::SimError::Usage(format!("--{option} must be {domain}, got {v}"))
+                }),
+            }
+        }
+        let c = set(
+            base,
+            self.stale_s,
+            "stale-s",
+            "a duration > 0 (s)",
+            |c, v| c.with_stale_s(v).ok(),
+        )?;
+        let c = set(
+            c,
+            self.readmit_s,
+            "readmit-s",
+            "a duration > 0 (s)",
+            |c, v| c.with_readmit_s(v).ok(),
+        )?;
+        let c = set(
+            c,
+            self.moving_sensors,
+            "moving-sensors",
+            "in 1..=7",
+            |c, v| {
+                u8::try_from(v)
+                    .ok()
+                    .and_then(|n| c.with_moving_sensors(n).ok())
+            },
+        )?;
+        let c = set(
+            c,
+            self.moving_fraction,
+            "moving-fraction",
+            "a finite fraction ≥ 0",
+            |c, v| c.with_moving_fraction(v).ok(),
+        )?;
+        let c = set(
+            c,
+            self.readmit_ratio,
+            "readmit-ratio",
+            "in (0, 1]",
+            |c, v| c.with_readmit_ratio(v).ok(),
+        )?;
+        let c = set(
+            c,
+            self.range_margin,
+            "range-margin",
+            "a finite fraction ≥ 0",
+            |c, v| c.with_range_margin(v).ok(),
+        )?;
+        set(
+            c,
+            Some(self.threshold_scale),
+            "threshold-scale",
+            "a finite number > 0",
+            |c, v| c.with_threshold_scale(v).ok(),
+        )
+    }
 }
 
 /// Whether a long run shows its progress bar (on a terminal).

@@ -7,7 +7,9 @@ use std::path::Path;
 use estimator_core::Config;
 use firmware_sim::demo::{DemoReport, STREAM_SECONDS};
 use firmware_sim::plot::{fault_figure, stream_truth, EstimatePoint};
-use firmware_sim::replay::{replay_files, sim_config, ReplayFiles};
+use firmware_sim::replay::{
+    blob_crc, config_sidecar, config_toml, replay_files, sim_config, ReplayFiles,
+};
 use firmware_sim::sweep::{run_recorded, run_simulated, Recording, Sweep, SweepOptions};
 use neck_host::progress::{bar as progress, bar_callback};
 use neck_host::table;
@@ -16,7 +18,7 @@ use neck_host::SimError;
 use neck_host::{sensor_name, sensor_names};
 use neck_io::read::{is_dash, ReadOptions};
 
-use crate::args::{MatrixArgs, ReplayArgs, ReportArgs, SimulateArgs, SweepArgs};
+use crate::args::{ConfigArgs, MatrixArgs, ReplayArgs, ReportArgs, SimulateArgs, SweepArgs};
 
 /// A bad option value (exit code 2).
 pub(crate) fn usage(msg: impl Into<String>) -> SimError {
@@ -42,14 +44,11 @@ pub(crate) fn replay_cmd(a: &ReplayArgs) -> Result<(), SimError> {
             )));
         }
     }
-    let threshold_scale = a.threshold_scale;
-    let config = Config::default()
-        .with_threshold_scale(threshold_scale)
-        .map_err(|_| {
-            usage(format!(
-                "--threshold-scale must be a finite number > 0, got {threshold_scale}"
-            ))
-        })?;
+    let config = a.config.apply(Config::default())?;
+    let sidecar = (!is_dash(files.output)).then(|| config_sidecar(files.output));
+    if let Some(p) = &sidecar {
+        neck_io::check_not_input(p, &[files.input, models])?;
+    }
     if let Some(p) = plot {
         if is_dash(files.input) {
             return Err(usage("--plot needs the input as a file (it reads the stream's truth columns again), not `-`"));
@@ -73,6 +72,19 @@ pub(crate) fn replay_cmd(a: &ReplayArgs) -> Result<(), SimError> {
         Err(e) => return Err(e.into()),
     };
     bar.finish_and_clear();
+    // The configuration it ran with, beside the estimates (the CSV's columns stay as they are).
+    if let Some(p) = &sidecar {
+        let ran = config
+            .with_sample_period_s((1.0 / s.rate_hz) as f32)
+            .unwrap_or(config);
+        let toml = config_toml(
+            "replay",
+            &ran,
+            s.rate_hz,
+            Some((models, blob_crc(buf.bytes()))),
+        );
+        neck_io::write_file(p, toml.as_bytes(), &[files.input, models])?;
+    }
     if let Some(fig) = plot {
         let (truth, injected) = stream_truth(files.input, &files.read);
         let title = format!("{}", files.input.display());
@@ -225,12 +237,20 @@ pub(crate) fn sweep_cmd(a: &SweepArgs) -> Result<(), SimError> {
         }
         opts.with_left_out(left_out.map(|s| usize::from(s) - 1))
     };
-    let sweep = match (&a.models, &a.data) {
-        (Some(models), Some(data)) => sweep_recording(models, data, given, quiet, &finish)?,
+    // The configuration's options, checked once, before any work (the sample period comes
+    // from the rate below).
+    a.config.apply(Config::default())?;
+    let (sweep, ran) = match (&a.models, &a.data) {
+        (Some(models), Some(data)) => {
+            let (sweep, config, rate, crc) =
+                sweep_recording(models, data, given, &a.config, quiet, &finish)?;
+            (sweep, (config, rate, Some((models.clone(), crc))))
+        }
         _ => {
             let (seeds, clean_seconds) = (a.seeds.clone(), a.clean_seconds);
             let design = design_named(&a.design)?;
             let (rate, config) = given.unwrap_or((neck_host::RATE_HZ, sim_config()));
+            let config = a.config.apply(config)?;
             if seeds.is_empty() {
                 return Err(usage("--seeds must not be empty"));
             }
@@ -249,7 +269,7 @@ pub(crate) fn sweep_cmd(a: &SweepArgs) -> Result<(), SimError> {
             let bar = progress(Some(opts.work()), quiet, "sweep");
             let sweep = run_simulated(&opts, config, Some(&bar_callback(&bar)));
             bar.finish_and_clear();
-            sweep
+            (sweep, (config, rate, None))
         }
     };
     let md = sweep.markdown();
@@ -259,19 +279,31 @@ pub(crate) fn sweep_cmd(a: &SweepArgs) -> Result<(), SimError> {
             .map_err(|e| neck_io::DataError::io(dir, "create directory", &e))?;
         neck_io::write_file(&dir.join("sweep.md"), md.as_bytes(), &[])?;
         neck_io::write_file(&dir.join("sweep.csv"), sweep.csv().as_bytes(), &[])?;
+        {
+            let (config, rate, blob) = &ran;
+            let blob = blob.as_ref().map(|(p, crc)| (p.as_path(), *crc));
+            let toml = config_toml("sweep", config, *rate, blob);
+            neck_io::write_file(
+                &config_sidecar(&dir.join("sweep.csv")),
+                toml.as_bytes(),
+                &[],
+            )?;
+        }
     }
     Ok(())
 }
 
 /// `sweep --models --data`: the sweep on a recording and the blob fitted on its neck's
-/// calibration; `given` is a checked `--rate` and its configuration.
+/// calibration; `given` is a checked `--rate` and its configuration, to which `options`
+/// apply. Also the configuration it ran with, its rate and the blob's CRC.
 fn sweep_recording(
     models: &Path,
     data: &Path,
     given: Option<(f64, Config)>,
+    options: &ConfigArgs,
     quiet: bool,
     finish: &dyn Fn(SweepOptions) -> SweepOptions,
-) -> Result<Sweep, SimError> {
+) -> Result<(Sweep, Config, f64, u32), SimError> {
     let buf = BlobBuf::read(models)?;
     let set = buf.models(models)?;
     let cal = neck_io::Calibration::read(data)?;
@@ -287,6 +319,7 @@ fn sweep_recording(
             (r, checked_rate(r)?)
         }
     };
+    let config = options.apply(config)?;
     // 2 s of history before the first onset, the longest window after the last.
     let need = (2.0 + firmware_sim::sweep::SLOW_WINDOW_S) * rate;
     if (cal.len() as f64) < need + 2.0 {
@@ -312,7 +345,7 @@ fn sweep_recording(
     let bar = progress(Some(opts.work()), quiet, "sweep");
     let sweep = run_recorded(&opts, &set, &rec, config, Some(&bar_callback(&bar)));
     bar.finish_and_clear();
-    Ok(sweep)
+    Ok((sweep, config, rate, blob_crc(buf.bytes())))
 }
 
 /// The default [`Config`] at `rate` Hz, as a usage error if the rate is not one.

@@ -209,3 +209,99 @@ pub fn replay(models: &ModelSet<'_>, config: Config, stream: &Stream) -> Vec<Est
         .map(|r| estimator.step(&r.map(|v| v as f32)))
         .collect()
 }
+
+/// The sidecar file beside an output (the estimate CSV of `replay`, `sweep.csv` of `sweep`)
+/// that records the configuration the run used: `<output>.config.toml`.
+pub fn config_sidecar(output: &Path) -> std::path::PathBuf {
+    let mut name = output.as_os_str().to_os_string();
+    name.push(".config.toml");
+    name.into()
+}
+
+/// The blob's CRC-32 as it stores it (its last four bytes, little-endian); 0 for fewer bytes.
+pub fn blob_crc(bytes: &[u8]) -> u32 {
+    bytes
+        .len()
+        .checked_sub(4)
+        .and_then(|at| bytes.get(at..))
+        .and_then(|b| b.try_into().ok())
+        .map_or(0, u32::from_le_bytes)
+}
+
+/// The configuration a run of `command` used, as TOML: every [`Config`] field with its value
+/// and unit (and the sample counts the durations became), the sample rate, and the blob
+/// (`blob`: its path and CRC-32) when the run read one.
+pub fn config_toml(
+    command: &str,
+    config: &Config,
+    rate_hz: f64,
+    blob: Option<(&Path, u32)>,
+) -> String {
+    let mut s = format!(
+        "# The estimator configuration `firmware-sim {command}` ran with (estimator_core::Config).\n\n[config]\n"
+    );
+    let mut field = |name: &str, value: String, unit: &str| {
+        s.push_str(&format!(
+            "{name} = {{ value = {value}, unit = \"{unit}\" }}\n"
+        ));
+    };
+    field(
+        "sample_period_s",
+        format!("{:?}", config.sample_period_s()),
+        "s",
+    );
+    field("rate_hz", format!("{:?}", shown_hz(rate_hz)), "Hz");
+    field("stale_s", format!("{:?}", config.stale_s()), "s");
+    field(
+        "stale_samples",
+        config.stale_samples().to_string(),
+        "samples",
+    );
+    field(
+        "moving_sensors",
+        config.moving_sensors().to_string(),
+        "sensors",
+    );
+    field(
+        "moving_fraction",
+        format!("{:?}", config.moving_fraction()),
+        "fraction of the calibrated span",
+    );
+    field("readmit_s", format!("{:?}", config.readmit_s()), "s");
+    field(
+        "readmit_samples",
+        config.readmit_samples().to_string(),
+        "samples",
+    );
+    field(
+        "readmit_ratio",
+        format!("{:?}", config.readmit_ratio()),
+        "test ratio",
+    );
+    field(
+        "range_margin",
+        format!("{:?}", config.range_margin()),
+        "fraction of the calibrated range",
+    );
+    field(
+        "threshold_scale",
+        format!("{:?}", config.threshold_scale()),
+        "factor",
+    );
+    if let Some((path, crc)) = blob {
+        let quoted: String = path
+            .display()
+            .to_string()
+            .chars()
+            .flat_map(|c| match c {
+                '"' => vec!['\\', '"'],
+                '\\' => vec!['\\', '\\'],
+                c => vec![c],
+            })
+            .collect();
+        s.push_str(&format!(
+            "\n[blob]\npath = \"{quoted}\"\ncrc32 = \"{crc:08x}\"\n"
+        ));
+    }
+    s
+}
