@@ -3,9 +3,10 @@
 
 use std::path::PathBuf;
 
-use clap::Args;
+use clap::{Args, ValueEnum};
 
 use firmware_sim::demo::STREAM_SECONDS;
+use firmware_sim::sweep::Faults;
 
 /// The options of `firmware-sim simulate`.
 #[derive(Args)]
@@ -108,9 +109,39 @@ pub(crate) struct ReportArgs {
     pub(crate) display: ProgressDisplay,
 }
 
+/// Which cases `firmware-sim sweep` runs (`--faults`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub(crate) enum FaultsArg {
+    /// One fault at a time: steps, drifts, freezes and zeros on each sensor.
+    Singles,
+    /// Two sensors at once: steps of 0.5–8 mm (same and opposite signs), drifts of 1 mm/s,
+    /// a 2 mm bias beside a zero, freeze or NaN.
+    Pairs,
+    /// Three sensors at once: steps of 0.5–8 mm, every sign pattern.
+    Triples,
+    /// Each converter group of the design: a common offset of 0.5–4 mm, a common gain error
+    /// of 1–5 %.
+    Groups,
+}
+
+impl From<FaultsArg> for Faults {
+    fn from(f: FaultsArg) -> Faults {
+        match f {
+            FaultsArg::Singles => Faults::Singles,
+            FaultsArg::Pairs => Faults::Pairs,
+            FaultsArg::Triples => Faults::Triples,
+            FaultsArg::Groups => Faults::Groups,
+        }
+    }
+}
+
 /// The options of `firmware-sim sweep`.
 #[derive(Args)]
 pub(crate) struct SweepArgs {
+    /// Which cases: one fault at a time, or fault sets on several sensors at once (issue
+    /// 21; simulated necks only). The multi-fault sweep writes its own summary and CSV.
+    #[arg(long, value_enum, default_value_t = FaultsArg::Singles, conflicts_with = "models")]
+    pub(crate) faults: FaultsArg,
     /// Neck design: default, variant, incremental-adc, weak-torsion, hysteresis.
     #[arg(long, default_value = "default", conflicts_with = "models")]
     pub(crate) design: String,
@@ -128,7 +159,7 @@ pub(crate) struct SweepArgs {
     #[arg(long, requires = "models")]
     pub(crate) data: Option<PathBuf>,
     /// Step sizes (both signs) [default: 0.25,0.5,1,2,4,8 mm; a recording:
-    /// 0.05,0.1,0.25,0.5,1,2,3 sd].
+    /// 0.05,0.1,0.25,0.5,1,2,3 sd; pairs and triples: 0.5,1,2,4,8 mm].
     #[arg(long, value_delimiter = ',')]
     pub(crate) steps: Option<Vec<f64>>,
     /// Seeds (each: a neck, a calibration set, a blob, a trajectory).

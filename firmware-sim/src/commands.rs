@@ -8,7 +8,9 @@ use estimator_core::Config;
 use firmware_sim::demo::{DemoReport, STREAM_SECONDS};
 use firmware_sim::plot::{fault_figure, stream_truth, EstimatePoint};
 use firmware_sim::replay::{replay_files, sim_config, ReplayFiles};
-use firmware_sim::sweep::{run_recorded, run_simulated, Recording, Sweep, SweepOptions};
+use firmware_sim::sweep::{
+    run_recorded, run_sets, run_simulated, Recording, SetOptions, Sweep, SweepOptions,
+};
 use neck_host::progress::{bar as progress, bar_callback};
 use neck_host::table;
 use neck_host::BlobBuf;
@@ -16,7 +18,7 @@ use neck_host::SimError;
 use neck_host::{sensor_name, sensor_names};
 use neck_io::read::{is_dash, ReadOptions};
 
-use crate::args::{MatrixArgs, ReplayArgs, ReportArgs, SimulateArgs, SweepArgs};
+use crate::args::{FaultsArg, MatrixArgs, ReplayArgs, ReportArgs, SimulateArgs, SweepArgs};
 
 /// A bad option value (exit code 2).
 pub(crate) fn usage(msg: impl Into<String>) -> SimError {
@@ -246,6 +248,9 @@ pub(crate) fn sweep_cmd(a: &SweepArgs) -> Result<(), SimError> {
                 train_rows,
                 ..SweepOptions::full(design, rate)
             });
+            if a.faults != FaultsArg::Singles {
+                return set_sweep(a, opts, config);
+            }
             let bar = progress(Some(opts.work()), quiet, "sweep");
             let sweep = run_simulated(&opts, config, Some(&bar_callback(&bar)));
             bar.finish_and_clear();
@@ -255,6 +260,32 @@ pub(crate) fn sweep_cmd(a: &SweepArgs) -> Result<(), SimError> {
     let md = sweep.markdown();
     say!("{}", md.trim_end());
     if let Some(dir) = out {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| neck_io::DataError::io(dir, "create directory", &e))?;
+        neck_io::write_file(&dir.join("sweep.md"), md.as_bytes(), &[])?;
+        neck_io::write_file(&dir.join("sweep.csv"), sweep.csv().as_bytes(), &[])?;
+    }
+    Ok(())
+}
+
+/// `sweep --faults pairs|triples|groups`: the multi-fault sweep of `opts`'s design, rate,
+/// seeds and calibration size; `--steps` sets the sizes of the steps of pairs and triples.
+fn set_sweep(a: &SweepArgs, sweep: SweepOptions, config: Config) -> Result<(), SimError> {
+    let mut opts = SetOptions::new(
+        neck_sim::design::Design::Default,
+        sweep.rate_hz,
+        a.faults.into(),
+    );
+    if let Some(s) = &a.steps {
+        opts.sizes.steps = s.clone();
+    }
+    opts.sweep = sweep;
+    let bar = progress(Some(opts.work()), a.display.quiet, "sweep");
+    let sweep = run_sets(&opts, config, Some(&bar_callback(&bar)));
+    bar.finish_and_clear();
+    let md = sweep.markdown();
+    say!("{}", md.trim_end());
+    if let Some(dir) = a.out.as_deref() {
         std::fs::create_dir_all(dir)
             .map_err(|e| neck_io::DataError::io(dir, "create directory", &e))?;
         neck_io::write_file(&dir.join("sweep.md"), md.as_bytes(), &[])?;

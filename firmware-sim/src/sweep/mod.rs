@@ -13,6 +13,10 @@
 //! recorded stream with its reference poses and the user's own blob ([`run_recorded`]: sizes
 //! in standard deviations of each channel over the blob's calibration, since a recording's
 //! readings have no known gain in mm).
+//!
+//! The multi-fault sweep of issue 21 ([`run_sets`], `sweep --faults pairs|triples|groups`)
+//! runs fault sets on several sensors at once the same way: `sets.rs` says what is injected,
+//! `set_run.rs` runs it, `set_summary.rs` and `set_goals.rs` judge it.
 
 use estimator_core::{Config, Estimate, Estimator, ModelSet, Status};
 use neck_host::metrics::pose_error;
@@ -404,12 +408,23 @@ impl Sweep {
 }
 
 mod motion;
+mod pool;
 mod recorded;
 mod run;
+mod set_goals;
+mod set_run;
+mod set_summary;
+mod sets;
 mod summary;
 use motion::{is_moving, moving_recorded, onsets};
 pub use recorded::{run_recorded, Recording};
 use run::sweep_seed;
+pub use set_goals::{case_name, SetGoal, POWER_ROWS};
+pub use set_run::{run_sets, SetOptions, SetResult, SetSweep};
+pub use set_summary::{SetRow, BOUND_FACTOR, SET_COLUMNS};
+pub use sets::{
+    group_sets, pair_sets, sets_of, subsets, triple_sets, Family, Faults, SetFault, SetSizes,
+};
 pub use summary::{Row, SWEEP_COLUMNS};
 
 #[cfg(test)]

@@ -108,17 +108,17 @@ pub(super) fn run_cases(
 }
 
 /// What the clean pass of a stream gives.
-struct CleanPass<'s, 'a> {
+pub(super) struct CleanPass<'s, 'a> {
     /// The estimator as it was at each onset (sample index, state).
-    snaps: Vec<(usize, Estimator<'s, 'a>)>,
+    pub(super) snaps: Vec<(usize, Estimator<'s, 'a>)>,
     /// The worst trusted error (mm, deg).
-    max: (f64, f64),
+    pub(super) max: (f64, f64),
     /// Flags and episodes.
-    stats: CleanStats,
+    pub(super) stats: CleanStats,
 }
 
 /// The clean stream once, with a snapshot of the estimator at each onset of `starts`.
-fn clean_pass<'s, 'a>(
+pub(super) fn clean_pass<'s, 'a>(
     opts: &SweepOptions,
     p: &Prepared<'s, 'a>,
     config: Config,
