@@ -91,7 +91,11 @@ impl SetSweep {
             family: name.to_string(),
             figure,
             measured: share_text(k, n),
-            goal: target.map_or("–".into(), |t| format!("≥ {t} %")),
+            goal: match target {
+                Some(t) if t >= 100.0 => "all".into(),
+                Some(t) => format!("≥ {t} %"),
+                None => "–".into(),
+            },
             met: target
                 .filter(|_| self.power())
                 .map(|t| 100.0 * k as f64 >= t * n as f64),

@@ -55,8 +55,8 @@ pub struct SetRow {
     pub isolated: usize,
     /// Isolated exactly, or `unreliable`, within 0.5 s.
     pub contained: usize,
-    /// Median and max latency (s) of the cases isolated at all.
-    pub latency_s: (f64, f64),
+    /// Median and max latency (s) of the cases isolated at all (`None`: none was).
+    pub latency_s: Option<(f64, f64)>,
     /// Worst trusted error from 0.5 s after the onset (mm, deg).
     pub trusted_late: (f64, f64),
     /// Worst late error over its bound's reference ([`SetSweep::late_ratio`]).
@@ -147,7 +147,7 @@ impl SetSweep {
         }
         lat.sort_by(|a, b| a.total_cmp(b));
         if let (Some(&mid), Some(&last)) = (lat.get(lat.len() / 2), lat.last()) {
-            r.latency_s = (mid, last);
+            r.latency_s = Some((mid, last));
         }
         r
     }
@@ -228,7 +228,7 @@ impl SetSweep {
                 r.cases.to_string(),
                 of_due(r.isolated),
                 of_due(r.contained),
-                pair(r.latency_s, 3),
+                r.latency_s.map_or("–".into(), |l| pair(l, 3)),
                 pair(r.trusted_late, 2),
                 pair(r.late_ratio, 2),
                 r.beyond.to_string(),

@@ -1,0 +1,187 @@
+//! The multi-fault sweep (issue 21, `firmware-sim sweep --faults pairs|triples|groups`) at
+//! reduced size: what a user reading its figures relies on.
+//!
+//! GIVEN a blob fitted on 200 poses of the default design (one seed, 300 Hz), WHEN steps of 2
+//! and 4 mm go on three pairs of sensors and a bias beside a hard fault on one of them, and a
+//! common offset and gain error on the design's converter group, THEN the clean max with a set
+//! left out is never better than the clean max in both position and orientation, a case's
+//! latency and its `isolated` say the same, and the summary's bound is 2 × max(clean max,
+//! clean max with the set left out), counted and named as stated (a hand-made case).
+
+use std::collections::BTreeMap;
+
+use estimator_core::SensorSet;
+use firmware_sim::replay::config_at;
+use firmware_sim::sweep::{
+    run_sets, CleanStats, Family, Faults, SetFault, SetOptions, SetResult, SetSizes, SetSweep,
+    BOUND_FACTOR, LATE_S, SET_COLUMNS,
+};
+use neck_sim::design::Design;
+use neck_sim::faults::FaultMode;
+
+const RATE_HZ: f64 = 300.0;
+
+/// The reduced sweep of `faults` on the default design: seed 1, 200 poses, one onset during a
+/// hold and one during a move, sensors l1, l4 and l6 (pairs: l1,l4, l1,l6 and l4,l6).
+fn reduced(faults: Faults) -> SetSweep {
+    let mut opts = SetOptions::new(Design::Default, RATE_HZ, faults);
+    opts.sweep.seeds = vec![1];
+    opts.sweep.train_rows = 200;
+    opts.sweep.onsets = 1;
+    opts.sweep.sensors = vec![0, 3, 5];
+    opts.sizes = SetSizes {
+        steps: vec![2.0, 4.0],
+        drifts: Vec::new(),
+        offsets: vec![2.0],
+        gains: vec![0.02],
+        ..SetSizes::default()
+    };
+    run_sets(&opts, config_at(RATE_HZ).expect("a valid rate"), None)
+}
+
+#[test]
+fn a_reduced_pair_and_group_sweep_reports_consistent_figures() {
+    let pairs = reduced(Faults::Pairs);
+    let mut groups = reduced(Faults::Groups);
+    // Three pairs × 2 sizes × 4 sign patterns, and 6 ordered pairs × 3 hard faults × 2 signs,
+    // at 2 onsets; the group's offset and gain, both signs, at 2 onsets.
+    assert_eq!(pairs.cases.len(), 2 * (3 * 2 * 4 + 6 * 3 * 2));
+    assert_eq!(groups.cases.len(), 2 * 4);
+    // The groups ran only on the swept sensors of the design's converter (l5..l8): l6.
+    assert!(groups
+        .cases
+        .iter()
+        .all(|c| c.fault.sensors.to_string() == "l6"));
+    groups.cases.extend(pairs.cases.iter().cloned());
+
+    // Each set was left out once per seed: the three pairs and the group's l6.
+    assert_eq!(pairs.left_out.len(), 3);
+    for (&(seed, set), lo) in pairs.left_out.iter().chain(&groups.left_out) {
+        let clean = pairs.clean_of(seed);
+        assert!(clean.0 > 0.0 && clean.1 > 0.0, "seed {seed}: {clean:?}");
+        // Losing sensors does not make the pose better in both position and orientation
+        // (in one of the two it may: another sub-ensemble's worst sample can be nearer).
+        assert!(
+            lo.0 >= clean.0 || lo.1 >= clean.1,
+            "{}: left out {lo:?} < clean {clean:?}",
+            SensorSet::from_bits(set)
+        );
+    }
+
+    let half = LATE_S * RATE_HZ;
+    let mut isolated = 0;
+    for c in &pairs.cases {
+        assert_eq!(
+            c.isolated,
+            c.latency.is_some_and(|l| l as f64 <= half),
+            "{c:?}"
+        );
+        if c.latency.is_some() {
+            isolated += 1;
+            assert!(c.due.is_some(), "isolated before due: {c:?}");
+            // Isolating the set exactly contains the fault, so it was contained by then.
+            assert!(
+                c.contained.is_some_and(|k| k <= c.latency.unwrap_or(0)),
+                "{c:?}"
+            );
+        }
+        assert!(
+            c.other_flagged <= c.samples && c.unreliable <= c.samples,
+            "{c:?}"
+        );
+    }
+    assert!(
+        isolated > 0,
+        "no pair isolated at all: the test sees nothing"
+    );
+    // A zero or a NaN beside a bias is a fault set the screens catch at once: isolated.
+    let hard: Vec<_> = pairs
+        .cases
+        .iter()
+        .filter(|c| c.fault.family == Family::BiasHard && c.fault.detail != "freeze")
+        .collect();
+    assert!(hard.iter().all(|c| c.isolated), "{hard:?}");
+
+    // One CSV row per case, every column filled as stated.
+    let csv = pairs.csv();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some(SET_COLUMNS.join(",").as_str()));
+    assert_eq!(lines.count(), pairs.cases.len());
+    assert!(csv.contains("\"l1,l4\""), "sensors as SensorSet shows them");
+}
+
+/// A hand-made sweep: seed 1 with a clean max of 0.1 mm / 0.2°, the set l1,l4 left out
+/// 0.3 mm / 0.1°; so the bound is 0.6 mm / 0.4°.
+fn hand_made(late: &[(f64, f64)]) -> SetSweep {
+    let set: SensorSet = [0u8, 3].into_iter().collect();
+    let fault = SetFault {
+        family: Family::StepPair,
+        sensors: set,
+        modes: vec![(0, FaultMode::Bias(2.0)), (3, FaultMode::Bias(-2.0))],
+        size: 2.0,
+        detail: "opposite".into(),
+    };
+    let case = |(i, &trusted_late): (usize, &(f64, f64))| SetResult {
+        seed: 1,
+        fault: fault.clone(),
+        onset_s: 3.0 + i as f64,
+        moving: false,
+        due: Some(0),
+        latency: None,
+        isolated: false,
+        contained: None,
+        trusted_max: trusted_late,
+        trusted_late,
+        unreliable: 0,
+        samples: 300,
+        other_flagged: 0,
+    };
+    let mut opts = SetOptions::new(Design::Default, RATE_HZ, Faults::Pairs);
+    opts.sweep.train_rows = 200;
+    SetSweep {
+        options: opts,
+        clean_max: vec![(1, (0.1, 0.2))],
+        left_out: BTreeMap::from([((1, set.bits()), (0.3, 0.1))]),
+        clean: CleanStats::default(),
+        cases: late.iter().enumerate().map(case).collect(),
+    }
+}
+
+#[test]
+fn the_bound_is_twice_the_larger_of_the_clean_max_and_the_clean_max_without_the_set() {
+    assert_eq!(BOUND_FACTOR, 2.0);
+    // Just inside in both; beyond in position (0.61 > 2 × 0.3); beyond in orientation
+    // (0.41 > 2 × 0.2, the clean max, as the set left out is smaller there).
+    let s = hand_made(&[(0.59, 0.39), (0.61, 0.1), (0.1, 0.41), (0.3, 1.0)]);
+    let c = &s.cases;
+    assert_eq!(s.reference(&c[0]), (0.3, 0.2));
+    let r = s.late_ratio(&c[0]);
+    assert!((r.0 - 0.59 / 0.3).abs() < 1e-12 && (r.1 - 0.39 / 0.2).abs() < 1e-12);
+    let beyond: Vec<bool> = c.iter().map(|c| s.beyond_bound(c)).collect();
+    assert_eq!(beyond, [false, true, true, true]);
+
+    let goal = s
+        .goals()
+        .into_iter()
+        .find(|g| g.family == "step pair" && g.figure.starts_with("trusted beyond"))
+        .expect("the bound's figure of the family");
+    assert_eq!(goal.met, Some(false));
+    // The worst by the larger of its two ratios is the last (1.0° / 0.2° = 5 ×), onset 6 s.
+    assert!(
+        goal.measured
+            .starts_with("3 of 4 cases; worst ratio 2.03 × (position), 5.00 × (orientation)"),
+        "{}",
+        goal.measured
+    );
+    assert!(
+        goal.measured
+            .contains("l1 bias +2; l4 bias -2 at 6.00 s (hold)"),
+        "{}",
+        goal.measured
+    );
+    // Nothing beyond: the bound is met.
+    let fine = hand_made(&[(0.6, 0.4)]);
+    assert!(!fine.beyond_bound(&fine.cases[0]));
+    let md = fine.markdown();
+    assert!(md.contains("| step pair | trusted beyond 2 × max(clean max, clean max with the set left out) from 0.5 s | 0 of 1 cases"), "{md}");
+}
