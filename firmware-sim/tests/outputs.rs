@@ -311,3 +311,50 @@ fn sweep_runs_on_a_recording_given_as_files() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2), "{o:?}");
 }
+
+#[test]
+fn sweep_faults_groups_writes_its_own_summary_and_a_row_per_case() {
+    // GIVEN the design with two converter groups, WHEN `sweep --faults groups` at 10 Hz on
+    // one seed and one onset per kind of motion, THEN its summary names the multi-fault sweep,
+    // sweep.csv has the multi-fault columns and one row per case (2 groups × 14 faults × 2
+    // onsets), and `--faults` is refused on a recording.
+    let d = scratch("sweep-groups");
+    let out = d.join("out");
+    let o = Command::new(BIN)
+        .args(["sweep", "--faults", "groups", "--design", "sensor-board"])
+        .args([
+            "--rate", "10", "--seeds", "1", "--onsets", "1", "--quiet", "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{o:?}");
+    assert!(
+        text.starts_with("Multi-fault sweep `--faults groups` of design `sensor-board` at 10 Hz"),
+        "{text}"
+    );
+    assert!(
+        text.contains("| group offset 4 mm, adc-tendons |"),
+        "{text}"
+    );
+    assert!(text.contains("| group gain 5%, adc-extra |"), "{text}");
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header = firmware_sim::sweep::SET_COLUMNS.join(",");
+    assert_eq!(lines.next(), Some(header.as_str()));
+    assert_eq!(lines.count(), 2 * 14 * 2);
+    assert_eq!(
+        std::fs::read_to_string(out.join("sweep.md"))
+            .unwrap()
+            .trim_end(),
+        text.trim_end()
+    );
+    let o = Command::new(BIN)
+        .args([
+            "sweep", "--faults", "pairs", "--models", "m.bin", "--data", "r.csv",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
+}

@@ -9,6 +9,7 @@
 //! clean max with the set left out), counted and named as stated (a hand-made case).
 
 use std::collections::BTreeMap;
+use std::sync::Mutex;
 
 use estimator_core::SensorSet;
 use firmware_sim::replay::config_at;
@@ -36,7 +37,17 @@ fn reduced(faults: Faults) -> SetSweep {
         gains: vec![0.02],
         ..SetSizes::default()
     };
-    run_sets(&opts, config_at(RATE_HZ).expect("a valid rate"), None)
+    // The progress starts at 0 of the sweep's work and reaches all of it (workers report in
+    // any order).
+    let seen = Mutex::new(Vec::new());
+    let cb = |done: u64, total: u64| seen.lock().expect("not poisoned").push((done, total));
+    let sweep = run_sets(&opts, config_at(RATE_HZ).expect("a valid rate"), Some(&cb));
+    let seen = seen.into_inner().expect("not poisoned");
+    let work = opts.work();
+    assert_eq!(seen.first(), Some(&(0, work)), "{faults:?}");
+    assert_eq!(seen.iter().map(|s| s.0).max(), Some(work), "{faults:?}");
+    assert!(seen.iter().all(|s| s.1 == work), "{seen:?}");
+    sweep
 }
 
 #[test]
