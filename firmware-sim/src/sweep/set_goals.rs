@@ -157,8 +157,8 @@ impl SetSweep {
         let beyond = cs.iter().filter(|c| self.beyond_bound(c)).count();
         let worst = cs
             .iter()
-            .map(|c| (c, self.late_ratio(c)))
-            .fold((0.0f64, 0.0f64), |a, (_, r)| max2(a, r));
+            .map(|c| self.late_ratio(c))
+            .fold((0.0f64, 0.0f64), max2);
         let named = cs
             .iter()
             .max_by(|a, b| {
@@ -168,6 +168,7 @@ impl SetSweep {
                 };
                 m(a).total_cmp(&m(b))
             })
+            .filter(|_| worst.0 > 0.0 || worst.1 > 0.0)
             .map_or(String::new(), |c| format!("; worst case {}", case_name(c)));
         SetGoal {
             family: name.to_string(),
