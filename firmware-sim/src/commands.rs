@@ -73,6 +73,26 @@ pub(crate) fn replay_cmd(a: &ReplayArgs) -> Result<(), SimError> {
         Err(e) => return Err(e.into()),
     };
     bar.finish_and_clear();
+    if s.rate_from == firmware_sim::replay::RateFrom::Assumed {
+        eprintln!(
+            "note: {} has no column `t` and no --rate was given: {} Hz is assumed (it sets the stale and re-admission times)",
+            files.input.display(),
+            firmware_sim::replay::shown_hz(s.rate_hz)
+        );
+    }
+    let far = s.mostly_out_of_range();
+    if far != 0 {
+        eprintln!(
+            "warning: the readings of {} lie outside the blob's calibrated ranges on most rows ({}): \
+             readings in other units than the calibration (metres instead of mm?) or a blob fitted on another neck",
+            sensor_names(far),
+            (0..8)
+                .filter(|i| far & (1 << i) != 0)
+                .map(|i| format!("{}: {} of {} rows", sensor_name(i), s.out_of_range[i], s.rows))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     if let Some(fig) = plot {
         let (truth, injected) = stream_truth(files.input, &files.read);
         let title = format!("{}", files.input.display());
@@ -166,8 +186,9 @@ pub(crate) fn simulate_cmd(a: &SimulateArgs) -> Result<(), SimError> {
     let sim = simulate_with(d.params(), seed, poses, duration, rate);
     write_simulation(&sim, out)?;
     say!(
-        "wrote {}/calib.csv ({poses} static poses of the `{d}` neck) and {} streams of {duration} s at {rate} Hz:",
+        "wrote {0}/calib.csv ({poses} static poses of the `{d}` neck), {0}/test.csv ({1} other static poses, for `host-trainer eval`) and {2} streams of {duration} s at {rate} Hz:",
         out.display(),
+        sim.test.len(),
         sim.streams.len()
     );
     for (sc, _) in &sim.streams {
@@ -358,7 +379,7 @@ pub(crate) fn print_demo(r: &DemoReport, out: &Path) {
     }
     say!("");
     say!(
-        "files in {}: calib.csv, models.bin, <scenario>.csv (streams), <scenario>.estimates.csv",
+        "files in {}: calib.csv, heldout.csv (the poses held out of the fit), test.csv, models.bin, <scenario>.csv (streams), <scenario>.estimates.csv",
         out.display()
     );
 }

@@ -33,6 +33,8 @@ pub fn demo(dir: &Path, seed: u64, train_rows: usize) -> Result<DemoReport, SimE
     write_simulation(&sim, dir)?;
     let calib = Calibration::read(&dir.join("calib.csv"))?;
     let (train_set, test_set) = split(&calib, train_rows, seed);
+    // The poses held out of the fit, for `host-trainer eval --data heldout.csv`.
+    test_set.write(&dir.join("heldout.csv"))?;
     let blob = fit_blob(&train_set, ModelKind::Quadratic, seed)?;
     let blob_path = dir.join("models.bin");
     write_file(&blob_path, &blob, &[])?;

@@ -41,6 +41,42 @@ pub struct ReplaySummary {
     pub last_faulty: u8,
     /// Sample rate the estimator ran at (Hz): given, inferred from `t`, or the default.
     pub rate_hz: f64,
+    /// Where the rate came from.
+    pub rate_from: RateFrom,
+    /// Rows per sensor whose reading lies outside the blob's calibrated range widened by the
+    /// configured margin (a missing reading is not counted).
+    pub out_of_range: [usize; 8],
+}
+
+/// Where a replay's sample rate came from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum RateFrom {
+    /// `--rate`.
+    #[default]
+    Given,
+    /// The stream's `t` column.
+    Times,
+    /// Neither: the simulator's rate ([`RATE_HZ`]) is assumed.
+    Assumed,
+}
+
+/// The rates a rate inferred from `t` may take (Hz): outside, `t` is most likely not in
+/// seconds (milliseconds give a thousandth of the rate).
+pub const INFERRED_RATE_HZ: std::ops::RangeInclusive<f64> = 1.0..=10_000.0;
+
+/// Share of the rows above which a sensor mostly outside its calibrated range is warned about.
+pub const OUT_OF_RANGE_SHARE: f64 = 0.5;
+
+impl ReplaySummary {
+    /// The sensors whose readings lie outside the calibrated range on more than
+    /// [`OUT_OF_RANGE_SHARE`] of the rows, as a mask (bit i: sensor i).
+    pub fn mostly_out_of_range(&self) -> u8 {
+        self.out_of_range
+            .iter()
+            .enumerate()
+            .filter(|(_, &n)| self.rows > 0 && n as f64 > OUT_OF_RANGE_SHARE * self.rows as f64)
+            .fold(0u8, |m, (i, _)| m | (1 << i))
+    }
 }
 
 /// A rate as printed: rounded to a micro-hertz, so that a rate found from `t` reads 9, not
@@ -151,13 +187,35 @@ pub fn replay_files(
             None => break,
         }
     }
-    let rate = match rate_hz {
-        Some(hz) => hz,
+    let (rate, rate_from) = match rate_hz {
+        Some(hz) => (hz, RateFrom::Given),
         None => {
             let t: Vec<f64> = head.iter().map_while(|(_, t)| *t).collect();
-            rate_of(&t).unwrap_or(RATE_HZ)
+            match rate_of(&t) {
+                Some(hz) if INFERRED_RATE_HZ.contains(&hz) => (hz, RateFrom::Times),
+                Some(hz) => {
+                    return Err(DataError::file(
+                        &input,
+                        format!(
+                            "the sample rate found from column `t` is {} Hz, outside {}-{} Hz; \
+                             hint: `t` must be in seconds (in milliseconds? divide by 1000), \
+                             or give the rate with --rate",
+                            shown_hz(hz),
+                            INFERRED_RATE_HZ.start(),
+                            INFERRED_RATE_HZ.end()
+                        ),
+                    ))
+                }
+                None => (RATE_HZ, RateFrom::Assumed),
+            }
         }
     };
+    let (lo, hi) = models.range();
+    let margin = config.range_margin();
+    let bounds: [(f32, f32); 8] = std::array::from_fn(|i| {
+        let w = (hi[i] - lo[i]) * margin;
+        (lo[i] - w, hi[i] + w)
+    });
     let config = config
         .with_sample_period_s((1.0 / rate) as f32)
         .map_err(|e| DataError::file(&input, format!("sample rate {rate} Hz: {e}")))?;
@@ -168,11 +226,17 @@ pub fn replay_files(
     let mut estimator = Estimator::with_config(models, config);
     let mut summary = ReplaySummary {
         rate_hz: rate,
+        rate_from,
         ..ReplaySummary::default()
     };
     let mut step = |readings: &[f32; 8], t: Option<f64>, w: &mut EstimateWriter<_>| {
         let t = t.unwrap_or(summary.rows as f64 / rate);
         let e = estimator.step(readings);
+        for ((n, v), (lo, hi)) in summary.out_of_range.iter_mut().zip(readings).zip(bounds) {
+            if v.is_finite() && !(lo..=hi).contains(v) || v.is_infinite() {
+                *n += 1;
+            }
+        }
         w.row(t, &e).map_err(werr)?;
         observe(t, &e);
         summary.rows += 1;

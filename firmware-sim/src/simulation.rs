@@ -26,11 +26,17 @@ pub struct Simulation {
     pub neck: Neck,
     /// Static calibration poses.
     pub calib: Vec<Sample>,
+    /// Static test poses, drawn apart from the calibration poses ([`TEST_POSES`]).
+    pub test: Vec<Sample>,
     /// The clean trajectory.
     pub trajectory: Vec<Sample>,
     /// Scenarios and their streams.
     pub streams: Vec<(Scenario, Stream)>,
 }
+
+/// Static test poses `simulate` writes next to the calibration (`test.csv`): enough for the
+/// error quantiles `eval` prints.
+pub const TEST_POSES: usize = 50;
 
 /// Simulates `poses` calibration poses and the demo scenarios on one trajectory of the
 /// default neck at 300 Hz.
@@ -58,20 +64,29 @@ pub fn simulate_with(
             (sc, st)
         })
         .collect();
+    // Drawn after the streams, with a seed of their own, so that the calibration and the
+    // streams are those of a simulation without them.
+    neck.reset_warm_start();
+    let test = calibration_poses(&mut neck, TEST_POSES, seed.wrapping_add(7));
+    neck.reset_warm_start();
     Simulation {
         neck,
         calib,
+        test,
         trajectory: traj,
         streams,
     }
 }
 
-/// Writes `calib.csv` and one `<scenario>.csv` per stream into `dir`.
+/// Writes `calib.csv`, `test.csv` (the test poses, for `host-trainer eval`) and one
+/// `<scenario>.csv` per stream into `dir`.
 pub fn write_simulation(sim: &Simulation, dir: &Path) -> Result<(), DataError> {
     std::fs::create_dir_all(dir)
         .map_err(|e| DataError::file(dir, format!("cannot create directory: {e}")))?;
     let calib_path = dir.join("calib.csv");
     to_calibration(&sim.calib, &calib_path).write(&calib_path)?;
+    let test_path = dir.join("test.csv");
+    to_calibration(&sim.test, &test_path).write(&test_path)?;
     for (sc, st) in &sim.streams {
         st.write(&dir.join(format!("{}.csv", sc.name)))?;
     }

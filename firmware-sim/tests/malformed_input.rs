@@ -414,3 +414,141 @@ fn bad_options_are_usage_errors() {
     let (code, _) = CLI.run(&[&"replay", &"--models"]);
     assert_eq!(code, Some(2));
 }
+
+/// The base stream with `f` applied to every cell of the sensor columns l1..l8 (cells 1..=8).
+fn readings_mapped(f: impl Fn(f64) -> f64) -> String {
+    lines_with(|i, l| {
+        if i == 1 {
+            return l.to_string();
+        }
+        l.split(',')
+            .enumerate()
+            .map(|(c, v)| match (c, v.parse::<f64>()) {
+                (1..=8, Ok(x)) => format!("{}", f(x)),
+                _ => v.to_string(),
+            })
+            .collect::<Vec<_>>()
+            .join(",")
+    })
+}
+
+/// Replays `csv` (which must succeed): the exit code and stderr.
+fn replay_ok(name: &str, csv: impl AsRef<[u8]>) -> String {
+    let d = CLI.scratch(name);
+    let input = write(&d, "stream.csv", csv);
+    let (code, stderr) = CLI.run(&[
+        &"replay",
+        &"--models",
+        &base().blob,
+        &"--input",
+        &input,
+        &"--output",
+        &d.join("est.csv"),
+        &"--quiet",
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    stderr
+}
+
+#[test]
+fn times_in_milliseconds_are_an_error_with_a_hint() {
+    let ms = lines_with(|i, l| match (i, l.split_once(',')) {
+        (1, _) | (_, None) => l.to_string(),
+        (_, Some((t, rest))) => format!("{},{rest}", t.parse::<f64>().unwrap() * 1000.0),
+    });
+    let msg = replay_fails("t-ms", ms);
+    assert!(
+        msg.contains("0.3 Hz") && msg.contains("milliseconds"),
+        "{msg}"
+    );
+    // The same stream with its rate given replays.
+    let d = CLI.scratch("t-ms-rate");
+    let input = write(&d, "stream.csv", lines_with(|_, l| l.to_string()));
+    let (code, stderr) = CLI.run(&[
+        &"replay",
+        &"--models",
+        &base().blob,
+        &"--input",
+        &input,
+        &"--output",
+        &d.join("est.csv"),
+        &"--rate",
+        &"300",
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+}
+
+#[test]
+fn a_stream_without_t_or_rate_gets_a_note_that_300_hz_is_assumed() {
+    let no_t = lines_with(|_, l| l.split_once(',').map_or(l, |(_, r)| r).to_string());
+    let stderr = replay_ok("no-t", no_t);
+    assert!(
+        stderr.contains("no column `t`") && stderr.contains("300 Hz is assumed"),
+        "{stderr}"
+    );
+    // With `t`, no note.
+    let stderr = replay_ok("with-t", &base().stream);
+    assert!(!stderr.contains("assumed"), "{stderr}");
+}
+
+#[test]
+fn readings_in_metres_get_a_warning_naming_the_sensors() {
+    let stderr = replay_ok("metres", readings_mapped(|x| x / 1000.0));
+    assert!(
+        stderr.contains("warning:")
+            && stderr.contains("l1,l2,l3,l4,l5,l6,l7,l8")
+            && stderr.contains("metres"),
+        "{stderr}"
+    );
+    // One sensor far off (another neck's l5, say): only it is named.
+    let one = lines_with(|i, l| {
+        if i == 1 {
+            return l.to_string();
+        }
+        let mut c: Vec<String> = l.split(',').map(str::to_string).collect();
+        c[5] = format!("{}", c[5].parse::<f64>().unwrap() + 500.0);
+        c.join(",")
+    });
+    let stderr = replay_ok("one-far", one);
+    assert!(stderr.contains("readings of l5 lie outside"), "{stderr}");
+    // The base stream: no warning.
+    let stderr = replay_ok("in-range", &base().stream);
+    assert!(!stderr.contains("warning"), "{stderr}");
+}
+
+#[test]
+fn a_column_name_in_another_case_gets_a_hint() {
+    let upper = lines_with(|i, l| {
+        if i == 1 {
+            l.replace("l1", "L1")
+        } else {
+            l.to_string()
+        }
+    });
+    let msg = replay_fails("upper-l1", upper);
+    assert!(
+        msg.contains("`L1`") && msg.contains("rename it `l1`"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn simulate_writes_a_test_set_apart_from_the_calibration() {
+    let d = CLI.scratch("simulate-test");
+    let out = d.join("sim");
+    let (code, stderr) = CLI.run(&[&"simulate", &"--out", &out, &"--duration", &"0.5"]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let calib = std::fs::read_to_string(out.join("calib.csv")).unwrap();
+    let test = std::fs::read_to_string(out.join("test.csv")).unwrap();
+    assert_eq!(test.lines().count(), 51, "a header and 50 poses");
+    assert_eq!(
+        calib.lines().next(),
+        test.lines().next(),
+        "the same columns"
+    );
+    let calib_rows: std::collections::HashSet<&str> = calib.lines().skip(1).collect();
+    assert!(
+        test.lines().skip(1).all(|l| !calib_rows.contains(l)),
+        "other poses"
+    );
+}

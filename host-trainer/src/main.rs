@@ -92,9 +92,17 @@ struct FitArgs {
     /// Seed of the row selection (with --rows).
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Fit on this many rows drawn at random (default: all rows).
+    /// Fit on this many rows drawn at random (default: all rows; with --holdout, of the rows
+    /// not held out).
     #[arg(long)]
     rows: Option<usize>,
+    /// Hold this share of the poses out of the fit, drawn at random with --seed, and write
+    /// them to --test-out for `eval` (in (0, 1), e.g. 0.2).
+    #[arg(long, requires = "test_out", allow_negative_numbers = true)]
+    holdout: Option<f64>,
+    /// Where the held-out poses are written, in the calibration format (with --holdout).
+    #[arg(long, requires = "holdout")]
+    test_out: Option<PathBuf>,
     /// Least-squares method.
     #[arg(long = "fit", value_enum, default_value = "ridge")]
     method: Method,
@@ -183,7 +191,24 @@ fn fit(args: &FitArgs) -> Result<(), Failure> {
     let (data, out) = (args.data.as_path(), args.out.as_path());
     let opts = train_options(args)?;
     let mut output = Output::create(out, &[data])?;
-    let calib = training_rows(args)?;
+    let (calib, held) = training_rows(args)?;
+    if let (Some(test), Some(test_out)) = (&held, &args.test_out) {
+        if neck_io::read::is_dash(test_out) || test_out == out {
+            return Err(Failure::Input(format!(
+                "--test-out must be a file other than --out, got {}",
+                test_out.display()
+            )));
+        }
+        neck_io::output::write_file(test_out, test.to_csv().as_bytes(), &[data, out])?;
+        eprintln!(
+            "host-trainer: held out {} of {} poses -> {} (evaluate the blob on them: host-trainer eval --models {} --data {})",
+            test.len(),
+            test.len() + calib.len(),
+            test_out.display(),
+            out.display(),
+            test_out.display()
+        );
+    }
     let t0 = std::time::Instant::now();
     let sanity = host_trainer::sanity::check(&calib)?;
     let trained = train(&calib, &opts)?;
@@ -253,31 +278,63 @@ fn train_options(args: &FitArgs) -> Result<TrainOptions, Failure> {
     })
 }
 
+/// Smallest number of poses `fit` keeps for training after `--holdout`.
+const MIN_TRAIN_POSES: usize = 10;
+
 /// The calibration rows `fit` trains on: all of `--data`, or `--rows` of them drawn with
-/// `--seed`.
-fn training_rows(args: &FitArgs) -> Result<Calibration, Failure> {
+/// `--seed`; with `--holdout`, the held-out rows too (drawn first, with `--seed`).
+fn training_rows(args: &FitArgs) -> Result<(Calibration, Option<Calibration>), Failure> {
     let data = args.data.as_path();
     let read = &ReadOptions {
         delimiter: args.delimiter,
     };
-    let all = Calibration::read_with(data, read)?;
-    Ok(match args.rows {
-        Some(n) if n > all.len() => {
+    let mut all = Calibration::read_with(data, read)?;
+    let mut held = None;
+    if let Some(share) = args.holdout {
+        if !(share > 0.0 && share < 1.0) {
+            return Err(Failure::Input(format!(
+                "--holdout must be a share of the poses in (0, 1), e.g. 0.2, got {share}"
+            )));
+        }
+        let n = all.len();
+        let k = ((share * n as f64).round() as usize).max(1);
+        if n < k + MIN_TRAIN_POSES {
             return Err(DataError::file(
                 data,
-                format!("--rows {n} asked, the file has {} rows", all.len()),
+                format!(
+                    "--holdout {share} holds {k} of {n} poses out and leaves fewer than {MIN_TRAIN_POSES} to fit on; record more poses or hold fewer out"
+                ),
             )
-            .into())
+            .into());
         }
-        Some(n) => {
-            let mut idx: Vec<usize> = (0..all.len()).collect();
-            idx.shuffle(&mut rand_chacha::ChaCha8Rng::seed_from_u64(args.seed));
-            idx.truncate(n);
-            idx.sort_unstable();
-            all.select(&idx)
-        }
-        None => all,
-    })
+        let mut idx: Vec<usize> = (0..n).collect();
+        idx.shuffle(&mut rand_chacha::ChaCha8Rng::seed_from_u64(args.seed));
+        let (test, train) = idx.split_at_mut(k);
+        test.sort_unstable();
+        train.sort_unstable();
+        held = Some(all.select(test));
+        all = all.select(train);
+    }
+    Ok((
+        match args.rows {
+            Some(n) if n > all.len() => {
+                return Err(DataError::file(
+                    data,
+                    format!("--rows {n} asked, the file has {} rows", all.len()),
+                )
+                .into())
+            }
+            Some(n) => {
+                let mut idx: Vec<usize> = (0..all.len()).collect();
+                idx.shuffle(&mut rand_chacha::ChaCha8Rng::seed_from_u64(args.seed));
+                idx.truncate(n);
+                idx.sort_unstable();
+                all.select(&idx)
+            }
+            None => all,
+        },
+        held,
+    ))
 }
 
 /// What `fit` prints on standard output: the fit, its stages and thresholds, the blob.

@@ -286,3 +286,143 @@ fn bad_options_are_usage_errors() {
     assert_eq!(o.status.code(), Some(2));
     assert!(!String::from_utf8_lossy(&o.stderr).contains("panicked"));
 }
+
+#[test]
+fn holdout_writes_the_poses_held_out_and_eval_runs_on_them() {
+    let d = CLI.scratch("holdout");
+    let data = write(&d, "calib.csv", base());
+    let (blob, test) = (d.join("models.bin"), d.join("test.csv"));
+    let (code, stderr) = CLI.run(&[
+        &"fit",
+        &"--data",
+        &data,
+        &"--out",
+        &blob,
+        &"--holdout",
+        &"0.2",
+        &"--test-out",
+        &test,
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    assert!(stderr.contains("held out 6 of 30 poses"), "{stderr}");
+    let held = std::fs::read_to_string(&test).unwrap();
+    assert_eq!(held.lines().count(), 7, "a header and 6 poses: {held}");
+    // The held-out rows are rows of the file, and not fitted on.
+    let all = base();
+    let rows: Vec<Vec<f64>> = all
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    for l in held.lines().skip(1) {
+        let r: Vec<f64> = l.split(',').map(|v| v.parse().unwrap()).collect();
+        assert!(
+            rows.iter()
+                .any(|a| a.iter().zip(&r).all(|(x, y)| (x - y).abs() < 1e-5)),
+            "{l}"
+        );
+    }
+    let out = Command::new(BIN)
+        .args(["eval", "--models"])
+        .arg(&blob)
+        .arg("--data")
+        .arg(&test)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("on 6 poses"));
+}
+
+#[test]
+fn bad_holdouts_are_refused() {
+    let d = CLI.scratch("holdout-bad");
+    let data = write(&d, "calib.csv", base());
+    let (blob, test) = (d.join("models.bin"), d.join("test.csv"));
+    for share in ["0", "1", "-0.2", "NaN", "1.5"] {
+        let msg = CLI.fails(&[
+            &"fit",
+            &"--data",
+            &data,
+            &"--out",
+            &blob,
+            &"--holdout",
+            &share,
+            &"--test-out",
+            &test,
+        ]);
+        assert!(msg.contains("--holdout must be"), "{share}: {msg}");
+    }
+    // Too few poses left to fit on.
+    let msg = CLI.fails(&[
+        &"fit",
+        &"--data",
+        &data,
+        &"--out",
+        &blob,
+        &"--holdout",
+        &"0.8",
+        &"--test-out",
+        &test,
+    ]);
+    assert!(msg.contains("fewer than 10 to fit on"), "{msg}");
+    // The held-out file may not be the blob.
+    let msg = CLI.fails(&[
+        &"fit",
+        &"--data",
+        &data,
+        &"--out",
+        &blob,
+        &"--holdout",
+        &"0.2",
+        &"--test-out",
+        &blob,
+    ]);
+    assert!(
+        msg.contains("--test-out must be a file other than --out"),
+        "{msg}"
+    );
+    // Each needs the other.
+    let (code, _) = CLI.run(&[
+        &"fit",
+        &"--data",
+        &data,
+        &"--out",
+        &blob,
+        &"--holdout",
+        &"0.2",
+    ]);
+    assert_eq!(code, Some(2));
+    let (code, _) = CLI.run(&[
+        &"fit",
+        &"--data",
+        &data,
+        &"--out",
+        &blob,
+        &"--test-out",
+        &test,
+    ]);
+    assert_eq!(code, Some(2));
+    assert!(!blob.exists() && !test.exists(), "nothing written");
+}
+
+#[test]
+fn a_column_name_in_another_case_gets_a_hint() {
+    let (_, msg) = fit_fails(
+        "upper-x",
+        lines_with(|n, l| {
+            if n == 1 {
+                l.replace("x_mm", "X_mm")
+            } else {
+                l.into()
+            }
+        }),
+    );
+    assert!(
+        msg.contains("`X_mm`") && msg.contains("rename it `x_mm`"),
+        "{msg}"
+    );
+}

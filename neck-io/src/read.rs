@@ -310,10 +310,23 @@ impl CsvReader {
                 Some(want),
                 ErrorKind::MissingColumn {
                     header: self.names.clone(),
-                    hint: self.separator_hint(),
+                    hint: self.separator_hint().or_else(|| self.case_hint(want)),
                 },
             )
         })
+    }
+
+    /// A hint when the header has `want` in another case or with spaces around it (`L1`,
+    /// ` l1`): column names are matched exactly.
+    fn case_hint(&self, want: &str) -> Option<String> {
+        self.names
+            .iter()
+            .find(|n| n.trim().eq_ignore_ascii_case(want))
+            .map(|n| {
+                format!(
+                    "the header has `{n}`: column names are matched exactly (lower case, no spaces), rename it `{want}`"
+                )
+            })
     }
 
     /// A hint when the header looks like it was written with another separator.
