@@ -157,10 +157,14 @@ done
 echo
 echo "## The demo's fault scenarios"
 show "firmware-sim demo"
+echo '```text'
 "$fs" demo --out "$work/demo" | sed "s#$work/##g"
+echo '```'
 
 echo
 echo "## On the microcontroller"
+echo
+echo "This section depends on whether \`scripts/mcu-check.sh\` has run on the machine: it is left out of the comparison."
 echo
 mcu=firmware/qemu/target/mcu
 if [ -s "$mcu/run.txt" ]; then
@@ -177,21 +181,37 @@ else
 fi
 
 echo
+echo "## Run times"
+echo
+if [ -s target/test-time.txt ]; then
+  stamp "the last \`./scripts/test.sh\` on this machine took $(cat target/test-time.txt) s (what CI runs; its cold build included if it was one)."
+else
+  stamp "\`./scripts/test.sh\` has not run in this checkout yet (it writes target/test-time.txt)."
+fi
 stamp "scripts/results.sh ran in $(( $(date +%s) - t0 )) s."
 } >"$page"
 
-# The README's headline table: the detection sweep at 300 Hz on 200 poses.
+# The README's headline table: the detection sweep at 300 Hz on 200 poses, its main rows.
 readme=$work/README.md
-awk -v table="$work/headline-300-200.md" '
+grep -E '^\| goal |^\|---|^\| (clean max|steps ≥ [12] mm|clean streams)' "$work/headline-300-200.md" >"$work/headline.md"
+awk -v table="$work/headline.md" '
   /^<!-- results.sh: headline -->$/ { print; while ((getline l < table) > 0) print l; skip = 1; next }
   /^<!-- \/results.sh -->$/ { skip = 0 }
   !skip { print }' README.md >"$readme"
 
+# What --check compares: all but the stamped lines and the microcontroller section (whether
+# scripts/mcu-check.sh has run depends on the machine).
+compared() {
+  awk '/^## On the microcontroller$/ { skip = 1; next } /^## / { skip = 0 } !skip' | grep -Ev "$STAMPED"
+}
+# The README's picture: the demo's replay of two faults.
+img=docs/img/two_faults.png
 if $check; then
   status=0
+  cmp -s "$work/demo/two_faults.png" "$img" || { echo "results.sh --check: $img differs from the demo's plot (run scripts/results.sh and commit)"; status=1; }
   for f in docs/results.md README.md; do
     new=$page; [ "$f" = README.md ] && new=$readme
-    if ! diff <(grep -Ev "$STAMPED" "$f") <(grep -Ev "$STAMPED" "$new") >"$work/diff"; then
+    if ! diff <(compared <"$f") <(compared <"$new") >"$work/diff"; then
       echo "results.sh --check: $f differs from what scripts/results.sh writes (run it and commit):"
       head -40 "$work/diff"
       status=1
@@ -199,6 +219,8 @@ if $check; then
   done
   exit $status
 fi
+mkdir -p docs/img
+cp "$work/demo/two_faults.png" "$img"
 cp "$page" docs/results.md
 cp "$readme" README.md
 echo "wrote docs/results.md ($(wc -l <docs/results.md) lines) in $(( $(date +%s) - t0 )) s"

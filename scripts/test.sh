@@ -1,14 +1,16 @@
 #!/usr/bin/env bash
 # The project's test command (README): sets up what it needs on a new machine, then runs
 # formatting and lints of every crate (the host workspace, the MCU image and its host checker,
-# the board firmware, the fuzz targets), the docs with warnings denied, the host tests, the commands that produce
-# the README's figures (demo, a one-seed report, the sweep on recordings), the no_std thumbv7em build of the core, and
+# the board firmware, the fuzz targets), the docs with warnings denied, the host tests,
+# docs/results.md regenerated and compared (scripts/results.sh --check, which runs the README's
+# quickstart verbatim), the no_std thumbv7em build of the core, and
 # the microcontroller checks (the QEMU image, scripts/mcu-check.sh; the board firmware,
 # scripts/board-check.sh, which runs its own clippy).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 step() { printf '\n==> %s\n' "$*"; }
+started=$SECONDS
 
 step "toolchain: thumbv7em-none-eabihf target"
 rustup target list --installed | grep -q thumbv7em-none-eabihf || rustup target add thumbv7em-none-eabihf
@@ -42,15 +44,11 @@ cargo test --workspace --release
 step "tests of host-check and qemu-protocol (the MCU check's parsers; their own workspace)"
 env -u CARGO_TARGET_DIR cargo test --release -q --manifest-path firmware/Cargo.toml -p host-check -p qemu-protocol
 
-step "the commands behind the README's figures: demo, report on one seed, the sweep on recordings"
-figures="$(mktemp -d)"
-trap 'rm -rf "$figures"' EXIT
-cargo run --release -q -p firmware-sim -- demo --out "$figures/demo" >/dev/null
-cargo run --release -q -p firmware-sim -- report --seeds 1 --dynamic-seconds 5 --out "$figures/report" >/dev/null
-[ "$(./scripts/sweep-recordings.sh "$figures/recordings" | grep -c '^| [a-z-]*, [0-9]* |')" = 10 ] || { echo "sweep-recordings.sh: not 10 rows"; exit 1; }
-for f in demo/models.bin demo/slack_l3.estimates.csv report/report.md report/table1.csv recordings/hysteresis/sweep20/sweep.csv; do
-  [ -s "$figures/$f" ] || { echo "missing or empty: $f"; exit 1; }
-done
+step "docs/results.md and the README's quickstart: regenerated, compared (scripts/results.sh --check)"
+# Runs every command behind the figures (demo, a one-seed report, the single-fault sweeps of
+# every design, the sweep on recordings, the replays of data/) and the README's quickstart
+# blocks verbatim (scripts/readme-quickstart.sh); fails where a figure differs from the page.
+./scripts/results.sh --check
 
 step "estimator-core builds for thumbv7em-none-eabihf without std or alloc"
 cargo build -p estimator-core --target thumbv7em-none-eabihf --release
@@ -63,4 +61,5 @@ for extra in scripts/mcu-check.sh scripts/board-check.sh scripts/fuzz-smoke.sh; 
   fi
 done
 
+mkdir -p target && echo $(( SECONDS - started )) >target/test-time.txt
 step "all checks passed"

@@ -82,9 +82,14 @@ pub(crate) fn replay_cmd(a: &ReplayArgs) -> Result<(), SimError> {
     }
     let far = s.mostly_out_of_range();
     if far != 0 {
+        // Most sensors off at once is a unit or a blob mistake; one or a few, failed sensors.
+        let cause = if far.count_ones() >= 4 {
+            "readings in other units than the calibration (metres instead of mm?) or a blob fitted on another neck"
+        } else {
+            "failed or disconnected sensors (flagged in the estimates), or sensors in other units than their calibration"
+        };
         eprintln!(
-            "warning: the readings of {} lie outside the blob's calibrated ranges on most rows ({}): \
-             readings in other units than the calibration (metres instead of mm?) or a blob fitted on another neck",
+            "warning: the readings of {} lie outside the blob's calibrated ranges on most rows ({}): {cause}",
             sensor_names(far),
             (0..8)
                 .filter(|i| far & (1 << i) != 0)

@@ -510,7 +510,10 @@ fn readings_in_metres_get_a_warning_naming_the_sensors() {
         c.join(",")
     });
     let stderr = replay_ok("one-far", one);
-    assert!(stderr.contains("readings of l5 lie outside"), "{stderr}");
+    assert!(
+        stderr.contains("readings of l5 lie outside") && stderr.contains("failed or disconnected"),
+        "{stderr}"
+    );
     // The base stream: no warning.
     let stderr = replay_ok("in-range", &base().stream);
     assert!(!stderr.contains("warning"), "{stderr}");
