@@ -1,4 +1,4 @@
-//! The fault-size sweep: how detection is judged (issue 9).
+//! The fault-size sweep: how detection is judged (docs/detection.md).
 //!
 //! On a clean trajectory, every sensor gets, one case at a time, a step bias of each size and
 //! sign, a drift of each sign, a freeze and a zero, with onsets during holds and during moves.

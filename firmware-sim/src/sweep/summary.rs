@@ -1,4 +1,4 @@
-//! The sweep's summary: rows per kind and magnitude, the goals of issue 9, markdown and CSV.
+//! The sweep's summary: rows per kind and magnitude, the detection goals (docs/detection.md), markdown and CSV.
 
 use std::fmt::Write as _;
 
@@ -141,7 +141,7 @@ impl Sweep {
             .collect()
     }
 
-    /// The headline figures, each with its verdict against the goals of issue 9 where they
+    /// The headline figures, each with its verdict against the detection goals where they
     /// apply: `(what, measured, met)`. The goals are set in mm on simulated necks; a recording
     /// (sizes in standard deviations) gets the same figures at its own sizes (steps of at
     /// least 0.25 and 0.1 sd, about 2 and 1 mm on the simulated necks, and every drift), and
@@ -338,7 +338,7 @@ pub const SWEEP_COLUMNS: [&str; 15] = [
 /// One headline figure: `(what, measured, met)` ([`Sweep::goals`]).
 type Goal = (String, String, Option<bool>);
 
-/// How [`Sweep::goals`] judges a sweep: on a design against the goals of issue 9, on a
+/// How [`Sweep::goals`] judges a sweep: on a design against the detection goals, on a
 /// recording by its figures alone.
 struct Judge<'a> {
     sweep: &'a Sweep,
