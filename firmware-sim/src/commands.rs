@@ -100,7 +100,11 @@ pub(crate) fn replay_cmd(a: &ReplayArgs) -> Result<(), SimError> {
     }
     if let Some(fig) = plot {
         let (truth, injected) = stream_truth(files.input, &files.read);
-        let title = format!("{}", files.input.display());
+        let title = format!(
+            "{} through the blob {}",
+            files.input.display(),
+            models.display()
+        );
         fault_figure(fig, &title, &points, truth.as_deref(), injected.as_deref())?;
         eprintln!("plotted {}", fig.display());
     }

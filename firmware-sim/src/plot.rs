@@ -18,10 +18,14 @@ pub struct EstimatePoint {
     pub pose: Pose,
     /// Faulty mask.
     pub faulty: u8,
+    /// Uncertainty per pose component (mm, deg): the estimate's `std`.
+    pub std: Pose,
     /// Largest test ratio of the sub-ensemble used.
     pub ratio: f64,
     /// Status was unreliable.
     pub unreliable: bool,
+    /// Status was degraded (faults isolated, pose valid).
+    pub degraded: bool,
 }
 
 /// Image format of a plot, by its file extension.
@@ -55,9 +59,11 @@ const SIZE: (u32, u32) = (1300, 2000);
 /// Width of the legend column right of each panel (pixels), so legends never cover curves.
 const LEGEND_W: u32 = 170;
 
-/// Draws what Figures 8 and 9 of the paper show: estimate vs truth for x, y, z and the three
-/// angles, the test ratio, and per sensor `l1`..`l8` the flags (estimated: large red dots,
-/// injected: small black dots), each panel with its legend in a column beside it. PNG or SVG
+/// Draws what Figures 8 and 9 of the paper show: estimate (with its ±std band) vs truth for
+/// x, y, z and the three angles, the test ratio against the reject line, per sensor
+/// `l1`..`l8` the flags (estimated: large red dots, injected: small black dots), and a status
+/// row above them (nominal, degraded, unreliable), each panel with its legend in a column
+/// beside it. PNG or SVG
 /// by the extension of `path` ([`Format::of`]); the file is written all or nothing.
 pub fn fault_figure(
     path: &Path,
@@ -90,6 +96,32 @@ pub fn fault_figure(
             .map_err(|e| err(&e))?,
     }
     Ok(pending.commit()?)
+}
+
+/// Colour of the ±std band.
+const BAND: RGBColor = RGBColor(170, 190, 255);
+/// Colour of the test ratio's reject line (apart from the grid's greys).
+const REJECT: RGBColor = RGBColor(230, 140, 0);
+/// Colours of the status row.
+const NOMINAL: RGBColor = RGBColor(0, 160, 0);
+const DEGRADED: RGBColor = RGBColor(230, 140, 0);
+/// The status row of the flag panel, above l8.
+const STATUS_ROW: f64 = 9.0;
+
+/// The log axis of the test ratio: whole decades around the finite positive ratios and the
+/// reject line 1, within [1e-6, 1e6].
+fn ratio_bounds(ratios: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = ratios
+        .filter(|r| r.is_finite() && *r > 0.0)
+        .fold((1.0f64, 1.0f64), |(a, b), r| (a.min(r), b.max(r)));
+    let decade = |v: f64, up: bool| {
+        let e = v.log10();
+        10f64.powf(if up { e.ceil() } else { e.floor() })
+    };
+    (
+        decade(lo, false).clamp(1e-6, 0.1),
+        decade(hi, true).clamp(10.0, 1e6),
+    )
 }
 
 struct Figure<'a> {
@@ -179,7 +211,7 @@ impl Figure<'_> {
         let (panel, side) = row.split_horizontally(SIZE.0 - LEGEND_W);
         let values = est
             .iter()
-            .map(|e| e.pose[d])
+            .flat_map(|e| [e.pose[d] - e.std[d], e.pose[d] + e.std[d]])
             .chain(self.truth.into_iter().flatten().map(|q| q[d]))
             .filter(|v| v.is_finite());
         let (lo, hi) = values.fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
@@ -208,10 +240,28 @@ impl Figure<'_> {
                 .map_err(boxed)?;
             entries.push(("truth", BLACK, false));
         }
+        // The ±std band: the estimate's own uncertainty, one polygon over the finite samples.
+        let band: Vec<(f64, f64)> = est
+            .iter()
+            .filter(|e| (e.pose[d] + e.std[d]).is_finite())
+            .map(|e| (e.t, e.pose[d] + e.std[d]))
+            .chain(
+                est.iter()
+                    .rev()
+                    .filter(|e| (e.pose[d] - e.std[d]).is_finite())
+                    .map(|e| (e.t, e.pose[d] - e.std[d])),
+            )
+            .collect();
+        if band.len() > 2 {
+            chart
+                .draw_series(std::iter::once(Polygon::new(band, BAND.filled())))
+                .map_err(boxed)?;
+        }
         chart
             .draw_series(LineSeries::new(est.iter().map(|e| (e.t, e.pose[d])), BLUE))
             .map_err(boxed)?;
         entries.push(("estimate", BLUE, false));
+        entries.push(("± std", BAND, false));
         legend(&side, &entries)?;
         Ok(())
     }
@@ -227,11 +277,12 @@ impl Figure<'_> {
         let est = self.est;
         let (t0, t1) = self.span();
         let (panel, side) = row.split_horizontally(SIZE.0 - LEGEND_W);
+        let (lo, hi) = ratio_bounds(est.iter().map(|e| e.ratio));
         let mut chart = ChartBuilder::on(&panel)
             .margin(6)
             .x_label_area_size(22)
             .y_label_area_size(60)
-            .build_cartesian_2d(t0..t1, (1e-4f64..1e4f64).log_scale())
+            .build_cartesian_2d(t0..t1, (lo..hi).log_scale())
             .map_err(boxed)?;
         chart
             .configure_mesh()
@@ -241,18 +292,21 @@ impl Figure<'_> {
             .map_err(boxed)?;
         chart
             .draw_series(LineSeries::new(
-                est.iter().map(|e| (e.t, e.ratio.clamp(1e-4, 1e4))),
+                est.iter().map(|e| (e.t, e.ratio.clamp(lo, hi))),
                 RED,
             ))
             .map_err(boxed)?;
         chart
-            .draw_series(LineSeries::new([(t0, 1.0), (t1, 1.0)], BLACK.mix(0.5)))
+            .draw_series(LineSeries::new(
+                [(t0, 1.0), (t1, 1.0)],
+                REJECT.stroke_width(3),
+            ))
             .map_err(boxed)?;
         legend(
             &side,
             &[
                 ("test ratio", RED, false),
-                ("rejects above", RGBColor(128, 128, 128), false),
+                ("rejects above 1", REJECT, false),
             ],
         )?;
         Ok(())
@@ -274,16 +328,20 @@ impl Figure<'_> {
             .margin(6)
             .x_label_area_size(30)
             .y_label_area_size(60)
-            .build_cartesian_2d(t0..t1, 0.5f64..8.6f64)
+            .build_cartesian_2d(t0..t1, 0.5f64..9.5f64)
             .map_err(boxed)?;
         chart
             .configure_mesh()
             .x_desc("t (s)")
             .y_desc("sensor")
-            .y_labels(9)
+            .y_labels(10)
             .y_label_formatter(&|v: &f64| {
                 let k = v.round();
-                if (v - k).abs() < 1e-6 && (1.0..=8.0).contains(&k) {
+                if (v - k).abs() > 1e-6 {
+                    String::new()
+                } else if k == STATUS_ROW {
+                    "status".to_string()
+                } else if (1.0..=8.0).contains(&k) {
                     format!("l{k}")
                 } else {
                     String::new()
@@ -308,16 +366,25 @@ impl Figure<'_> {
                 .map(|e| Circle::new((e.t, y), 2, RED.filled()));
             chart.draw_series(pts).map_err(boxed)?;
         }
-        let unreliable = est
-            .iter()
-            .filter(|e| e.unreliable)
-            .map(|e| Circle::new((e.t, 8.45), 2, MAGENTA.filled()));
-        chart.draw_series(unreliable).map_err(boxed)?;
+        // The status row, its own labelled row above l8: one dot per sample in its colour.
+        let status = est.iter().map(|e| {
+            let c = if e.unreliable {
+                MAGENTA
+            } else if e.degraded {
+                DEGRADED
+            } else {
+                NOMINAL
+            };
+            Circle::new((e.t, STATUS_ROW), 2, c.filled())
+        });
+        chart.draw_series(status).map_err(boxed)?;
         let mut entries = vec![("estimated faulty", RED, true)];
         if self.injected.is_some() {
             entries.push(("injected fault", BLACK, true));
         }
-        entries.push(("unreliable", MAGENTA, true));
+        entries.push(("status nominal", NOMINAL, true));
+        entries.push(("status degraded", DEGRADED, true));
+        entries.push(("status unreliable", MAGENTA, true));
         legend(&side, &entries)?;
         Ok(())
     }
@@ -329,9 +396,11 @@ impl EstimatePoint {
         EstimatePoint {
             t,
             pose: e.pose.map(f64::from),
+            std: e.std.map(f64::from),
             faulty: e.faulty,
             ratio: f64::from(e.test_ratio.iter().fold(0.0f32, |a, &b| a.max(b))),
             unreliable: e.status == estimator_core::Status::Unreliable,
+            degraded: e.status == estimator_core::Status::Degraded,
         }
     }
 }

@@ -555,3 +555,42 @@ fn simulate_writes_a_test_set_apart_from_the_calibration() {
         "other poses"
     );
 }
+
+#[test]
+fn the_plot_of_a_recording_without_truth_names_its_stream_blob_and_statuses() {
+    // A recording as a user has it: t and l1..l8, no truth, no injected faults.
+    let plain = lines_with(|_, l| l.split(',').take(9).collect::<Vec<_>>().join(","));
+    let d = CLI.scratch("plot-recording");
+    let input = write(&d, "recording.csv", plain);
+    let svg = d.join("recording.svg");
+    let (code, stderr) = CLI.run(&[
+        &"replay",
+        &"--models",
+        &base().blob,
+        &"--input",
+        &input,
+        &"--output",
+        &d.join("est.csv"),
+        &"--plot",
+        &svg,
+        &"--quiet",
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let text = std::fs::read_to_string(&svg).unwrap();
+    for want in [
+        "recording.csv through the blob",
+        "models.bin",
+        "± std",
+        "rejects above 1",
+        "status",
+        "status unreliable",
+        "status degraded",
+        "l8",
+    ] {
+        assert!(text.contains(want), "the figure shows {want:?}");
+    }
+    assert!(
+        !text.contains("truth"),
+        "no truth drawn for a recording without it"
+    );
+}
