@@ -10,11 +10,15 @@
 #     every estimate bit for bit;
 #   - the firmware, with tests/golden/models.bin: the 300 Hz timer loop replaying the golden
 #     stream, its digests against the host's and its once-a-second reports;
-#   - the firmware with a blob with one flipped bit: refused at boot, no estimate.
+#   - the firmware with a blob with one flipped bit: refused at boot, no estimate;
+#   - the bench's traced windows in QEMU's single-step trace, priced by the cycle model
+#     (host-check trace --board): the estimate a board's measured cycles are put beside.
 # -icount shift=0,sleep=off: virtual time follows the instructions and skips idle time, so the
 # 300 Hz loop's seconds pass in a fraction of a second. QEMU 7.2 emulates neither the clock
 # controller nor the DWT: the log says "HSI" and "no cycle counter" (docs/board.md).
 set -euo pipefail
+# The paths below are the workspaces' own target directories.
+unset CARGO_TARGET_DIR
 root="$(cd "$(dirname "$0")/.." && pwd)"
 board="$root/firmware/board"
 out="$board/target/check"
@@ -95,6 +99,28 @@ printf "\\$(printf '%03o' $((byte ^ 0x10)))" | dd of="$flipped" bs=1 seek="$at" 
 qemu_run "$elf" "$flipped" "$out/refused.txt" '^refused' 3 60
 grep -E '^(info|blob|refused)' "$out/refused.txt" | head -8
 "$hc" board --refused --models "$flipped" --stream "$root/tests/golden/stream.csv" --run "$out/refused.txt"
+
+step "cycle model of this ELF: QEMU's single-step trace of the bench's windows (host-check trace --board)"
+# The clock setup's polls (hundreds of thousands of instructions) are left out of the trace by
+# their address range (-dfilter); host-check stops reading after the bench's windows.
+read -r setup_at setup_len <<<"$(arm-none-eabi-nm -S "$bench" | awk '/clock5setup/ {print $1, $2}')"
+setup_lo=$((16#$setup_at))
+setup_hi=$((setup_lo + 16#$setup_len))
+filter=$(printf '0x8000000..0x%x,0x%x..0x80fffff' $((setup_lo - 1)) "$setup_hi")
+fifo="$out/trace.fifo"
+rm -f "$fifo"
+mkfifo "$fifo"
+"$hc" trace --board --run "$out/bench.txt" --elf "$bench" --cycles "$out/cycles.txt" <"$fifo" &
+tracer=$!
+qemu-system-arm -machine netduinoplus2 -nographic -monitor none -serial null -serial null \
+  -device "loader,file=$root/firmware/qemu/models.bin,addr=0x080E0000" \
+  -singlestep -d nochain,exec,cpu -dfilter "$filter" -D "$fifo" -kernel "$bench" >/dev/null 2>&1 &
+qemu=$!
+wait "$tracer"
+kill "$qemu" 2>/dev/null || true
+wait "$qemu" 2>/dev/null || true
+rm -f "$fifo"
+echo "the cycle model's estimate of this ELF: $out/cycles.txt (host-check beside puts a board's bench log beside it)"
 
 step "sizes and budget (firmware/board/budget.toml)"
 arm-none-eabi-size -A -x "$elf" >"$out/size.txt"

@@ -79,7 +79,9 @@ fn pll_locks(rcc: &RCC) -> bool {
     locked
 }
 
-/// Sets up the clocks (see the module documentation); `flash` is read for the report.
+/// Sets up the clocks (see the module documentation); `flash` is read for the report. Not
+/// inlined: a single-step trace leaves its polls out by its address range.
+#[inline(never)]
 pub fn setup(rcc: RCC, flash: &FLASH) -> (Rcc, Report) {
     let hse = start_hse(&rcc);
     let pll = pll_locks(&rcc);

@@ -405,7 +405,11 @@ pub fn budget(a: &BudgetArgs) -> Result<()> {
             (None, Some(l)) => {
                 println!(
                     "{k:<24} {v:>9} {l:>9}  pending{}",
-                    if v > l { ": over, not enforced yet" } else { "" }
+                    if v > l {
+                        ": over, not enforced yet"
+                    } else {
+                        ""
+                    }
                 );
                 if v > l {
                     pending_over.push(k.to_string());
@@ -450,10 +454,10 @@ pub struct BesideArgs {
     cycles: PathBuf,
 }
 
-/// Runs `beside`.
-pub fn beside(a: &BesideArgs) -> Result<()> {
-    let log = read_text(&a.log)?;
-    let mut measured: HashMap<(String, String), (u32, u32)> = HashMap::new();
+/// The `cycles` records of a captured log, wherever they start on a line (probe-rs puts a
+/// level and location around defmt's text): (scenario, blob) → (min, max).
+fn measured_cycles(log: &str) -> HashMap<(String, String), (u32, u32)> {
+    let mut measured = HashMap::new();
     for line in log.lines() {
         let Some(at) = line.find("cycles ") else {
             continue;
@@ -468,6 +472,12 @@ pub fn beside(a: &BesideArgs) -> Result<()> {
             measured.insert((scenario, blob), (min, max));
         }
     }
+    measured
+}
+
+/// Runs `beside`.
+pub fn beside(a: &BesideArgs) -> Result<()> {
+    let measured = measured_cycles(&read_text(&a.log)?);
     if measured.is_empty() {
         return Err(board(format!(
             "{}: no `cycles` lines (a bench log from a board with a cycle counter)",
@@ -558,6 +568,19 @@ mod tests {
         assert_eq!(s.len(), 4);
         assert_eq!(s[1], (".text".to_string(), 0x1e6f0, 0x0800_0188));
         assert_eq!(s[2], (".data".to_string(), 0x38, 0x2001_fbb0));
+    }
+
+    #[test]
+    fn cycles_are_found_in_a_probe_rs_log() {
+        let log = "0.000123 INFO  info clock 168000000 Hz from the HSE crystal through the PLL\n\
+                   0.5 INFO  cycles nominal flash 52100 52380\n\
+                   └─ neck_pose_board::out::{impl#0}::defmt @ src/out.rs:57\n\
+                   cycles nominal sram 45800 45810 \n\
+                   0.6 INFO  cycles worst flash 1 2 3\n";
+        let m = measured_cycles(log);
+        assert_eq!(m.len(), 2);
+        assert_eq!(m[&("nominal".into(), "flash".into())], (52100, 52380));
+        assert_eq!(m[&("nominal".into(), "sram".into())], (45800, 45810));
     }
 
     #[test]

@@ -33,9 +33,10 @@
 //! - **zero wait states**: code, coefficients and stack in zero-wait memory (RAM or TCM): the
 //!   table above as it stands.
 //! - **flash** (an STM32F4-like part at 168 MHz: 5 wait states, ART accelerator): data loads
-//!   from the flash range (`.rodata`: the blob's coefficients and tables, literal pools) go
-//!   through the ART's data cache, 8 lines of 128 bits ([`DCACHE_LINES`], LRU); a miss costs
-//!   the 5 wait states ([`FLASH_WAIT`]) per line fetched. Instruction fetches are assumed to
+//!   from the flash range (below [`FLASH_END`] on mps2-an386, [`STM32F4_FLASH`] for the
+//!   board firmware; `.rodata`: the blob's coefficients and tables, literal pools) go through
+//!   the ART's data cache, 8 lines of 128 bits ([`DCACHE_LINES`], LRU); a miss costs the 5
+//!   wait states ([`FLASH_WAIT`]) per line fetched. Instruction fetches are assumed to
 //!   hit (the ART's prefetch buffer and 64-line instruction cache), which is optimistic for
 //!   long straight-line code of 1-cycle 32-bit instructions and for branches to lines not in
 //!   the cache. Stack and estimator state are in SRAM, zero wait states.
@@ -56,6 +57,9 @@ pub const DCACHE_LINES: usize = 8;
 /// End of the code memory of QEMU's mps2-an386 (memory.x `FLASH`: 4 MiB at 0), where the
 /// image's `.text` and `.rodata` (the blob) are; RAM starts at 0x2000_0000.
 pub const FLASH_END: u32 = 0x0040_0000;
+/// The STM32F405's flash (firmware/board/memory.x: sectors 0-11, 1 MiB at 0x0800_0000), where
+/// the board firmware's code, constants and blob are.
+pub const STM32F4_FLASH: core::ops::Range<u32> = 0x0800_0000..0x0810_0000;
 /// The price of one executed instruction in both memory cases, and its parts.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Priced {
@@ -163,7 +167,7 @@ impl Model {
         let mut wait = 0;
         for w in 0..insn.n.max(1) {
             let a = start.wrapping_add(4 * w);
-            if a >= FLASH_END {
+            if a >= FLASH_END && !STM32F4_FLASH.contains(&a) {
                 continue;
             }
             let line = a >> 4;

@@ -37,6 +37,27 @@ pub struct Args {
     /// nochain,exec,cpu`) and write them to this file (`cycles NAME INSNS ZERO_WS FLASH`).
     #[arg(long)]
     cycles: Option<PathBuf>,
+    /// The board's bench (firmware/board): its scenarios are its flash `stack` lines, there
+    /// are no SysTick counts to agree with, and reading stops after its traced windows.
+    #[arg(long)]
+    board: bool,
+}
+
+/// The board bench's scenarios, in the order it ran them (its `stack` lines of the flash
+/// pass: names without a `sram:` prefix).
+fn board_names(path: &Path) -> Result<Vec<String>> {
+    let text = crate::error::read_text(path)?;
+    Ok(text
+        .lines()
+        .filter_map(|l| match qemu_protocol::parse::parse_line(l) {
+            Ok(Some(qemu_protocol::parse::Record::Stack { scenario, .. }))
+                if !scenario.contains(':') =>
+            {
+                Some(scenario)
+            }
+            _ => None,
+        })
+        .collect())
 }
 
 /// Instructions executed per address.
@@ -204,15 +225,26 @@ pub fn run(a: &Args) -> Result<()> {
         let elf = a.elf.as_ref().ok_or(Error::CyclesNeedElf)?;
         w.pricer = Some(load_pricer(elf)?);
     }
+    let board = if a.board {
+        Some(board_names(&a.run)?)
+    } else {
+        None
+    };
     for line in std::io::stdin().lock().lines() {
         let line = line.map_err(|source| Error::Io {
             path: "<stdin>".into(),
             source,
         })?;
         w.feed(&line)?;
+        if board
+            .as_ref()
+            .is_some_and(|n| w.open.is_none() && w.counts.len() == 2 * n.len())
+        {
+            break;
+        }
     }
     // Per scenario, the image runs one step window then one empty window.
-    let names = &run.order;
+    let names = board.as_ref().unwrap_or(&run.order);
     if w.counts.len() != 2 * names.len() {
         return Err(Error::TraceWindows {
             windows: w.counts.len(),
@@ -226,7 +258,11 @@ pub fn run(a: &Args) -> Result<()> {
     );
     for (name, pair) in names.iter().zip(w.counts.chunks_exact(2)) {
         let traced = pair[0].saturating_sub(pair[1]);
-        let systick = run.insns.get(name).copied().unwrap_or(0);
+        // The board has no SysTick count: the trace's count stands alone.
+        let systick = match board {
+            Some(_) => traced,
+            None => run.insns.get(name).copied().unwrap_or(0),
+        };
         let ok = traced == systick;
         all_ok &= ok;
         println!(
@@ -253,7 +289,11 @@ pub fn run(a: &Args) -> Result<()> {
         print_profile(p, &w.hists[2 * i], &w.hists[2 * i + 1], elf)?;
     }
     if all_ok {
-        println!("the single-step trace of QEMU agrees with every SysTick count");
+        if board.is_some() {
+            println!("board bench: every window traced (no SysTick count here: that column repeats the trace's)");
+        } else {
+            println!("the single-step trace of QEMU agrees with every SysTick count");
+        }
         Ok(())
     } else {
         Err(Error::TraceDisagrees)

@@ -4,11 +4,17 @@
 //! the same snapshot; the peak stack of each step, by painting; then the golden stream once,
 //! every estimate printed, and its digest. Ends with `done`.
 //!
+//! First, per scenario, one step window and one empty window between `bench_start` and
+//! `bench_end` (blob in flash), for `host-check trace --board` (scripts/board-check.sh with
+//! BOARD_TRACE=1): the cycle model's estimate of this very ELF.
+//!
 //! Lines: `cycles <scenario> <flash|sram> <min> <max>` (not printed without a cycle counter),
 //! `stack`, `estimate <scenario>` (flash) and `estimate sram:<scenario>`, `estimate golden`
 //! per row, `golden rows <n> crc <crc>` (for flash and for SRAM), `sizes`, `done`.
 #![no_std]
 #![no_main]
+
+use core::hint::black_box;
 
 use cortex_m_rt::entry;
 use estimator_core::{Estimate, Estimator, ModelSet};
@@ -21,6 +27,72 @@ use qemu_protocol::{self as line, Digest};
 const REPS: u32 = 16;
 /// How far below the bench's frame a step's stack is painted.
 const STACK_PROBE: usize = 12 * 1024;
+
+/// Opens a traced window: `host-check trace --board` finds it by its symbol in QEMU's
+/// single-step trace. Not inlined, not mangled.
+#[no_mangle]
+#[inline(never)]
+pub extern "C" fn bench_start() {
+    // Opaque to the optimiser, and different from bench_end's: the call stays, unmerged.
+    black_box(0x5747_5254u32);
+}
+
+/// Closes a traced window.
+#[no_mangle]
+#[inline(never)]
+pub extern "C" fn bench_end() {
+    black_box(0x454e_4421u32);
+}
+
+/// What a traced window works on.
+struct Ctx<'s, 'a> {
+    est: Estimator<'s, 'a>,
+    input: [f32; 8],
+    out: Estimate,
+}
+
+type Body = for<'c, 's, 'a> fn(&'c mut Ctx<'s, 'a>);
+
+/// The step, called through an opaque pointer (as in the QEMU image's windows).
+fn step_body(ctx: &mut Ctx<'_, '_>) {
+    ctx.out = ctx.est.step(&ctx.input);
+}
+
+/// The same window without the step: the trace subtracts it.
+fn empty_body(ctx: &mut Ctx<'_, '_>) {
+    black_box(ctx);
+}
+
+#[inline(never)]
+fn window(body: Body, ctx: &mut Ctx<'_, '_>) {
+    bench_start();
+    black_box(body)(ctx);
+    bench_end();
+}
+
+/// Per scenario, one step window and one empty window from the same state, before anything
+/// else is measured: what `host-check trace --board` prices with the cycle model from QEMU's
+/// single-step trace of this ELF (it stops reading after these windows).
+fn traced_windows(set: &ModelSet<'_>) {
+    for sc in SCENARIOS.iter() {
+        let mut est = Estimator::with_config(set, config());
+        for r in sc.prefix {
+            let _ = est.step(r);
+            while est.pop_event().is_some() {}
+        }
+        let snap = est.clone();
+        let mut ctx = Ctx {
+            out: est.step(&sc.step),
+            est,
+            input: sc.step,
+        };
+        ctx.est.clone_from(&snap);
+        window(step_body, &mut ctx);
+        ctx.est.clone_from(&snap);
+        window(empty_body, &mut ctx);
+        black_box(&ctx.out);
+    }
+}
 
 #[entry]
 fn main() -> ! {
@@ -37,6 +109,7 @@ fn main() -> ! {
         .get(..len)
         .and_then(blob::copy_to_sram)
         .and_then(|c| ModelSet::from_region(c).ok());
+    traced_windows(&flash);
     let mut peak = 0;
     peak = peak.max(scenarios(&flash, "flash", b.cycles, &mut b.out));
     match copy.as_ref() {
