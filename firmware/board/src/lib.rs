@@ -1,12 +1,13 @@
 //! estimator-core on an STM32F405 (ODrive-v3- and VESC-class actuator boards; the
 //! STM32F4DISCOVERY's STM32F407VG for the bench): what the two binaries share.
 //!
+//! - [`boot`]: what both binaries do first, every finding logged;
 //! - [`clock`]: 168 MHz from the HSE crystal, flash prefetch and caches on; without a crystal
 //!   (or a PLL that does not lock) the internal oscillator, said in the log;
 //! - [`blob`]: the model blob read in place from its own flash sector (memory.x `MODELS`), and
 //!   the copy in SRAM the bench compares it with;
-//! - [`source`]: where the eight lengths come from: the golden stream replayed from flash, or
-//!   (feature `neck`) the example on the ADC and the timer encoders;
+//! - [`source`]: where the eight lengths come from: the golden stream ([`golden`]) replayed
+//!   from flash, or (feature `neck`) the example on the ADC and the timer encoders;
 //! - [`control`]: the timer-driven loop at [`LOOP_HZ`], deadline misses, the once-a-second
 //!   report;
 //! - [`counter`]: the DWT cycle counter, probed (QEMU has none);

@@ -7,7 +7,7 @@
 
 use cortex_m_rt::entry;
 use estimator_core::Estimator;
-use neck_pose_board::{blob, boot, config, control, golden, source};
+use neck_pose_board::{blob, boot, config, control, source};
 
 #[entry]
 fn main() -> ! {
@@ -31,12 +31,11 @@ fn main() -> ! {
     #[cfg(not(feature = "neck"))]
     let mut src = {
         b.out.info("source: the golden stream replayed from flash");
-        source::Replay::new(golden::rows())
+        source::Replay::new(neck_pose_board::golden::rows())
     };
     #[cfg(feature = "neck")]
     let mut src = {
         b.out.info("source: ADC and timer encoders (src/source.rs)");
-        let _ = golden::rows;
         source::AdcEncoders::new(b.neck, &mut b.rcc)
     };
     control::run(&mut est, &mut src, b.cycles, &mut b.out)
