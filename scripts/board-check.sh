@@ -10,7 +10,8 @@
 #     every estimate bit for bit;
 #   - the firmware, with tests/golden/models.bin: the 300 Hz timer loop replaying the golden
 #     stream, its digests against the host's and its once-a-second reports;
-#   - the firmware with a blob with one flipped bit: refused at boot, no estimate;
+#   - the firmware with a blob with one flipped bit, without a blob, and with a blob of another
+#     format version: refused at boot with the reason, no estimate;
 #   - the bench's traced windows in QEMU's single-step trace, priced by the cycle model
 #     (host-check trace --board): the estimate a board's measured cycles are put beside.
 # -icount shift=0,sleep=off: virtual time follows the instructions and skips idle time, so the
@@ -99,6 +100,20 @@ printf "\\$(printf '%03o' $((byte ^ 0x10)))" | dd of="$flipped" bs=1 seek="$at" 
 qemu_run "$elf" "$flipped" "$out/refused.txt" '^refused' 3 60
 grep -E '^(info|blob|refused)' "$out/refused.txt" | head -8
 "$hc" board --refused --models "$flipped" --stream "$root/tests/golden/stream.csv" --run "$out/refused.txt"
+
+step "QEMU netduinoplus2: no blob (the sector as QEMU leaves it: zeros) and a blob of another format version"
+head -c 64 /dev/zero >"$out/empty.bin" # loaded over zeros: the sector stays all zeros
+qemu_run "$elf" "$out/empty.bin" "$out/no-blob.txt" '^refused' 2 60
+grep -m1 '^refused' "$out/no-blob.txt"
+grep -q '^refused bad magic' "$out/no-blob.txt"
+"$hc" board --refused --models "$out/empty.bin" --stream "$root/tests/golden/stream.csv" --run "$out/no-blob.txt"
+version="$out/version.bin"
+cp "$root/tests/golden/models.bin" "$version"
+printf '\377\177' | dd of="$version" bs=1 seek=4 conv=notrunc status=none # version 0x7fff
+qemu_run "$elf" "$version" "$out/version.txt" '^refused' 2 60
+grep -m1 '^refused' "$out/version.txt"
+grep -q '^refused unsupported version' "$out/version.txt"
+"$hc" board --refused --models "$version" --stream "$root/tests/golden/stream.csv" --run "$out/version.txt"
 
 step "cycle model of this ELF: QEMU's single-step trace of the bench's windows (host-check trace --board)"
 # The clock setup's polls (hundreds of thousands of instructions) are left out of the trace by
