@@ -516,6 +516,8 @@ fn calibrate_influence(
     for t in &excluded {
         trained.coefficients.extend(t.values());
     }
+    // The parity check's forward model stays a placeholder until crate::parity::attach.
+    trained.coefficients.extend([0.0f32; PARITY_COEFFICIENTS]);
     Ok(())
 }
 
