@@ -6,6 +6,7 @@ pub mod fit;
 pub mod influence;
 pub mod parity;
 pub mod quantile;
+pub mod reliability;
 pub mod sanity;
 pub mod screens;
 pub mod train;

@@ -419,6 +419,121 @@ fn inspect(models: &Path) -> Result<(), Failure> {
     print_sensors(&mut so, h)?;
     print_thresholds(&mut so, h)?;
     print_influence(&mut so, &set)?;
+    print_reliability(&mut so, &set)?;
+    Ok(())
+}
+
+/// `inspect`: the minimal detectable bias of every sensor, pair and converter group of four
+/// under the parity check, and the pose error it leaves (host_trainer::reliability).
+fn print_reliability(
+    so: &mut impl Write,
+    set: &estimator_core::ModelSet<'_>,
+) -> std::io::Result<()> {
+    use host_trainer::reliability::{parity_at_centre, Mdb, Z_POWER_90};
+    let h = set.header();
+    let Some((parity, rows)) = set.parity() else {
+        return writeln!(
+            so,
+            "  minimal detectable bias: the blob has no forward model"
+        );
+    };
+    let (lin, sigma) = parity_at_centre(parity, rows);
+    let alpha = f64::from(h.false_alarm_rate);
+    let gauss = host_trainer::quantile::normal_quantile_upper(alpha / 2.0);
+    let level = f64::from(parity.level);
+    let delta = level + Z_POWER_90;
+    writeln!(
+        so,
+        "  minimal detectable bias of the parity check (Baarda), linearised at the calibration centre: δ₀ = level {level:.2} σ (the check's own threshold, with its tail allowance; the Gaussian quantile at false-alarm rate {:e}, two-sided, is {gauss:.2}: the tails cost {:.2}x) + z_β {Z_POWER_90:.2} for 90 % power; σ = the residual spread of stage {}",
+        h.false_alarm_rate,
+        level / gauss,
+        estimator_core::masks::FIRST_STAGE
+    )?;
+    let sv: Vec<String> = lin
+        .singular_values
+        .iter()
+        .map(|v| format!("{v:.3}"))
+        .collect();
+    writeln!(
+        so,
+        "    the readings see {} pose directions (singular values of the whitened Jacobian, σ per mm|deg: {}); bias along them is absorbed by the pose, leaving {} redundant: a set of more sensors has a direction of bias no check sees (the neck's shapes span fewer directions than the six pose components, so this is the pessimistic figure)",
+        lin.rank(),
+        sv.join(" "),
+        lin.sensors() - lin.rank()
+    )?;
+    writeln!(
+        so,
+        "{}",
+        table::header([
+            "sensor or set",
+            "MDB (reading units)",
+            "MDB (calibration sd)",
+            "MDB (σ, largest)",
+            "pose effect (mm / deg)",
+        ])
+    )?;
+    let reading = |j: usize, b: f64| b * sigma[j] * f64::from(h.scale[j]);
+    let row = |name: String, set_bits: &[usize], m: Option<Mdb>| {
+        let Some(m) = m else {
+            return table::row([
+                name,
+                "undetectable".to_string(),
+                "undetectable".to_string(),
+                "undetectable".to_string(),
+                "-".to_string(),
+            ]);
+        };
+        let join = |f: &dyn Fn(usize) -> f64| {
+            set_bits
+                .iter()
+                .map(|&j| format!("{:.3}", f(j)))
+                .collect::<Vec<_>>()
+                .join(" / ")
+        };
+        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        table::row([
+            name,
+            join(&|j| reading(j, m.bias[j])),
+            join(&|j| m.bias[j] * sigma[j]),
+            format!("{:.1}", m.largest()),
+            format!("{:.3} / {:.3}", norm(&m.pose[..3]), norm(&m.pose[3..])),
+        ])
+    };
+    let bits = |s: &[usize]| s.iter().fold(0u8, |m, &j| m | (1 << j));
+    let n = estimator_core::masks::N_SENSORS;
+    let mut sets: Vec<Vec<usize>> = (0..n).map(|j| vec![j]).collect();
+    sets.extend((0..n).flat_map(|a| (a + 1..n).map(move |b| vec![a, b])));
+    let groups: [Vec<usize>; 2] = [(0..4).collect(), (4..8).collect()];
+    sets.extend(groups.iter().cloned());
+    for s in &sets {
+        writeln!(so, "{}", row(sensor_names(bits(s)), s, lin.mdb(s, delta)))?;
+    }
+    // A converter's common-mode offset: the same shift in reading units on every sensor of
+    // the group, i.e. 1 / (σ_j · scale_j) spreads per reading unit.
+    for g in &groups {
+        let d: Vec<f64> = (0..n)
+            .map(|j| {
+                if g.contains(&j) {
+                    1.0 / (sigma[j] * f64::from(h.scale[j]))
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        writeln!(
+            so,
+            "{}",
+            row(
+                format!("{} common offset", sensor_names(bits(g))),
+                g,
+                lin.mdb_along(&d, delta)
+            )
+        )?;
+    }
+    writeln!(
+        so,
+        "    a set's MDB is its worst direction of bias (the one the pose absorbs most), per sensor; its pose effect is the pose change that absorbs it. Only at the centre: the spread of the calibration poses is not in the blob"
+    )?;
     Ok(())
 }
 

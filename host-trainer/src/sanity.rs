@@ -2,7 +2,8 @@
 //! `NA`, `NaN` and infinite cells, naming their row and column):
 //!
 //! - fewer than [`MIN_ROWS`] rows (the paper's smallest calibration set) is an error, fewer
-//!   than [`FEW_ROWS`] a warning;
+//!   than [`FEW_ROWS`] a warning, and fewer than [`DETECTION_ROWS`] (what detection is
+//!   measured with) a warning giving the number of poses to record;
 //! - a value beyond the range of `f32` (the core computes in it: `1e39` would be infinite
 //!   there) is an error naming its row and column;
 //! - a value far outside the rest of its column (beyond median ± [`FENCE_K`] robust
@@ -20,6 +21,12 @@ use crate::screens::{fence, range_screen, FENCE_K};
 pub const MIN_ROWS: usize = 5;
 /// Fewer rows than this get a warning (the paper calibrates on about 20 poses).
 pub const FEW_ROWS: usize = 20;
+/// Calibration poses that fault detection is measured and judged with (issue 21, decision 1:
+/// power goals with 200 poses, as the paper recorded). Fewer cost detection: on a neck never
+/// tuned on, issue 21 measured two simultaneous biases isolated within 0.5 s in 40 of 224
+/// pairs with 20 poses against 92 with 200, and the README's 200-pose sweep tables have a
+/// clean error 1.6–10× below the 20-pose ones. `fit` warns below this size and names it.
+pub const DETECTION_ROWS: usize = 200;
 /// A sensor whose standard deviation over the rows is below this fraction of
 /// `max(|mean|, 1)` barely varies.
 pub const MIN_RELATIVE_SPREAD: f64 = 1e-4;
@@ -74,6 +81,11 @@ pub fn check(calib: &Calibration) -> Result<Sanity, DataError> {
     if n < FEW_ROWS {
         warnings.push(format!(
             "{file}: only {n} calibration rows: fewer than {FEW_ROWS}, the models and their thresholds may be poor"
+        ));
+    }
+    if n < DETECTION_ROWS {
+        warnings.push(format!(
+            "{n} calibration poses: detection (docs/detection.md) is measured with {DETECTION_ROWS}; with fewer, faults of a few mm can go unisolated — record at least {DETECTION_ROWS} static poses"
         ));
     }
     let screen = range_screen(&calib.file, &calib.readings, &calib.lines);

@@ -1,0 +1,313 @@
+//! Minimal detectable bias of the parity check, in the sense of Baarda's reliability theory
+//! (issue 21, decision 4): the smallest bias on a sensor or a set of sensors that a test at
+//! a given level detects with a given power, and the pose error it causes when it goes
+//! unseen.
+//!
+//! The model, linearised at a pose: readings `z = f(q) + e`, `e` independent with spread
+//! `σ_j` per sensor. Whitened (`W = diag(1/σ)`), the Jacobian is `A = W·∂f/∂q` (sensors ×
+//! pose components). A bias `b` on the sensors of a set `S`, written in units of their
+//! spreads (`W·E_S·b = E_S·β`), is partly absorbed by the best (least-squares) pose: the pose
+//! moves by `Δq = A⁺·E_S·β` and what is left in the readings is `r = (I − P)·E_S·β`, `P` the
+//! projection onto the column space of `A`. Per unit bias, the residual is at least the
+//! smallest singular value `s` of `(I − P)·E_S` (the worst direction of bias within the set,
+//! its right singular vector); a test whose level is `δ₀ = k_α + z_β` standard deviations of
+//! noise above zero sees a bias whose residual is `δ₀` with power `1 − β`, so
+//!
+//! `MDB = δ₀ / s` (spreads), `Δq = A⁺·E_S·v·MDB`,
+//!
+//! with `v` the worst direction. For a single sensor `s² = 1 − h_jj`, `h_jj` the leverage
+//! (diagonal of `P`): Baarda's redundancy number. A set whose bias the pose can absorb
+//! entirely (`s = 0`: as many sets of readings as the pose can explain) is undetectable. The
+//! same along a given direction `d` of bias (e.g. a common-mode offset of a converter
+//! group): `MDB = δ₀ / |(I − P)·d|` for unit `d`.
+
+use estimator_core::masks::{FIRST_STAGE, N_SENSORS};
+use estimator_core::parity::{implied, Parity, PARITY_ROWS};
+use estimator_core::N_DOF;
+use nalgebra::{DMatrix, DVector};
+
+/// Standard-normal quantile of the power asked: a 90 % chance of detection (`z_β`, β = 0.1).
+pub const Z_POWER_90: f64 = 1.281_551_565_545;
+
+/// Singular values of the whitened Jacobian below this fraction of the largest are pose
+/// directions the readings do not see (they absorb no bias).
+pub const RANK_TOLERANCE: f64 = 1e-6;
+
+/// A linearised parity model: the whitened Jacobian and its decomposition.
+#[derive(Clone, Debug)]
+pub struct Linearised {
+    /// `W·∂f/∂q`: sensors × pose components, in spreads per pose unit.
+    pub a: DMatrix<f64>,
+    /// Orthonormal basis (sensors × rank) of the column space of `a`.
+    basis: DMatrix<f64>,
+    /// Pseudo-inverse of `a` (pose components × sensors).
+    pinv: DMatrix<f64>,
+    /// Singular values of `a`, largest first.
+    pub singular_values: Vec<f64>,
+}
+
+/// The minimal detectable bias of one set of sensors, or of one direction of bias.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mdb {
+    /// The bias at the detection limit per sensor, in spreads (0 outside the set): the worst
+    /// direction within the set scaled to the MDB.
+    pub bias: Vec<f64>,
+    /// The residual per unit bias (`s` above): 1 for a sensor no pose can explain, 0 for
+    /// a set the pose absorbs.
+    pub redundancy: f64,
+    /// The pose change that absorbs that bias (pose units of the Jacobian).
+    pub pose: Vec<f64>,
+}
+
+impl Mdb {
+    /// The largest bias of one sensor at the detection limit, in spreads.
+    pub fn largest(&self) -> f64 {
+        self.bias.iter().fold(0.0, |m, b| m.max(b.abs()))
+    }
+}
+
+impl Linearised {
+    /// Linearises the whitened Jacobian `a` (sensors × pose components).
+    pub fn new(a: DMatrix<f64>) -> Self {
+        let svd = a.clone().svd(true, true);
+        let top = svd.singular_values.max();
+        let (u, v_t) = (
+            svd.u.as_ref().expect("asked for U"),
+            svd.v_t.as_ref().expect("asked for V^T"),
+        );
+        let keep: Vec<usize> = (0..svd.singular_values.len())
+            .filter(|&i| top > 0.0 && svd.singular_values[i] > RANK_TOLERANCE * top)
+            .collect();
+        let basis = DMatrix::from_columns(&keep.iter().map(|&i| u.column(i)).collect::<Vec<_>>());
+        let mut pinv = DMatrix::zeros(a.ncols(), a.nrows());
+        for &i in &keep {
+            pinv += v_t.row(i).transpose() * u.column(i).transpose() / svd.singular_values[i];
+        }
+        let mut singular_values: Vec<f64> = svd.singular_values.iter().copied().collect();
+        singular_values.sort_by(|x, y| y.total_cmp(x));
+        Linearised {
+            a,
+            basis: if keep.is_empty() {
+                DMatrix::zeros(0, 0)
+            } else {
+                basis
+            },
+            pinv,
+            singular_values,
+        }
+    }
+
+    /// Number of sensors.
+    pub fn sensors(&self) -> usize {
+        self.a.nrows()
+    }
+
+    /// Number of pose directions the readings see (the rank of `a`).
+    pub fn rank(&self) -> usize {
+        self.basis.ncols()
+    }
+
+    /// `(I − P)·m`: what of the whitened readings `m` no pose explains.
+    fn unexplained(&self, m: &DMatrix<f64>) -> DMatrix<f64> {
+        if self.rank() == 0 {
+            return m.clone();
+        }
+        m - &self.basis * (self.basis.transpose() * m)
+    }
+
+    /// The minimal detectable bias of the sensors `set` (0-based) at detection level `delta`
+    /// (`k_α + z_β`, in spreads); `None` when the pose absorbs a bias of the set entirely.
+    pub fn mdb(&self, set: &[usize], delta: f64) -> Option<Mdb> {
+        let n = self.sensors();
+        let mut e = DMatrix::zeros(n, set.len());
+        for (c, &j) in set.iter().enumerate() {
+            e[(j, c)] = 1.0;
+        }
+        let svd = self.unexplained(&e).svd(false, true);
+        let v_t = svd.v_t.as_ref().expect("asked for V^T");
+        let (i, &s) = svd
+            .singular_values
+            .iter()
+            .enumerate()
+            .min_by(|x, y| x.1.total_cmp(y.1))?;
+        // Fewer rows than the set: the thin SVD leaves a null direction out.
+        let s = if svd.singular_values.len() < set.len() {
+            0.0
+        } else {
+            s
+        };
+        if s <= RANK_TOLERANCE {
+            return None;
+        }
+        let dir = v_t.row(i).transpose();
+        Some(self.at_limit(&(e * dir), s, delta))
+    }
+
+    /// The minimal detectable bias along the direction `d` of whitened bias (spreads per
+    /// sensor, any length); `None` when the pose absorbs it entirely.
+    pub fn mdb_along(&self, d: &[f64], delta: f64) -> Option<Mdb> {
+        let d = DVector::from_column_slice(d);
+        let norm = d.norm();
+        if norm <= 0.0 || d.len() != self.sensors() {
+            return None;
+        }
+        let unit = d / norm;
+        let s = self
+            .unexplained(&DMatrix::from_column_slice(unit.len(), 1, unit.as_slice()))
+            .norm();
+        if s <= RANK_TOLERANCE {
+            return None;
+        }
+        Some(self.at_limit(&unit, s, delta))
+    }
+
+    /// The bias `unit·delta/s` and the pose that absorbs it.
+    fn at_limit(&self, unit: &DVector<f64>, s: f64, delta: f64) -> Mdb {
+        let bias = unit * (delta / s);
+        let pose = &self.pinv * &bias;
+        Mdb {
+            bias: bias.iter().copied().collect(),
+            redundancy: s,
+            pose: pose.iter().copied().collect(),
+        }
+    }
+}
+
+/// Step of the central differences on the forward model, in calibration standard deviations
+/// of each pose component (the model is quadratic: any step is exact up to rounding; a large
+/// one keeps the f32 rounding of the model small against the difference).
+pub const JACOBIAN_STEP: f64 = 0.1;
+
+/// The blob's parity check linearised at the centre of its calibration poses: the Jacobian of
+/// the forward model (standardised readings per mm and per degree), whitened by the residual
+/// spreads of the first stage (the sub-ensembles that exclude the fewest sensors: the
+/// smallest spreads the check uses). Also the spreads (standardised units) it was whitened by.
+pub fn parity_at_centre(
+    parity: &Parity,
+    rows: &[[f32; N_DOF]; PARITY_ROWS],
+) -> (Linearised, [f64; N_SENSORS]) {
+    let sigma = parity.sigma_of(FIRST_STAGE).map(f64::from);
+    let centre: Vec<f64> = parity.pose_offset.iter().map(|&v| f64::from(v)).collect();
+    let step: Vec<f64> = parity
+        .pose_inv_scale
+        .iter()
+        .map(|&s| JACOBIAN_STEP / f64::from(s))
+        .collect();
+    let f = |q: &[f64]| {
+        let q: [f32; N_DOF] = std::array::from_fn(|d| q[d] as f32);
+        implied(rows, parity, &q).map(f64::from).to_vec()
+    };
+    let j = jacobian(f, &centre, &step);
+    let a = DMatrix::from_fn(N_SENSORS, N_DOF, |i, d| j[(i, d)] / sigma[i]);
+    (Linearised::new(a), sigma)
+}
+
+/// The Jacobian of `f` at `q` by central differences of step `step[d]` per component
+/// (exact for a quadratic `f` up to rounding): outputs × inputs.
+pub fn jacobian(f: impl Fn(&[f64]) -> Vec<f64>, q: &[f64], step: &[f64]) -> DMatrix<f64> {
+    let n = f(q).len();
+    let mut j = DMatrix::zeros(n, q.len());
+    for d in 0..q.len() {
+        let (mut hi, mut lo) = (q.to_vec(), q.to_vec());
+        hi[d] += step[d];
+        lo[d] -= step[d];
+        let (fh, fl) = (f(&hi), f(&lo));
+        for i in 0..n {
+            j[(i, d)] = (fh[i] - fl[i]) / (2.0 * step[d]);
+        }
+    }
+    j
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const DELTA: f64 = 4.0;
+
+    /// Three sensors read one coordinate: `z_j = x + e_j`, σ = (1, 1, 2).
+    fn three_on_one() -> Linearised {
+        let sigma = [1.0, 1.0, 2.0];
+        let j = jacobian(|q| vec![q[0]; 3], &[5.0], &[0.5]);
+        Linearised::new(DMatrix::from_fn(3, 1, |i, c| j[(i, c)] / sigma[i]))
+    }
+
+    #[test]
+    fn three_sensors_on_one_coordinate_by_hand() {
+        let l = three_on_one();
+        assert_eq!(l.rank(), 1);
+        // Whitened column a = (1, 1, 1/2), |a|² = 9/4: leverages 4/9, 4/9, 1/9.
+        // Redundancy numbers 5/9, 5/9, 8/9: MDB = δ₀/√r spreads.
+        let m = l.mdb(&[0], DELTA).unwrap();
+        assert!((m.redundancy - (5.0f64 / 9.0).sqrt()).abs() < 1e-12);
+        assert!((m.largest() - DELTA / (5.0f64 / 9.0).sqrt()).abs() < 1e-9);
+        // The pose absorbs a⁺·e₁·b = (a₁/|a|²)·b = (4/9)·b.
+        assert!((m.pose[0].abs() - 4.0 / 9.0 * m.largest()).abs() < 1e-9);
+        let m3 = l.mdb(&[2], DELTA).unwrap();
+        assert!((m3.largest() - DELTA / (8.0f64 / 9.0).sqrt()).abs() < 1e-9);
+        // The pose moves by a₃/|a|² = 2/9 per spread of bias.
+        assert!((m3.pose[0].abs() - 2.0 / 9.0 * m3.largest()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_pair_of_three_on_one_coordinate() {
+        let l = three_on_one();
+        // (I − P)·E_{12}: P = a·aᵀ/|a|². Its Gram matrix is I − (4/9)·[[1,1],[1,1]], with
+        // eigenvalues 1 (along (1,−1)) and 1 − 8/9 = 1/9 (along (1,1)): the same bias on both
+        // looks like the pose, s = 1/3.
+        let m = l.mdb(&[0, 1], DELTA).unwrap();
+        assert!((m.redundancy - 1.0 / 3.0).abs() < 1e-12);
+        assert!((m.bias[0] - m.bias[1]).abs() < 1e-9 && m.bias[2] == 0.0);
+        assert!((m.largest() - DELTA * 3.0 / 2.0f64.sqrt()).abs() < 1e-9);
+        // The common-mode direction, asked for: the same.
+        let c = l.mdb_along(&[1.0, 1.0, 0.0], DELTA).unwrap();
+        assert!((c.redundancy - 1.0 / 3.0).abs() < 1e-12);
+        // The opposite one moves the pose not at all, and is fully seen.
+        let o = l.mdb_along(&[1.0, -1.0, 0.0], DELTA).unwrap();
+        assert!((o.redundancy - 1.0).abs() < 1e-12 && o.pose[0].abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_bias_on_every_sensor_is_undetectable() {
+        let l = three_on_one();
+        assert!(l.mdb(&[0, 1, 2], DELTA).is_none());
+        // A sensor alone on its coordinate: whatever it reads, the pose explains it.
+        let two = Linearised::new(DMatrix::from_row_slice(
+            3,
+            2,
+            &[1.0, 0.0, 1.0, 0.0, 0.0, 1.0],
+        ));
+        assert_eq!(two.rank(), 2);
+        assert!(two.mdb(&[2], DELTA).is_none());
+        // The other two check each other: r = 1/2.
+        let m = two.mdb(&[0], DELTA).unwrap();
+        assert!((m.redundancy - 0.5f64.sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn directions_the_readings_do_not_see_absorb_nothing() {
+        // A second pose component no sensor reads: rank 1, the same MDB as before.
+        let l = Linearised::new(DMatrix::from_row_slice(
+            3,
+            2,
+            &[1.0, 0.0, 1.0, 0.0, 0.5, 0.0],
+        ));
+        assert_eq!(l.rank(), 1);
+        let m = l.mdb(&[0], DELTA).unwrap();
+        assert!((m.redundancy - (5.0f64 / 9.0).sqrt()).abs() < 1e-12);
+        assert_eq!(m.pose[1], 0.0);
+    }
+
+    #[test]
+    fn central_differences_are_exact_on_a_quadratic() {
+        let j = jacobian(
+            |q| vec![q[0] * q[0] + 3.0 * q[1], q[0] * q[1]],
+            &[2.0, -1.0],
+            &[0.7, 0.3],
+        );
+        let want = [4.0, 3.0, -1.0, 2.0];
+        for (got, want) in j.transpose().iter().zip(want) {
+            assert!((got - want).abs() < 1e-12, "{j}");
+        }
+    }
+}
