@@ -424,12 +424,16 @@ fn inspect(models: &Path) -> Result<(), Failure> {
 }
 
 /// `inspect`: the minimal detectable bias of every sensor, pair and converter group of four
-/// under the parity check, and the pose error it leaves (host_trainer::reliability).
+/// under the parity check, and the pose error it leaves (host_trainer::reliability): with
+/// the pose free in its six components, then restricted to the neck's shapes.
 fn print_reliability(
     so: &mut impl Write,
     set: &estimator_core::ModelSet<'_>,
 ) -> std::io::Result<()> {
-    use host_trainer::reliability::{parity_at_centre, Mdb, Z_POWER_90};
+    use host_trainer::reliability::{
+        jacobian, parity_at_centre, shape_directions, Linearised, SHAPE_PARAMETERS, Z_POWER_90,
+    };
+    use nalgebra::DMatrix;
     let h = set.header();
     let Some((parity, rows)) = set.parity() else {
         return writeln!(
@@ -437,6 +441,12 @@ fn print_reliability(
             "  minimal detectable bias: the blob has no forward model"
         );
     };
+    if !(parity.valid() && parity.level < f32::MAX) {
+        return writeln!(
+            so,
+            "  minimal detectable bias: the parity check is not calibrated (it never fires)"
+        );
+    }
     let (lin, sigma) = parity_at_centre(parity, rows);
     let alpha = f64::from(h.false_alarm_rate);
     let gauss = host_trainer::quantile::normal_quantile_upper(alpha / 2.0);
@@ -449,18 +459,90 @@ fn print_reliability(
         level / gauss,
         estimator_core::masks::FIRST_STAGE
     )?;
-    let sv: Vec<String> = lin
-        .singular_values
-        .iter()
-        .map(|v| format!("{v:.3}"))
-        .collect();
+    let fmt = |v: &[f64]| {
+        v.iter()
+            .map(|v| format!("{v:.3}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
     writeln!(
         so,
-        "    the readings see {} pose directions (singular values of the whitened Jacobian, σ per mm|deg: {}); bias along them is absorbed by the pose, leaving {} redundant: a set of more sensors has a direction of bias no check sees (the neck's shapes span fewer directions than the six pose components, so this is the pessimistic figure)",
+        "    pose free in its six components: the readings see {} directions (singular values of the whitened Jacobian, σ per mm|deg: {}), leaving {} redundant; a bias along them is absorbed",
         lin.rank(),
-        sv.join(" "),
+        fmt(&lin.singular_values),
         lin.sensors() - lin.rank()
     )?;
+    let mm_deg: Vec<f64> = parity
+        .pose_inv_scale
+        .iter()
+        .map(|&s| 1.0 / f64::from(s))
+        .collect();
+    mdb_table(so, h, &lin, &sigma, delta, &|p| p.to_vec())?;
+    // The pose models' Jacobians at the centre's readings (pose in calibration sds per
+    // standardised reading), those of stage 2: 28 models of six sensors each.
+    let centre: [f32; estimator_core::N_DOF] = parity.pose_offset;
+    let z0: Vec<f64> = estimator_core::parity::implied(rows, parity, &centre)
+        .iter()
+        .map(|&v| f64::from(v))
+        .collect();
+    let n = estimator_core::masks::N_SENSORS;
+    let models: Vec<DMatrix<f64>> = (0..estimator_core::N_MODELS)
+        .filter(|&m| {
+            estimator_core::masks::MASKS[m].count_ones()
+                == u32::from(estimator_core::masks::FIRST_STAGE)
+        })
+        .map(|m| {
+            let g = |z: &[f64]| {
+                let z: [f32; 8] = std::array::from_fn(|j| z[j] as f32);
+                set.predict(m, &z)
+                    .iter()
+                    .zip(&parity.pose_inv_scale)
+                    .map(|(&q, &s)| f64::from(q) * f64::from(s))
+                    .collect()
+            };
+            jacobian(g, &z0, &vec![host_trainer::reliability::JACOBIAN_STEP; n])
+        })
+        .collect();
+    let Some((tz, mean, agreement)) = shape_directions(&models, SHAPE_PARAMETERS) else {
+        return Ok(());
+    };
+    // The shapes' pose directions in mm|deg, and the forward model along them.
+    let b = DMatrix::from_fn(estimator_core::N_DOF, SHAPE_PARAMETERS, |d, k| {
+        (&mean * &tz)[(d, k)] * mm_deg[d]
+    });
+    let shaped = Linearised::new(&lin.a * &b);
+    writeln!(
+        so,
+        "    pose on the neck's {SHAPE_PARAMETERS} shape parameters (the reading directions where the {} stage-{} models agree; their disagreement's singular values, smallest first: {}): the readings see {} directions, leaving {} redundant",
+        models.len(),
+        estimator_core::masks::FIRST_STAGE,
+        fmt(&agreement),
+        shaped.rank(),
+        shaped.sensors() - shaped.rank()
+    )?;
+    mdb_table(so, h, &shaped, &sigma, delta, &|p| {
+        (&b * nalgebra::DVector::from_column_slice(p))
+            .iter()
+            .copied()
+            .collect()
+    })?;
+    writeln!(
+        so,
+        "    a set's MDB is its worst direction of bias (the one the pose absorbs most), per sensor; its pose effect is the pose change that absorbs it. Only at the centre: the spread of the calibration poses is not in the blob"
+    )
+}
+
+/// One table of minimal detectable biases: every sensor, pair, group of four and the groups'
+/// common offsets; `to_pose` turns a fit's pose change into mm and degrees.
+fn mdb_table(
+    so: &mut impl Write,
+    h: &estimator_core::blob::Header,
+    lin: &host_trainer::reliability::Linearised,
+    sigma: &[f64; 8],
+    delta: f64,
+    to_pose: &dyn Fn(&[f64]) -> Vec<f64>,
+) -> std::io::Result<()> {
+    use host_trainer::reliability::Mdb;
     writeln!(
         so,
         "{}",
@@ -491,12 +573,13 @@ fn print_reliability(
                 .join(" / ")
         };
         let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let pose = to_pose(&m.pose);
         table::row([
             name,
             join(&|j| reading(j, m.bias[j])),
             join(&|j| m.bias[j] * sigma[j]),
             format!("{:.1}", m.largest()),
-            format!("{:.3} / {:.3}", norm(&m.pose[..3]), norm(&m.pose[3..])),
+            format!("{:.3} / {:.3}", norm(&pose[..3]), norm(&pose[3..])),
         ])
     };
     let bits = |s: &[usize]| s.iter().fold(0u8, |m, &j| m | (1 << j));
@@ -530,10 +613,6 @@ fn print_reliability(
             )
         )?;
     }
-    writeln!(
-        so,
-        "    a set's MDB is its worst direction of bias (the one the pose absorbs most), per sensor; its pose effect is the pose change that absorbs it. Only at the centre: the spread of the calibration poses is not in the blob"
-    )?;
     Ok(())
 }
 

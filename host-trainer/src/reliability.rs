@@ -20,6 +20,12 @@
 //! entirely (`s = 0`: as many sets of readings as the pose can explain) is undetectable. The
 //! same along a given direction `d` of bias (e.g. a common-mode offset of a converter
 //! group): `MDB = δ₀ / |(I − P)·d|` for unit `d`.
+//!
+//! The pose has six components, but a neck's static shapes are a family of
+//! [`SHAPE_PARAMETERS`]: with the pose free in six, the fit absorbs biases along directions
+//! the neck cannot take (a pessimistic figure). Restricted to the shapes, `A` becomes `A·B`,
+//! `B` the pose directions of the family at the centre ([`shape_directions`]: where the pose
+//! models agree), and the pose effect `B·(A·B)⁺·E_S·β`.
 
 use estimator_core::masks::{FIRST_STAGE, N_SENSORS};
 use estimator_core::parity::{implied, Parity, PARITY_ROWS};
@@ -163,7 +169,12 @@ impl Linearised {
 
     /// The bias `unit·delta/s` and the pose that absorbs it.
     fn at_limit(&self, unit: &DVector<f64>, s: f64, delta: f64) -> Mdb {
-        let bias = unit * (delta / s);
+        // The sign of a singular vector is arbitrary: its largest component positive.
+        let largest = unit
+            .iter()
+            .fold(0.0f64, |m, &v| if v.abs() > m.abs() { v } else { m });
+        let sign = if largest < 0.0 { -1.0 } else { 1.0 };
+        let bias = unit * (sign * delta / s);
         let pose = &self.pinv * &bias;
         Mdb {
             bias: bias.iter().copied().collect(),
@@ -200,6 +211,50 @@ pub fn parity_at_centre(
     let j = jacobian(f, &centre, &step);
     let a = DMatrix::from_fn(N_SENSORS, N_DOF, |i, d| j[(i, d)] / sigma[i]);
     (Linearised::new(a), sigma)
+}
+
+/// Shape parameters of a neck: its four tendons' tensions set its static pose, so the
+/// calibration poses (and the readings) lie on a four-dimensional family inside the six pose
+/// components.
+pub const SHAPE_PARAMETERS: usize = 4;
+
+/// The reading directions of the neck's shapes at one set of readings: those along which
+/// the pose models agree. Every model was fitted on the calibration poses, so along the
+/// family they share it predicts the same pose change; off it they disagree (what the paper's
+/// variance test detects). Given each model's Jacobian (pose components × sensors, pose in
+/// calibration sds), the directions are the right singular vectors of the stacked
+/// disagreements `G_m − Ḡ` of the `dims` smallest singular values. Returns an orthonormal
+/// basis (sensors × `dims`), the mean Jacobian `Ḡ`, and every singular value, smallest first.
+pub fn shape_directions(
+    jacobians: &[DMatrix<f64>],
+    dims: usize,
+) -> Option<(DMatrix<f64>, DMatrix<f64>, Vec<f64>)> {
+    let first = jacobians.first()?;
+    let (p, n) = first.shape();
+    let mut mean = DMatrix::zeros(p, n);
+    for g in jacobians {
+        mean += g;
+    }
+    mean /= jacobians.len() as f64;
+    let mut d = DMatrix::zeros(p * jacobians.len(), n);
+    for (m, g) in jacobians.iter().enumerate() {
+        d.view_mut((m * p, 0), (p, n)).copy_from(&(g - &mean));
+    }
+    let svd = d.svd(false, true);
+    let v_t = svd.v_t.as_ref()?;
+    let mut order: Vec<usize> = (0..svd.singular_values.len()).collect();
+    order.sort_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b]));
+    if order.len() < n || dims > n {
+        return None;
+    }
+    let basis = DMatrix::from_columns(
+        &order[..dims]
+            .iter()
+            .map(|&i| v_t.row(i).transpose())
+            .collect::<Vec<_>>(),
+    );
+    let values = order.iter().map(|&i| svd.singular_values[i]).collect();
+    Some((basis, mean, values))
 }
 
 /// The Jacobian of `f` at `q` by central differences of step `step[d]` per component
@@ -243,6 +298,7 @@ mod tests {
         assert!((m.largest() - DELTA / (5.0f64 / 9.0).sqrt()).abs() < 1e-9);
         // The pose absorbs a⁺·e₁·b = (a₁/|a|²)·b = (4/9)·b.
         assert!((m.pose[0].abs() - 4.0 / 9.0 * m.largest()).abs() < 1e-9);
+        assert!(m.bias[0] > 0.0, "the largest component positive");
         let m3 = l.mdb(&[2], DELTA).unwrap();
         assert!((m3.largest() - DELTA / (8.0f64 / 9.0).sqrt()).abs() < 1e-9);
         // The pose moves by a₃/|a|² = 2/9 per spread of bias.
@@ -296,6 +352,23 @@ mod tests {
         let m = l.mdb(&[0], DELTA).unwrap();
         assert!((m.redundancy - (5.0f64 / 9.0).sqrt()).abs() < 1e-12);
         assert_eq!(m.pose[1], 0.0);
+    }
+
+    #[test]
+    fn the_models_agree_along_the_shapes_and_nowhere_else() {
+        // Three readings, one shape direction t = (1, 1, 0)/√2: every model maps it to the
+        // same pose change (2), and disagrees along the other two directions.
+        let g = |a: f64, b: f64| {
+            // g·(1,1,0) = 2 for every a, b: columns (1 + a, 1 − a, b).
+            DMatrix::from_row_slice(1, 3, &[1.0 + a, 1.0 - a, b])
+        };
+        let models = [g(0.3, 1.0), g(-0.2, 0.5), g(0.1, -1.0)];
+        let (basis, mean, values) = shape_directions(&models, 1).unwrap();
+        let t = basis.column(0);
+        assert!((t[0].abs() - 0.5f64.sqrt()).abs() < 1e-12 && (t[0] - t[1]).abs() < 1e-12);
+        assert!(t[2].abs() < 1e-12);
+        assert!(values[0] < 1e-12 && values[1] > 0.1);
+        assert!(((&mean * t)[0].abs() - 2.0 * 0.5f64.sqrt()).abs() < 1e-12);
     }
 
     #[test]
