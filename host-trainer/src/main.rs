@@ -431,9 +431,8 @@ fn print_reliability(
     set: &estimator_core::ModelSet<'_>,
 ) -> std::io::Result<()> {
     use host_trainer::reliability::{
-        jacobian, parity_at_centre, shape_directions, Linearised, SHAPE_PARAMETERS, Z_POWER_90,
+        on_shapes, parity_at, spread_poses, Linearised, SHAPE_PARAMETERS, Z_POWER_90,
     };
-    use nalgebra::DMatrix;
     let h = set.header();
     let Some((parity, rows)) = set.parity() else {
         return writeln!(
@@ -447,7 +446,8 @@ fn print_reliability(
             "  minimal detectable bias: the parity check is not calibrated (it never fires)"
         );
     }
-    let (lin, sigma) = parity_at_centre(parity, rows);
+    let centre = parity.pose_offset.map(f64::from);
+    let (lin, sigma) = parity_at(parity, rows, &centre);
     let alpha = f64::from(h.false_alarm_rate);
     let gauss = host_trainer::quantile::normal_quantile_upper(alpha / 2.0);
     let level = f64::from(parity.level);
@@ -472,63 +472,44 @@ fn print_reliability(
         fmt(&lin.singular_values),
         lin.sensors() - lin.rank()
     )?;
-    let mm_deg: Vec<f64> = parity
-        .pose_inv_scale
-        .iter()
-        .map(|&s| 1.0 / f64::from(s))
-        .collect();
-    mdb_table(so, h, &lin, &sigma, delta, &|p| p.to_vec())?;
-    // The pose models' Jacobians at the centre's readings (pose in calibration sds per
-    // standardised reading), those of stage 2: 28 models of six sensors each.
-    let centre: [f32; estimator_core::N_DOF] = parity.pose_offset;
-    let z0: Vec<f64> = estimator_core::parity::implied(rows, parity, &centre)
-        .iter()
-        .map(|&v| f64::from(v))
-        .collect();
-    let n = estimator_core::masks::N_SENSORS;
-    let models: Vec<DMatrix<f64>> = (0..estimator_core::N_MODELS)
-        .filter(|&m| {
-            estimator_core::masks::MASKS[m].count_ones()
-                == u32::from(estimator_core::masks::FIRST_STAGE)
-        })
-        .map(|m| {
-            let g = |z: &[f64]| {
-                let z: [f32; 8] = std::array::from_fn(|j| z[j] as f32);
-                set.predict(m, &z)
-                    .iter()
-                    .zip(&parity.pose_inv_scale)
-                    .map(|(&q, &s)| f64::from(q) * f64::from(s))
-                    .collect()
-            };
-            jacobian(g, &z0, &vec![host_trainer::reliability::JACOBIAN_STEP; n])
-        })
-        .collect();
-    let Some((tz, mean, agreement)) = shape_directions(&models, SHAPE_PARAMETERS) else {
+    mdb_table(so, h, &lin, &sigma, delta, &|p| p.to_vec(), &[])?;
+    let Some(shapes) = on_shapes(set, &centre, &lin) else {
         return Ok(());
     };
-    // The shapes' pose directions in mm|deg, and the forward model along them.
-    let b = DMatrix::from_fn(estimator_core::N_DOF, SHAPE_PARAMETERS, |d, k| {
-        (&mean * &tz)[(d, k)] * mm_deg[d]
-    });
-    let shaped = Linearised::new(&lin.a * &b);
+    // The same at ± one calibration sd of the readings along each shape direction.
+    let spread: Vec<Linearised> = spread_poses(&centre, &shapes)
+        .iter()
+        .filter_map(|q| on_shapes(set, q, &parity_at(parity, rows, q).0))
+        .map(|s| s.lin)
+        .collect();
+    let (shaped, b, agreement) = (&shapes.lin, &shapes.pose_directions, &shapes.agreement);
     writeln!(
         so,
-        "    pose on the neck's {SHAPE_PARAMETERS} shape parameters (the reading directions where the {} stage-{} models agree; their disagreement's singular values, smallest first: {}): the readings see {} directions, leaving {} redundant",
-        models.len(),
+        "    pose on the neck's {SHAPE_PARAMETERS} shape parameters (the reading directions where the {} stage-{} models agree; their disagreement's singular values, smallest first: {}): the readings see {} directions, leaving {} redundant; the last column: the worst over ± 1 calibration sd of the readings along each shape direction ({} poses)",
+        shapes.models,
         estimator_core::masks::FIRST_STAGE,
-        fmt(&agreement),
+        fmt(agreement),
         shaped.rank(),
-        shaped.sensors() - shaped.rank()
+        shaped.sensors() - shaped.rank(),
+        spread.len()
     )?;
-    mdb_table(so, h, &shaped, &sigma, delta, &|p| {
-        (&b * nalgebra::DVector::from_column_slice(p))
-            .iter()
-            .copied()
-            .collect()
-    })?;
+    mdb_table(
+        so,
+        h,
+        shaped,
+        &sigma,
+        delta,
+        &|p| {
+            (b * nalgebra::DVector::from_column_slice(p))
+                .iter()
+                .copied()
+                .collect()
+        },
+        &spread,
+    )?;
     writeln!(
         so,
-        "    a set's MDB is its worst direction of bias (the one the pose absorbs most), per sensor; its pose effect is the pose change that absorbs it. Only at the centre: the spread of the calibration poses is not in the blob"
+        "    a set's MDB is its worst direction of bias (the one the pose absorbs most), per sensor; its pose effect is the pose change that absorbs it"
     )
 }
 
@@ -541,29 +522,47 @@ fn mdb_table(
     sigma: &[f64; 8],
     delta: f64,
     to_pose: &dyn Fn(&[f64]) -> Vec<f64>,
+    spread: &[host_trainer::reliability::Linearised],
 ) -> std::io::Result<()> {
-    use host_trainer::reliability::Mdb;
-    writeln!(
-        so,
-        "{}",
-        table::header([
-            "sensor or set",
-            "MDB (reading units)",
-            "MDB (calibration sd)",
-            "MDB (σ, largest)",
-            "pose effect (mm / deg)",
-        ])
-    )?;
+    use host_trainer::reliability::{Linearised, Mdb};
+    let mut head = vec![
+        "sensor or set",
+        "MDB (reading units)",
+        "MDB (calibration sd)",
+        "MDB (σ, largest)",
+        "pose effect (mm / deg)",
+    ];
+    if !spread.is_empty() {
+        head.push("worst over the spread (σ, largest)");
+    }
+    writeln!(so, "{}", table::header(head))?;
+    // The worst MDB over the spread's linearisations ("undetectable" if any is).
+    let worst = |f: &dyn Fn(&Linearised) -> Option<Mdb>| -> Option<String> {
+        if spread.is_empty() {
+            return None;
+        }
+        Some(
+            spread
+                .iter()
+                .map(|l| f(l).map(|m| m.largest()))
+                .try_fold(0.0f64, |w, m| m.map(|m| w.max(m)))
+                .map_or("undetectable".to_string(), |w| format!("{w:.1}")),
+        )
+    };
     let reading = |j: usize, b: f64| b * sigma[j] * f64::from(h.scale[j]);
-    let row = |name: String, set_bits: &[usize], m: Option<Mdb>| {
+    let row = |name: String, set_bits: &[usize], m: Option<Mdb>, worst: Option<String>| {
         let Some(m) = m else {
-            return table::row([
-                name,
-                "undetectable".to_string(),
-                "undetectable".to_string(),
-                "undetectable".to_string(),
-                "-".to_string(),
-            ]);
+            return table::row(
+                [
+                    name,
+                    "undetectable".to_string(),
+                    "undetectable".to_string(),
+                    "undetectable".to_string(),
+                    "-".to_string(),
+                ]
+                .into_iter()
+                .chain(worst),
+            );
         };
         let join = |f: &dyn Fn(usize) -> f64| {
             set_bits
@@ -574,13 +573,17 @@ fn mdb_table(
         };
         let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
         let pose = to_pose(&m.pose);
-        table::row([
-            name,
-            join(&|j| reading(j, m.bias[j])),
-            join(&|j| m.bias[j] * sigma[j]),
-            format!("{:.1}", m.largest()),
-            format!("{:.3} / {:.3}", norm(&pose[..3]), norm(&pose[3..])),
-        ])
+        table::row(
+            [
+                name,
+                join(&|j| reading(j, m.bias[j])),
+                join(&|j| m.bias[j] * sigma[j]),
+                format!("{:.1}", m.largest()),
+                format!("{:.3} / {:.3}", norm(&pose[..3]), norm(&pose[3..])),
+            ]
+            .into_iter()
+            .chain(worst),
+        )
     };
     let bits = |s: &[usize]| s.iter().fold(0u8, |m, &j| m | (1 << j));
     let n = estimator_core::masks::N_SENSORS;
@@ -589,7 +592,16 @@ fn mdb_table(
     let groups: [Vec<usize>; 2] = [(0..4).collect(), (4..8).collect()];
     sets.extend(groups.iter().cloned());
     for s in &sets {
-        writeln!(so, "{}", row(sensor_names(bits(s)), s, lin.mdb(s, delta)))?;
+        writeln!(
+            so,
+            "{}",
+            row(
+                sensor_names(bits(s)),
+                s,
+                lin.mdb(s, delta),
+                worst(&|l| l.mdb(s, delta))
+            )
+        )?;
     }
     // A converter's common-mode offset: the same shift in reading units on every sensor of
     // the group, i.e. 1 / (σ_j · scale_j) spreads per reading unit.
@@ -609,7 +621,8 @@ fn mdb_table(
             row(
                 format!("{} common offset", sensor_names(bits(g))),
                 g,
-                lin.mdb_along(&d, delta)
+                lin.mdb_along(&d, delta),
+                worst(&|l| l.mdb_along(&d, delta))
             )
         )?;
     }

@@ -27,9 +27,9 @@
 //! `B` the pose directions of the family at the centre ([`shape_directions`]: where the pose
 //! models agree), and the pose effect `B·(A·B)⁺·E_S·β`.
 
-use estimator_core::masks::{FIRST_STAGE, N_SENSORS};
+use estimator_core::masks::{FIRST_STAGE, MASKS, N_MODELS, N_SENSORS};
 use estimator_core::parity::{implied, Parity, PARITY_ROWS};
-use estimator_core::N_DOF;
+use estimator_core::{ModelSet, N_DOF};
 use nalgebra::{DMatrix, DVector};
 
 /// Standard-normal quantile of the power asked: a 90 % chance of detection (`z_β`, β = 0.1).
@@ -189,16 +189,16 @@ impl Linearised {
 /// one keeps the f32 rounding of the model small against the difference).
 pub const JACOBIAN_STEP: f64 = 0.1;
 
-/// The blob's parity check linearised at the centre of its calibration poses: the Jacobian of
-/// the forward model (standardised readings per mm and per degree), whitened by the residual
-/// spreads of the first stage (the sub-ensembles that exclude the fewest sensors: the
-/// smallest spreads the check uses). Also the spreads (standardised units) it was whitened by.
-pub fn parity_at_centre(
+/// The blob's parity check linearised at pose `q` (mm, deg): the Jacobian of the forward
+/// model (standardised readings per mm and per degree), whitened by the residual spreads of
+/// the first stage (the sub-ensembles that exclude the fewest sensors: the smallest spreads
+/// the check uses). Also the spreads (standardised units) it was whitened by.
+pub fn parity_at(
     parity: &Parity,
     rows: &[[f32; N_DOF]; PARITY_ROWS],
+    q: &[f64; N_DOF],
 ) -> (Linearised, [f64; N_SENSORS]) {
     let sigma = parity.sigma_of(FIRST_STAGE).map(f64::from);
-    let centre: Vec<f64> = parity.pose_offset.iter().map(|&v| f64::from(v)).collect();
     let step: Vec<f64> = parity
         .pose_inv_scale
         .iter()
@@ -208,7 +208,7 @@ pub fn parity_at_centre(
         let q: [f32; N_DOF] = std::array::from_fn(|d| q[d] as f32);
         implied(rows, parity, &q).map(f64::from).to_vec()
     };
-    let j = jacobian(f, &centre, &step);
+    let j = jacobian(f, q, &step);
     let a = DMatrix::from_fn(N_SENSORS, N_DOF, |i, d| j[(i, d)] / sigma[i]);
     (Linearised::new(a), sigma)
 }
@@ -255,6 +255,62 @@ pub fn shape_directions(
     );
     let values = order.iter().map(|&i| svd.singular_values[i]).collect();
     Some((basis, mean, values))
+}
+
+/// The parity check linearised at one pose, with the pose on the neck's shapes.
+pub struct OnShapes {
+    /// The whitened Jacobian along the shape directions (sensors × [`SHAPE_PARAMETERS`]).
+    pub lin: Linearised,
+    /// The shapes' pose directions (mm|deg per unit; pose components × shapes).
+    pub pose_directions: DMatrix<f64>,
+    /// The singular values of the pose models' disagreement, smallest first.
+    pub agreement: Vec<f64>,
+    /// Number of pose models compared.
+    pub models: usize,
+}
+
+/// The blob's parity check at pose `q` (mm, deg) with the pose restricted to the neck's
+/// shapes: the stage-2 pose models' Jacobians at the readings `q` implies give the shape
+/// directions ([`shape_directions`]); `free` is the whitened Jacobian of all six pose
+/// components at `q` ([`parity_at`]).
+pub fn on_shapes(set: &ModelSet<'_>, q: &[f64; N_DOF], free: &Linearised) -> Option<OnShapes> {
+    let (parity, rows) = set.parity()?;
+    let pose: [f32; N_DOF] = q.map(|v| v as f32);
+    let z0: Vec<f64> = implied(rows, parity, &pose).map(f64::from).to_vec();
+    let models: Vec<DMatrix<f64>> = (0..N_MODELS)
+        .filter(|&m| MASKS[m].count_ones() == u32::from(FIRST_STAGE))
+        .map(|m| {
+            let g = |z: &[f64]| {
+                let z: [f32; N_SENSORS] = std::array::from_fn(|j| z[j] as f32);
+                set.predict(m, &z)
+                    .iter()
+                    .zip(&parity.pose_inv_scale)
+                    .map(|(&q, &s)| f64::from(q) * f64::from(s))
+                    .collect()
+            };
+            jacobian(g, &z0, &[JACOBIAN_STEP; N_SENSORS])
+        })
+        .collect();
+    let (tz, mean, agreement) = shape_directions(&models, SHAPE_PARAMETERS)?;
+    let g = &mean * &tz;
+    let b = DMatrix::from_fn(N_DOF, SHAPE_PARAMETERS, |d, k| {
+        g[(d, k)] / f64::from(parity.pose_inv_scale[d])
+    });
+    Some(OnShapes {
+        lin: Linearised::new(&free.a * &b),
+        pose_directions: b,
+        agreement,
+        models: models.len(),
+    })
+}
+
+/// The poses the spread of the calibration is judged at: the centre moved by ± one
+/// calibration sd of the readings along each shape direction (`2 ×` [`SHAPE_PARAMETERS`]).
+pub fn spread_poses(centre: &[f64; N_DOF], shapes: &OnShapes) -> Vec<[f64; N_DOF]> {
+    let b = &shapes.pose_directions;
+    (0..b.ncols())
+        .flat_map(|k| [-1.0, 1.0].map(|s| std::array::from_fn(|d| centre[d] + s * b[(d, k)])))
+        .collect()
 }
 
 /// The Jacobian of `f` at `q` by central differences of step `step[d]` per component
