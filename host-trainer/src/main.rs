@@ -477,15 +477,18 @@ fn print_reliability(
         return Ok(());
     };
     // The same at ± one calibration sd of the readings along each shape direction.
-    let spread: Vec<Linearised> = spread_poses(&centre, &shapes)
-        .iter()
-        .filter_map(|q| on_shapes(set, q, &parity_at(parity, rows, q).0))
-        .map(|s| s.lin)
+    let spread: Vec<Linearised> = std::iter::once(shapes.lin.clone())
+        .chain(
+            spread_poses(&centre, &shapes)
+                .iter()
+                .filter_map(|q| on_shapes(set, q, &parity_at(parity, rows, q).0))
+                .map(|s| s.lin),
+        )
         .collect();
     let (shaped, b, agreement) = (&shapes.lin, &shapes.pose_directions, &shapes.agreement);
     writeln!(
         so,
-        "    pose on the neck's {SHAPE_PARAMETERS} shape parameters (the reading directions where the {} stage-{} models agree; their disagreement's singular values, smallest first: {}): the readings see {} directions, leaving {} redundant; the last column: the worst over ± 1 calibration sd of the readings along each shape direction ({} poses)",
+        "    pose on the neck's {SHAPE_PARAMETERS} shape parameters (the reading directions where the {} stage-{} models agree; their disagreement's singular values, smallest first: {}): the readings see {} directions, leaving {} redundant; the last column: the worst over the centre and ± 1 calibration sd of the readings along each shape direction ({} poses)",
         shapes.models,
         estimator_core::masks::FIRST_STAGE,
         fmt(agreement),
