@@ -476,6 +476,216 @@ fn inspect(models: &Path) -> Result<(), Failure> {
     print_sensors(&mut so, h)?;
     print_thresholds(&mut so, h)?;
     print_influence(&mut so, &set)?;
+    print_reliability(&mut so, &set)?;
+    Ok(())
+}
+
+/// `inspect`: the minimal detectable bias of every sensor, pair and converter group of four
+/// under the parity check, and the pose error it leaves (host_trainer::reliability): with
+/// the pose free in its six components, then restricted to the neck's shapes.
+fn print_reliability(
+    so: &mut impl Write,
+    set: &estimator_core::ModelSet<'_>,
+) -> std::io::Result<()> {
+    use host_trainer::reliability::{
+        on_shapes, parity_at, spread_poses, Linearised, SHAPE_PARAMETERS, Z_POWER_90,
+    };
+    let h = set.header();
+    let Some((parity, rows)) = set.parity() else {
+        return writeln!(
+            so,
+            "  minimal detectable bias: the blob has no forward model"
+        );
+    };
+    if !(parity.valid() && parity.level < f32::MAX) {
+        return writeln!(
+            so,
+            "  minimal detectable bias: the parity check is not calibrated (it never fires)"
+        );
+    }
+    let centre = parity.pose_offset.map(f64::from);
+    let (lin, sigma) = parity_at(parity, rows, &centre);
+    let alpha = f64::from(h.false_alarm_rate);
+    let gauss = host_trainer::quantile::normal_quantile_upper(alpha / 2.0);
+    let level = f64::from(parity.level);
+    let delta = level + Z_POWER_90;
+    writeln!(
+        so,
+        "  minimal detectable bias of the parity check (Baarda), linearised at the calibration centre: δ₀ = level {level:.2} σ (the check's own threshold, with its tail allowance; the Gaussian quantile at false-alarm rate {:e}, two-sided, is {gauss:.2}: the tails cost {:.2}x) + z_β {Z_POWER_90:.2} for 90 % power; σ = the residual spread of stage {}",
+        h.false_alarm_rate,
+        level / gauss,
+        estimator_core::masks::FIRST_STAGE
+    )?;
+    let fmt = |v: &[f64]| {
+        v.iter()
+            .map(|v| format!("{v:.3}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    writeln!(
+        so,
+        "    pose free in its six components: the readings see {} directions (singular values of the whitened Jacobian, σ per mm|deg: {}), leaving {} redundant; a bias along them is absorbed",
+        lin.rank(),
+        fmt(&lin.singular_values),
+        lin.sensors() - lin.rank()
+    )?;
+    mdb_table(so, h, &lin, &sigma, delta, &|p| p.to_vec(), &[])?;
+    let Some(shapes) = on_shapes(set, &centre, &lin) else {
+        return Ok(());
+    };
+    // The same at ± one calibration sd of the readings along each shape direction.
+    let spread: Vec<Linearised> = std::iter::once(shapes.lin.clone())
+        .chain(
+            spread_poses(&centre, &shapes)
+                .iter()
+                .filter_map(|q| on_shapes(set, q, &parity_at(parity, rows, q).0))
+                .map(|s| s.lin),
+        )
+        .collect();
+    let (shaped, b, agreement) = (&shapes.lin, &shapes.pose_directions, &shapes.agreement);
+    writeln!(
+        so,
+        "    pose on the neck's {SHAPE_PARAMETERS} shape parameters (the reading directions where the {} stage-{} models agree; their disagreement's singular values, smallest first: {}): the readings see {} directions, leaving {} redundant; the last column: the worst over the centre and ± 1 calibration sd of the readings along each shape direction ({} poses)",
+        shapes.models,
+        estimator_core::masks::FIRST_STAGE,
+        fmt(agreement),
+        shaped.rank(),
+        shaped.sensors() - shaped.rank(),
+        spread.len()
+    )?;
+    mdb_table(
+        so,
+        h,
+        shaped,
+        &sigma,
+        delta,
+        &|p| {
+            (b * nalgebra::DVector::from_column_slice(p))
+                .iter()
+                .copied()
+                .collect()
+        },
+        &spread,
+    )?;
+    writeln!(
+        so,
+        "    a set's MDB is its worst direction of bias (the one the pose absorbs most), per sensor; its pose effect is the pose change that absorbs it"
+    )
+}
+
+/// One table of minimal detectable biases: every sensor, pair, group of four and the groups'
+/// common offsets; `to_pose` turns a fit's pose change into mm and degrees.
+fn mdb_table(
+    so: &mut impl Write,
+    h: &estimator_core::blob::Header,
+    lin: &host_trainer::reliability::Linearised,
+    sigma: &[f64; 8],
+    delta: f64,
+    to_pose: &dyn Fn(&[f64]) -> Vec<f64>,
+    spread: &[host_trainer::reliability::Linearised],
+) -> std::io::Result<()> {
+    use host_trainer::reliability::{Linearised, Mdb};
+    let mut head = vec![
+        "sensor or set",
+        "MDB (reading units)",
+        "MDB (calibration sd)",
+        "MDB (σ, largest)",
+        "pose effect (mm / deg)",
+    ];
+    if !spread.is_empty() {
+        head.push("worst over the spread (σ, largest)");
+    }
+    writeln!(so, "{}", table::header(head))?;
+    // The worst MDB over the spread's linearisations ("undetectable" if any is).
+    let worst = |f: &dyn Fn(&Linearised) -> Option<Mdb>| -> Option<String> {
+        if spread.is_empty() {
+            return None;
+        }
+        Some(
+            spread
+                .iter()
+                .map(|l| f(l).map(|m| m.largest()))
+                .try_fold(0.0f64, |w, m| m.map(|m| w.max(m)))
+                .map_or("undetectable".to_string(), |w| format!("{w:.1}")),
+        )
+    };
+    let reading = |j: usize, b: f64| b * sigma[j] * f64::from(h.scale[j]);
+    let row = |name: String, set_bits: &[usize], m: Option<Mdb>, worst: Option<String>| {
+        let Some(m) = m else {
+            return table::row(
+                [
+                    name,
+                    "undetectable".to_string(),
+                    "undetectable".to_string(),
+                    "undetectable".to_string(),
+                    "-".to_string(),
+                ]
+                .into_iter()
+                .chain(worst),
+            );
+        };
+        let join = |f: &dyn Fn(usize) -> f64| {
+            set_bits
+                .iter()
+                .map(|&j| format!("{:.3}", f(j)))
+                .collect::<Vec<_>>()
+                .join(" / ")
+        };
+        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let pose = to_pose(&m.pose);
+        table::row(
+            [
+                name,
+                join(&|j| reading(j, m.bias[j])),
+                join(&|j| m.bias[j] * sigma[j]),
+                format!("{:.1}", m.largest()),
+                format!("{:.3} / {:.3}", norm(&pose[..3]), norm(&pose[3..])),
+            ]
+            .into_iter()
+            .chain(worst),
+        )
+    };
+    let bits = |s: &[usize]| s.iter().fold(0u8, |m, &j| m | (1 << j));
+    let n = estimator_core::masks::N_SENSORS;
+    let mut sets: Vec<Vec<usize>> = (0..n).map(|j| vec![j]).collect();
+    sets.extend((0..n).flat_map(|a| (a + 1..n).map(move |b| vec![a, b])));
+    let groups: [Vec<usize>; 2] = [(0..4).collect(), (4..8).collect()];
+    sets.extend(groups.iter().cloned());
+    for s in &sets {
+        writeln!(
+            so,
+            "{}",
+            row(
+                sensor_names(bits(s)),
+                s,
+                lin.mdb(s, delta),
+                worst(&|l| l.mdb(s, delta))
+            )
+        )?;
+    }
+    // A converter's common-mode offset: the same shift in reading units on every sensor of
+    // the group, i.e. 1 / (σ_j · scale_j) spreads per reading unit.
+    for g in &groups {
+        let d: Vec<f64> = (0..n)
+            .map(|j| {
+                if g.contains(&j) {
+                    1.0 / (sigma[j] * f64::from(h.scale[j]))
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        writeln!(
+            so,
+            "{}",
+            row(
+                format!("{} common offset", sensor_names(bits(g))),
+                g,
+                lin.mdb_along(&d, delta),
+                worst(&|l| l.mdb_along(&d, delta))
+            )
+        )?;
+    }
     Ok(())
 }
 
