@@ -52,7 +52,8 @@ pub fn demo_scenarios() -> Vec<Scenario> {
 /// Outcome of one scenario.
 #[derive(Clone, Debug, Default)]
 pub struct ScenarioResult {
-    /// Per injected fault: (sensor, latency in samples from onset to first flag, if flagged).
+    /// Per injected fault: (sensor, latency in samples from onset to first flag, if flagged; a
+    /// freeze's onset is when it becomes visible, [`Stream::visible`]).
     pub latency: Vec<(usize, Option<usize>)>,
     /// Faulty mask at the last sample.
     pub final_mask: u8,
@@ -118,7 +119,10 @@ pub fn evaluate(stream: &Stream, est: &[Estimate], grace: Grace) -> ScenarioResu
     let mut prev = 0u8;
     let (mut pi, mut ai, mut pa, mut aa) = (vec![], vec![], vec![], vec![]);
     for i in 0..n {
-        let truth = stream.fault_mask[i];
+        // A freeze counts once the neck has moved its reading away (`Stream::visible`);
+        // until then the sensor is neither required nor forbidden to be flagged.
+        let truth = stream.visible[i];
+        let hidden = stream.fault_mask[i] & !truth;
         let new = truth & !prev;
         for s in 0..8 {
             if new & (1 << s) != 0 && !r.latency.iter().any(|&(x, _)| x == s) {
@@ -156,8 +160,8 @@ pub fn evaluate(stream: &Stream, est: &[Estimate], grace: Grace) -> ScenarioResu
         }
         if stream.t[i] >= quiet_from {
             r.compared += 1;
-            r.agree += usize::from(e.faulty == truth);
-            r.false_flags += usize::from(e.faulty & !truth != 0);
+            r.agree += usize::from(e.faulty & !hidden == truth);
+            r.false_flags += usize::from(e.faulty & !truth & !hidden != 0);
         }
     }
     r.final_mask = est.get(n.wrapping_sub(1)).map_or(0, |e| e.faulty);

@@ -2,11 +2,11 @@
 //! to standardised readings, and the spread of its residuals given the pose of each stage's
 //! sub-ensembles on poses they were not fitted on.
 
+use estimator_core::blob::n_model_coefficients;
 use estimator_core::features::{features, ModelKind, N_DOF};
+use estimator_core::influence::EXCLUSION_COEFFICIENTS;
 use estimator_core::masks::{MASKS, N_MODELS, N_SENSORS, N_STAGES};
 use estimator_core::parity::{Parity, PARITY_FEATURES, PARITY_ROWS};
-use estimator_core::blob::n_model_coefficients;
-use estimator_core::influence::EXCLUSION_COEFFICIENTS;
 use estimator_core::Influence;
 use neck_io::Calibration;
 

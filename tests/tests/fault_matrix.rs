@@ -60,13 +60,14 @@ fn slack_tendon_or_nan_on_any_sensor_is_isolated_at_the_same_sample() {
 }
 
 #[test]
-fn frozen_sensor_is_isolated_within_the_stale_window() {
+fn frozen_sensor_is_isolated_within_half_a_second_of_being_2mm_wrong() {
     // WHEN a sensor repeats its last value from t = 3 s while the neck moves
-    let window = estimator_core::Config::default().stale_samples() as usize;
+    let half_second = 150;
     for (_, sc, r) in group(Group::Single("freeze")) {
-        // THEN it is flagged stale within the stale window (0.5 s: 150 samples) and a sample
+        // THEN it is flagged within 0.5 s (150 samples) of its true reading moving 2 mm from
+        // the frozen value (a still reading that is still right is not a fault yet)
         assert!(
-            latencies(r)[0] <= window + 1,
+            latencies(r)[0] <= half_second,
             "{}: latency {:?}",
             sc.name,
             r.latency
@@ -222,6 +223,19 @@ fn a_second_neck_design_nothing_was_tuned_on_is_handled_as_well() {
         no_false_flags(sc, r);
         let min = match g {
             Group::Single("drift") => continue,
+            Group::Single("freeze") => {
+                // A freeze is found by what the pose implies the sensor should read; with 20
+                // poses that prediction is too loose to see 2 mm on this noisier neck (power
+                // is judged on 200 poses, below), but the pose it leaves trusted stays close
+                assert!(
+                    r.pos_all.mean < 0.5 && r.ang_all.mean < 1.0,
+                    "{}: trusted pose error {:.3} mm / {:.3} deg",
+                    sc.name,
+                    r.pos_all.mean,
+                    r.ang_all.mean
+                );
+                continue;
+            }
             Group::Single(_) => 0.995,
             _ => 0.99,
         };
@@ -237,6 +251,18 @@ fn a_second_neck_design_nothing_was_tuned_on_is_handled_as_well() {
             sc.name,
             r.latency
         );
+    }
+    // AND fitted on 200 poses, a freeze is isolated within 0.5 s of being 2 mm wrong
+    let results = run_matrix_on(&fitted_neck_with(NeckParams::variant(), seed, 200), seed);
+    for (_, sc, r) in results.iter().filter(|r| r.0 == Group::Single("freeze")) {
+        assert!(latencies(r)[0] <= 150, "{}: {:?}", sc.name, r.latency);
+        assert!(
+            r.agreement() >= 0.995,
+            "{}: mask agreement {:.4}",
+            sc.name,
+            r.agreement()
+        );
+        no_false_flags(sc, r);
     }
     // AND 5 minutes of clean motion raise no flag
     let (n, flagged) = clean_run_on(

@@ -105,9 +105,10 @@ fn a_one_count_flicker_of_the_others_is_not_motion() {
         .collect();
     assert_eq!(first_stale(&set, Config::default(), &stream, 1), None);
     assert_eq!(first_flag(&set, Config::default(), &stream, 1), None);
-    // Counting any change as motion, the flicker would make l2 stale.
+    // Even counting any change as motion, l2 reads what the pose of the others implies for
+    // it: a reading that holds still is not stale where nothing says it should have moved.
     let any_change = Config::default().with_moving_fraction(0.0).unwrap();
-    assert!(first_stale(&set, any_change, &stream, 1).is_some());
+    assert_eq!(first_stale(&set, any_change, &stream, 1), None);
 }
 
 #[test]
