@@ -153,7 +153,7 @@ pub fn check(
         }
         *r = libm::fabsf(zj - ij) / (level * s);
         // NaN (a reading the screens let through, which they never do) fails closed.
-        if !(*r <= out.max) {
+        if r.is_nan() || *r > out.max {
             out.max = if r.is_nan() { f32::INFINITY } else { *r };
             out.worst = j as u8;
         }

@@ -96,12 +96,12 @@ pub fn calibrate(inp: &Inputs<'_>) -> (Parity, Vec<f32>) {
     let mut coef = DMatrix::<f64>::zeros(PARITY_FEATURES, N_SENSORS);
     let mut rows_of = Vec::with_capacity(N_SENSORS);
     let mut lambda = [0.0; N_SENSORS];
-    for j in 0..N_SENSORS {
+    for (j, lambda) in lambda.iter_mut().enumerate() {
         let rows: Vec<usize> = (0..n).filter(|&r| inp.railed[r] & (1 << j) == 0).collect();
         let x = phi.select_rows(&rows);
         let y = DVector::from_iterator(rows.len(), rows.iter().map(|&r| f64::from(inp.z[r][j])));
-        lambda[j] = best_lambda(&x, &y);
-        coef.set_column(j, &ridge(&x, &y, lambda[j]));
+        *lambda = best_lambda(&x, &y);
+        coef.set_column(j, &ridge(&x, &y, *lambda));
         rows_of.push(rows);
     }
     // Residuals of every stage's sub-ensembles, each row predicted by a forward model and by
