@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The multi-fault sweep of issue 21 at reduced size, as the lead judges the detector by it:
+# The multi-fault sweep at reduced size, as the lead judges the detector by it:
 # `firmware-sim sweep --faults pairs`, `triples` and `groups` on every neck design at 300 Hz
 # and 10 Hz, with blobs fitted on 200 and on 20 calibration poses, each on the seeds of
 # $SEEDS (default 1; the full size is 4 seeds, `--seeds 1,2,3,4`). Each run writes

@@ -1,4 +1,4 @@
-//! The paper's scalability option (§5.6, issue 12): "restrict the sub-ensembles to a maximum of
+//! The paper's scalability option (§5.6): "restrict the sub-ensembles to a maximum of
 //! two models", measured on static accuracy before any of it goes into the core.
 //!
 //! For every design and seed: 200 calibration poses, a blob fitted on 20, the other 180 as

@@ -23,7 +23,7 @@ pub(crate) struct SimulateArgs {
     /// Length of each stream (s).
     #[arg(long, default_value_t = STREAM_SECONDS)]
     pub(crate) duration: f64,
-    /// Neck design: default, variant, incremental-adc, weak-torsion, hysteresis.
+    /// Neck design: default, variant, incremental-adc, weak-torsion, hysteresis, sensor-board.
     #[arg(long, default_value = "default")]
     pub(crate) design: String,
     /// Sample rate of the streams (Hz).
@@ -75,11 +75,7 @@ pub(crate) struct MatrixArgs {
     pub(crate) clean_seconds: f64,
     #[command(flatten)]
     pub(crate) train_rows: TrainRows,
-    /// Use the second neck design (taller, wider, less skew, heavier head, noisier) that
-    /// nothing was tuned on: the same as `--design variant`.
-    #[arg(long, conflicts_with = "design")]
-    pub(crate) variant: bool,
-    /// Neck design: default, variant, incremental-adc, weak-torsion, hysteresis.
+    /// Neck design: default, variant, incremental-adc, weak-torsion, hysteresis, sensor-board.
     #[arg(long, default_value = "default")]
     pub(crate) design: String,
     /// Also write the table to this file (replaced if it exists).
@@ -95,15 +91,19 @@ pub(crate) struct ReportArgs {
     /// Output directory: report.md, CSV tables, the Figure 6 PNG.
     #[arg(long, default_value = "report-out")]
     pub(crate) out: PathBuf,
-    /// Number of seeds (simulated necks, each with its own manufacturing offsets).
-    #[arg(long, default_value_t = 10)]
-    pub(crate) seeds: u64,
+    /// Seeds, comma-separated (simulated necks, each with its own manufacturing offsets)
+    /// [default: 1,2,3,4,5,6,7,8,9,10].
+    #[arg(long, value_delimiter = ',', conflicts_with = "seed_count")]
+    pub(crate) seeds: Option<Vec<u64>>,
+    /// Run seeds 1..=N (instead of a list).
+    #[arg(long)]
+    pub(crate) seed_count: Option<u64>,
     /// Length of the dynamic test trajectory at 300 Hz (s).
     #[arg(long, default_value_t = 20.0)]
     pub(crate) dynamic_seconds: f64,
-    /// Use the variant neck design (taller, wider, less skew, heavier head, noisier).
-    #[arg(long)]
-    pub(crate) variant: bool,
+    /// Neck design: default, variant, incremental-adc, weak-torsion, hysteresis, sensor-board.
+    #[arg(long, default_value = "default")]
+    pub(crate) design: String,
     #[command(flatten)]
     pub(crate) display: ProgressDisplay,
 }
@@ -137,11 +137,11 @@ impl From<FaultsArg> for Faults {
 /// The options of `firmware-sim sweep`.
 #[derive(Args)]
 pub(crate) struct SweepArgs {
-    /// Which cases: one fault at a time, or fault sets on several sensors at once (issue
-    /// 21; simulated necks only). The multi-fault sweep writes its own summary and CSV.
+    /// Which cases: one fault at a time, or fault sets on several sensors at once
+    /// (simulated necks only). The multi-fault sweep writes its own summary and CSV.
     #[arg(long, value_enum, default_value_t = FaultsArg::Singles, conflicts_with = "models")]
     pub(crate) faults: FaultsArg,
-    /// Neck design: default, variant, incremental-adc, weak-torsion, hysteresis.
+    /// Neck design: default, variant, incremental-adc, weak-torsion, hysteresis, sensor-board.
     #[arg(long, default_value = "default", conflicts_with = "models")]
     pub(crate) design: String,
     /// Sample rate of the streams (Hz) [default: 300; a recording: from its `t` column,

@@ -147,10 +147,9 @@ pub(crate) fn matrix_cmd(a: &MatrixArgs) -> Result<(), SimError> {
     let train_rows = a.train_rows.checked()?;
     let (seeds, clean_seconds, out, quiet) =
         (&a.seeds, a.clean_seconds, a.out.as_deref(), a.display.quiet);
-    let design = if a.variant { "variant" } else { &a.design };
     use firmware_sim::matrix::fitted_neck_with;
     use firmware_sim::matrix::{clean_run_on, markdown, run_matrix_on, summarize};
-    let design = design_named(design)?;
+    let design = design_named(&a.design)?;
     let params = design.params();
     let mut results = Vec::new();
     let mut text = String::new();
@@ -234,7 +233,6 @@ fn checked_rate(rate: f64) -> Result<Config, SimError> {
     }
 }
 
-/// A `--train-rows` the simulator's 200 calibration poses allow, or a usage error.
 /// The design of a `--design` name, or a usage error listing the names.
 fn design_named(name: &str) -> Result<neck_sim::design::Design, SimError> {
     use neck_sim::design::Design;
@@ -512,25 +510,30 @@ fn scenario_row(
 }
 
 pub(crate) fn report_cmd(a: &ReportArgs) -> Result<(), SimError> {
-    let (out, seeds, dynamic_seconds) = (a.out.clone(), a.seeds, a.dynamic_seconds);
-    let (variant, quiet) = (a.variant, a.display.quiet);
-    use neck_sim::neck::NeckParams;
+    let (out, dynamic_seconds, quiet) = (a.out.clone(), a.dynamic_seconds, a.display.quiet);
     use paper_report::options::ReportOptions;
     use paper_report::{run_counted, work};
-    if !((1..=100).contains(&seeds) && dynamic_seconds > 0.0 && dynamic_seconds <= 600.0) {
+    let seeds = match (&a.seeds, a.seed_count) {
+        (Some(list), _) => list.clone(),
+        (None, Some(n)) => (1..=n).collect(),
+        (None, None) => ReportOptions::default().seeds,
+    };
+    if !(1..=100).contains(&seeds.len()) {
         return Err(usage(format!(
-            "--seeds must be in 1..=100 and --dynamic-seconds in (0, 600], got {seeds} and {dynamic_seconds}"
+            "--seeds or --seed-count: the report runs 1 to 100 seeds, got {}",
+            seeds.len()
+        )));
+    }
+    if !(dynamic_seconds > 0.0 && dynamic_seconds <= 600.0) {
+        return Err(usage(format!(
+            "--dynamic-seconds must be in (0, 600], got {dynamic_seconds}"
         )));
     }
     let opts = ReportOptions {
         seeds,
         out,
         dynamic_seconds,
-        params: if variant {
-            NeckParams::variant()
-        } else {
-            Default::default()
-        },
+        params: design_named(&a.design)?.params(),
         ..ReportOptions::default()
     };
     let bar = progress(Some(work(&opts)), quiet, "report");

@@ -92,3 +92,30 @@ fn main() -> ExitCode {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use clap::CommandFactory;
+
+    /// Every `--design` option's help names every design neck-sim knows (the list is written
+    /// by hand in args.rs, so that a wrong name stays a one-line usage error).
+    #[test]
+    fn design_help_lists_every_design() {
+        let cli = super::Cli::command();
+        let mut seen = 0;
+        for sub in cli.get_subcommands() {
+            for arg in sub.get_arguments().filter(|a| a.get_id() == "design") {
+                let help = arg.get_help().map(|h| h.to_string()).unwrap_or_default();
+                for d in neck_sim::design::Design::ALL {
+                    assert!(
+                        help.contains(d.name()),
+                        "{} --design: {help}",
+                        sub.get_name()
+                    );
+                }
+                seen += 1;
+            }
+        }
+        assert_eq!(seen, 4, "simulate, matrix, report and sweep take --design");
+    }
+}

@@ -1,5 +1,5 @@
-//! Corpus of unusual and malformed sensor streams for `firmware-sim replay`, and the rows of
-//! issue 11's table that concern it: outputs that would replace an input, partial outputs,
+//! Corpus of unusual and malformed sensor streams for `firmware-sim replay`, and what the
+//! outputs must survive: outputs that would replace an input, partial outputs,
 //! BOM-hidden columns, NA and empty readings, stdin and stdout, closed pipes, plot formats.
 
 use cli_harness::{edit_lines, with_cell, Cli};

@@ -1,4 +1,4 @@
-//! The outputs of `sweep` and `report` (issue 11): sweep.csv through neck-io's writer with the
+//! The outputs of `sweep` and `report`: sweep.csv through neck-io's writer with the
 //! same bytes as before, progress reported to a callback, a failed report leaving the old
 //! files and no partial one, and the typed errors' exit codes.
 
@@ -184,7 +184,8 @@ fn usage_errors_exit_2() {
     for args in [
         &["sweep", "--design", "nope", "--quiet"][..],
         &["sweep", "--rate", "0"],
-        &["report", "--seeds", "0"],
+        &["report", "--seed-count", "0"],
+        &["report", "--dynamic-seconds", "0"],
         &["matrix", "--train-rows", "1"],
     ] {
         let o = Command::new(BIN).args(args).output().unwrap();

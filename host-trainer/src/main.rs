@@ -89,12 +89,12 @@ struct FitArgs {
     /// Model of each ensemble member.
     #[arg(long, value_enum, default_value = "quadratic")]
     model: Model,
-    /// Seed of the row selection (with --rows).
+    /// Seed of the row selection (with --train-rows and --holdout).
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Fit on this many rows drawn at random (default: all rows; with --holdout, of the rows
-    /// not held out).
-    #[arg(long)]
+    /// Fit on this many calibration poses drawn at random (default: all rows; with
+    /// --holdout, of the rows not held out). `--rows` is the same.
+    #[arg(long = "train-rows", visible_alias = "rows")]
     rows: Option<usize>,
     /// Hold this share of the poses out of the fit, drawn at random with --seed, and write
     /// them to --test-out for `eval` (in (0, 1), e.g. 0.2).
@@ -103,8 +103,13 @@ struct FitArgs {
     /// Where the held-out poses are written, in the calibration format (with --holdout).
     #[arg(long, requires = "holdout")]
     test_out: Option<PathBuf>,
-    /// Least-squares method.
-    #[arg(long = "fit", value_enum, default_value = "ridge")]
+    /// How each model's least squares are penalised. `--fit` is the same.
+    #[arg(
+        long = "penalty",
+        visible_alias = "fit",
+        value_enum,
+        default_value = "ridge"
+    )]
     method: Method,
     /// Multiplier of the calibrated detection thresholds (> 0).
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
@@ -320,7 +325,7 @@ fn training_rows(args: &FitArgs) -> Result<(Calibration, Option<Calibration>), F
             Some(n) if n > all.len() => {
                 return Err(DataError::file(
                     data,
-                    format!("--rows {n} asked, the file has {} rows", all.len()),
+                    format!("--train-rows {n} asked, the file has {} rows", all.len()),
                 )
                 .into())
             }

@@ -1,5 +1,5 @@
 //! Minimal detectable bias of the parity check, in the sense of Baarda's reliability theory
-//! (issue 21, decision 4): the smallest bias on a sensor or a set of sensors that a test at
+//! (Teunissen, "Testing Theory"): the smallest bias on a sensor or a set of sensors that a test at
 //! a given level detects with a given power, and the pose error it causes when it goes
 //! unseen.
 //!

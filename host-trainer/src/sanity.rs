@@ -21,10 +21,10 @@ use crate::screens::{fence, range_screen, FENCE_K};
 pub const MIN_ROWS: usize = 5;
 /// Fewer rows than this get a warning (the paper calibrates on about 20 poses).
 pub const FEW_ROWS: usize = 20;
-/// Calibration poses that fault detection is measured and judged with (issue 21, decision 1:
-/// power goals with 200 poses, as the paper recorded). Fewer cost detection: on a neck never
-/// tuned on, issue 21 measured two simultaneous biases isolated within 0.5 s in 40 of 224
-/// pairs with 20 poses against 92 with 200, and the README's 200-pose sweep tables have a
+/// Calibration poses that fault detection is measured and judged with (power
+/// goals with 200 poses, as the paper recorded). Fewer cost detection: on a neck never
+/// tuned on, two simultaneous biases isolated within 0.5 s in 40 of 224
+/// pairs with 20 poses against 92 with 200, and docs/results.md's 200-pose sweep tables have a
 /// clean error 1.6–10× below the 20-pose ones. `fit` warns below this size and names it.
 pub const DETECTION_ROWS: usize = 200;
 /// A sensor whose standard deviation over the rows is below this fraction of

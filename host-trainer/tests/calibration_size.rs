@@ -1,5 +1,5 @@
 //! `fit` warns when the calibration has fewer poses than detection is measured with
-//! (`host_trainer::sanity::DETECTION_ROWS`, issue 21 decision 1), naming the number to record,
+//! (`host_trainer::sanity::DETECTION_ROWS`), naming the number to record,
 //! and says nothing about it at that size.
 
 use cli_harness::Cli;

@@ -1,7 +1,7 @@
 //! Corpus of unusual and malformed calibration files (spreadsheet exports, locales,
 //! truncations, huge and tiny numbers, links, pipes, stdin) for `host-trainer fit`, each with
 //! its expected outcome: accepted (with what stderr must say), or the error naming the file,
-//! row and column. Also the rows of issue 11's table that concern `host-trainer`.
+//! row and column. Also the outputs that would replace an input.
 
 use cli_harness::{edit_lines, with_cell, Cli};
 use std::io::Write;

@@ -1,4 +1,4 @@
-//! `inspect` prints the parity check's minimal detectable bias (issue 21, decision 4): a
+//! `inspect` prints the parity check's minimal detectable bias: a
 //! table with the pose free in six components and one on the neck's shapes, each with every
 //! sensor, pair and group of four and the groups' common offsets.
 

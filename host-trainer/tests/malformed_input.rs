@@ -142,7 +142,7 @@ fn too_few_rows() {
         &"31",
     ]);
     assert!(
-        msg.contains("--rows 31") && msg.contains("30 rows"),
+        msg.contains("--train-rows 31") && msg.contains("30 rows"),
         "{msg}"
     );
 }

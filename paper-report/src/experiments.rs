@@ -149,19 +149,18 @@ fn evaluate_seed(
     Ok(res)
 }
 
-/// Runs seeds `1..=opts.seeds` on `opts.threads` workers (seed `s` on worker `s mod threads`);
+/// Runs `opts.seeds` on `opts.threads` workers (seed `s` on worker `s mod threads`);
 /// the results in seed order, or the first seed's failure.
 pub(crate) fn run_seeds(
     opts: &ReportOptions,
     progress: &WorkCounter<'_>,
 ) -> Result<Vec<SeedEvaluation>, SimError> {
-    let seeds: Vec<u64> = (1..=opts.seeds).collect();
+    let seeds = &opts.seeds;
     let threads = opts.threads.clamp(1, 16);
     let mut results: Vec<(u64, Result<SeedEvaluation, SimError>)> = Vec::new();
     std::thread::scope(|sc| {
         let handles: Vec<_> = (0..threads)
             .map(|w| {
-                let seeds = &seeds;
                 let secs = opts.dynamic_seconds;
                 let params = &opts.params;
                 sc.spawn(move || {

@@ -75,7 +75,7 @@ pub fn run(opts: &ReportOptions) -> Result<Report, SimError> {
 /// Units of work of [`run`] as its progress counts them: every fitted configuration of every
 /// seed, the timing and the coefficients.
 pub fn work(opts: &ReportOptions) -> u64 {
-    opts.seeds * rows::configs().len() as u64 + 2
+    opts.seeds.len() as u64 * rows::configs().len() as u64 + 2
 }
 
 /// [`run`], telling `progress` (if any) the units of work done ([`work`]).
@@ -84,8 +84,8 @@ pub fn run_counted(
     progress: Option<OnProgress<'_>>,
 ) -> Result<Report, SimError> {
     let start = Instant::now();
-    if opts.seeds == 0 {
-        return Err(SimError::Usage("--seeds must be at least 1".into()));
+    if opts.seeds.is_empty() {
+        return Err(SimError::Usage("the report needs at least one seed".into()));
     }
     std::fs::create_dir_all(&opts.out)
         .map_err(|e| DataError::io(&opts.out, "create directory", &e))?;

@@ -16,8 +16,8 @@ pub const BASE_TRAIN: usize = 20;
 /// Options of the report.
 #[derive(Clone, Debug)]
 pub struct ReportOptions {
-    /// Number of seeds (necks); seeds are `1..=seeds`.
-    pub seeds: u64,
+    /// The seeds (necks), each with its own manufacturing offsets; run in this order.
+    pub seeds: Vec<u64>,
     /// Output directory (report.md, CSV files, figure).
     pub out: PathBuf,
     /// Length of the dynamic test trajectory (s) at 300 Hz.
@@ -31,7 +31,7 @@ pub struct ReportOptions {
 impl Default for ReportOptions {
     fn default() -> Self {
         ReportOptions {
-            seeds: 10,
+            seeds: (1..=10).collect(),
             out: PathBuf::from("report-out"),
             dynamic_seconds: 20.0,
             threads: 2,

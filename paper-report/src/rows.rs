@@ -10,7 +10,7 @@ use host_trainer::train::TrainOptions;
 use crate::options::{BASE_TRAIN, TRAIN_SIZES};
 
 /// How the learned models are fitted. The names the report prints ([`FitChoice::label`]) are the
-/// command line's (`--fit ridge|plain`) and the paper's; the variants are named as
+/// command line's (`--penalty ridge|plain`) and the paper's; the variants are named as
 /// host-trainer's [`FitMethod`]s they choose.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum FitChoice {

@@ -23,7 +23,7 @@ fn group(g: Group) -> impl Iterator<Item = &'static (Group, Scenario, ScenarioRe
 
 /// Common THEN: no healthy sensor flagged outside the grace windows, and at most 5 % of the
 /// samples after the onset unreliable (a fault detected before it can be pinned on one sensor
-/// makes the estimate unreliable until it is: fail closed, issue 9).
+/// makes the estimate unreliable until it is: fail closed).
 fn no_false_flags(sc: &Scenario, r: &ScenarioResult) {
     assert_eq!(r.false_flags, 0, "{}: healthy sensor flagged", sc.name);
     let after_onset = (SECONDS - ONSET) * 300.0;

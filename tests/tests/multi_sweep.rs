@@ -1,4 +1,4 @@
-//! The multi-fault sweep (issue 21, `firmware-sim sweep --faults pairs|triples|groups`) at
+//! The multi-fault sweep (`firmware-sim sweep --faults pairs|triples|groups`) at
 //! reduced size: what a user reading its figures relies on.
 //!
 //! GIVEN a blob fitted on 200 poses of the default design (one seed, 300 Hz), WHEN steps of 2

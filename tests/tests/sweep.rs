@@ -7,7 +7,7 @@
 //! at once, and the pose a controller would trust stays close to the clean one.
 //!
 //! The floors below are what the detector reaches on each design, less a margin: they guard
-//! against regressions. Where they are below the goals of issue 9, docs/detection.md says so
+//! against regressions. Where they are below the goals, docs/detection.md says so
 //! and why. (These two onsets per seed lie nearer the workspace's edge than the full sweep's,
 //! where the influence test is the least sensitive: `variant` reaches 72 % here against
 //! 99.9 % in the full sweep.)

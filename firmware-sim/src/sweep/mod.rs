@@ -14,7 +14,7 @@
 //! in standard deviations of each channel over the blob's calibration, since a recording's
 //! readings have no known gain in mm).
 //!
-//! The multi-fault sweep of issue 21 ([`run_sets`], `sweep --faults pairs|triples|groups`)
+//! The multi-fault sweep ([`run_sets`], `sweep --faults pairs|triples|groups`)
 //! runs fault sets on several sensors at once the same way: `sets.rs` says what is injected,
 //! `set_run.rs` runs it, `set_summary.rs` and `set_goals.rs` judge it.
 

@@ -1,7 +1,7 @@
-//! The goals of issue 21's "Done when", measured on a multi-fault sweep: per fault family,
+//! The multi-fault goals, measured on a multi-fault sweep: per fault family,
 //! then over every case of the sweep.
 //!
-//! Which goals carry a verdict depends on the calibration size (issue 21, decision 1): the
+//! Which goals carry a verdict depends on the calibration size: the
 //! power goals (isolation shares, groups isolated or `unreliable`) are judged with 200 poses,
 //! the safety goals (nothing trusted beyond the bound, a healthy sensor flagged in at most
 //! 1 % of the cases, 2 % with fewer poses) with any. Below 200 poses the power figures are

@@ -1,4 +1,4 @@
-//! Running the multi-fault sweep (issue 21): every fault set of [`SetOptions::sets`] at every
+//! Running the multi-fault sweep: every fault set of [`SetOptions::sets`] at every
 //! onset of every seed, continued from the clean pass's snapshot as the single sweep does,
 //! and the clean max of each seed's stream with each set left out (its sensors NaN
 //! throughout), computed once per set and seed.
@@ -30,7 +30,7 @@ pub struct SetOptions {
 
 impl SetOptions {
     /// The sweep of `faults` on `design` at `rate_hz`: the single sweep's seeds, onsets and
-    /// calibration size ([`SweepOptions::full`]) and the sizes of issue 21.
+    /// calibration size ([`SweepOptions::full`]) and the default sizes ([`SetSizes`]).
     pub fn new(design: Design, rate_hz: f64, faults: Faults) -> Self {
         SetOptions {
             sweep: SweepOptions::full(design, rate_hz),

@@ -1,4 +1,4 @@
-//! The multi-fault sweep's summary: the late bound of issue 21 (decision 2) per case, rows per
+//! The multi-fault sweep's summary: the late bound per case, rows per
 //! family, size and detail, markdown (via neck_host::table) and CSV.
 
 use std::fmt::Write as _;
@@ -9,7 +9,7 @@ use super::set_run::{SetResult, SetSweep};
 use super::sets::Family;
 use super::*;
 
-/// The late bound's factor (issue 21, decision 2): from [`LATE_S`] after the onset, a trusted
+/// The late bound's factor: from [`LATE_S`] after the onset, a trusted
 /// error may be at most this many times the larger of the clean max and the clean max with
 /// the set left out.
 pub const BOUND_FACTOR: f64 = 2.0;
@@ -152,7 +152,7 @@ impl SetSweep {
         r
     }
 
-    /// Markdown: what ran, the table of the rows, the goals of issue 21 as measured.
+    /// Markdown: what ran, the table of the rows, the goals as measured.
     pub fn markdown(&self) -> String {
         let mut s = self.preamble();
         s.push_str(&self.case_table());
@@ -239,7 +239,7 @@ impl SetSweep {
         table.text().to_string()
     }
 
-    /// The goals of issue 21, measured ([`SetSweep::goals`]).
+    /// The goals, measured ([`SetSweep::goals`]).
     fn goal_table(&self) -> String {
         let mut s = String::new();
         let _ = writeln!(

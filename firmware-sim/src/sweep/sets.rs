@@ -1,4 +1,4 @@
-//! The fault sets of the multi-fault sweep (issue 21): what each case injects, on which
+//! The fault sets of the multi-fault sweep: what each case injects, on which
 //! sensors, and the families they are judged by.
 
 use estimator_core::SensorSet;
@@ -8,7 +8,7 @@ use neck_sim::faults::{FaultMode, GroupMode};
 /// Which cases `firmware-sim sweep --faults` runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Faults {
-    /// One fault at a time: the fault-size sweep of issue 9 ([`super::run_simulated`]).
+    /// One fault at a time: the single-fault sweep ([`super::run_simulated`]).
     Singles,
     /// Two sensors at once: pairs of steps, pairs of drifts, a bias beside a hard fault.
     Pairs,
@@ -149,7 +149,8 @@ pub struct SetSizes {
 }
 
 impl Default for SetSizes {
-    /// The sizes of issue 21.
+    /// Steps of 0.5–8 mm, drifts of 1 mm/s, a 2 mm bias beside a hard fault, group offsets
+    /// of 0.5–4 mm and group gain errors of 1–5 %.
     fn default() -> Self {
         SetSizes {
             steps: vec![0.5, 1.0, 2.0, 4.0, 8.0],

@@ -140,7 +140,7 @@ fn figures(
         let max = |f: fn(&(u64, u64)) -> u64| cycles.values().map(f).max().unwrap_or(0);
         figures.push(("cycles.max".into(), max(|c| c.0)));
         figures.push(("cycles_flash.max".into(), max(|c| c.1)));
-        // The heaviest step against the nominal one, in per cent (issue 12: at most 200).
+        // The heaviest step against the nominal one, in per cent (the goal: at most 200).
         if let Some(&(nominal, _)) = cycles.get("nominal").filter(|c| c.0 > 0) {
             figures.push((
                 "cycles.max_per_nominal_pct".into(),
