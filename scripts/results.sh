@@ -155,6 +155,19 @@ for r in joint-capsule/choice-a joint-capsule/choice-b joint-capsule/choice-c si
 done
 
 echo
+echo "### The verdict of the sweep on the recordings in data/"
+echo
+echo "The table \`sweep --data\` ends with, per sensor, through the blobs fitted above (sizes in"
+echo "standard deviations of each channel; how to read it: [detection.md](detection.md#how-detection-is-judged-firmware-sim-sweep))."
+show "firmware-sim sweep --models models.bin --data data/RECORDING/stream.csv --out sweep"
+for r in joint-capsule/choice-a joint-capsule/choice-b joint-capsule/choice-c sim-recording; do
+  echo "#### $r"
+  echo
+  "$fs" sweep --models "$work/rec-${r//\//-}.bin" --data "data/$r/stream.csv" --quiet | sed -n '/^| sensor/,$p'
+  echo
+done
+
+echo
 echo "## The demo's fault scenarios"
 show "firmware-sim demo"
 echo '```text'

@@ -210,6 +210,7 @@ impl Influence {
 
     /// [`Influence::scale`] at pose `q` (mm, deg): how far a pose lies beyond the calibration
     /// poses, as the trainer's calibrations of other tests need it.
+    #[cfg(feature = "host")]
     pub fn scale_of(&self, q: &[f32; N_DOF]) -> f32 {
         self.scale_at(self.distance2(q))
     }

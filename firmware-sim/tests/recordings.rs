@@ -114,3 +114,122 @@ fn steps_injected_into_a_recording_are_found() {
         );
     }
 }
+
+/// The smallest step size isolated exactly within 0.5 s in 90 % of its due cases on `sensor`,
+/// at that size and every larger one, from sweep.csv (the rule the verdict states).
+fn reliable_step(csv: &str, sensor: &str, rate_hz: f64) -> Option<f64> {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |c: &str| header.iter().position(|h| *h == c).unwrap();
+    let (s, k, z, lat, due) = (
+        col("sensor"),
+        col("case"),
+        col("size"),
+        col("latency_samples"),
+        col("due_samples"),
+    );
+    // Per size: (isolated within 0.5 s, due).
+    let mut sizes: Vec<(f64, usize, usize)> = Vec::new();
+    for l in lines {
+        let c: Vec<&str> = l.split(',').collect();
+        if c[s] != sensor || c[k] != "step" || c[due].is_empty() {
+            continue;
+        }
+        let size: f64 = c[z].parse::<f64>().unwrap().abs();
+        let fast = c[lat]
+            .parse::<f64>()
+            .is_ok_and(|l| l <= (0.5 * rate_hz).floor());
+        match sizes.iter_mut().find(|e| e.0 == size) {
+            Some(e) => {
+                e.1 += usize::from(fast);
+                e.2 += 1;
+            }
+            None => sizes.push((size, usize::from(fast), 1)),
+        }
+    }
+    sizes.sort_by(|a, b| b.0.total_cmp(&a.0));
+    sizes
+        .iter()
+        .take_while(|(_, k, n)| *k as f64 >= 0.9 * *n as f64)
+        .last()
+        .map(|e| e.0)
+}
+
+#[test]
+fn the_sweep_of_a_recording_ends_with_a_verdict_per_sensor() {
+    // GIVEN a recording fitted on its 200 calibration poses, and one fitted on 40 of them,
+    // WHEN `sweep --data` runs, THEN sweep.md ends with a row per sensor whose smallest
+    // reliably isolated step is what sweep.csv's cases give by the rule it states, with the
+    // layout's minimal detectable bias and a piece of advice; with 40 poses the advice is to
+    // record 200.
+    for (rec, rows) in [
+        ("sim-recording", None),
+        ("joint-capsule/choice-a", None),
+        ("sim-recording", Some(40)),
+    ] {
+        let (d, mut models, stream) = setup(rec);
+        if let Some(n) = rows {
+            let root = Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../data")
+                .join(rec);
+            let text = std::fs::read_to_string(root.join("calib.csv")).unwrap();
+            let few: String = text.lines().take(n + 1).map(|l| format!("{l}\n")).collect();
+            let calib_path = d.join("few.csv");
+            std::fs::write(&calib_path, few).unwrap();
+            let calib = neck_io::Calibration::read(&calib_path).unwrap();
+            models = d.join("few.bin");
+            std::fs::write(&models, fit_blob(&calib, ModelKind::Quadratic, 0).unwrap()).unwrap();
+        }
+        let dir = d.join(format!("verdict-{}", rows.unwrap_or(200)));
+        let (code, stderr) = CLI.run(&[
+            &"sweep",
+            &"--models",
+            &models,
+            &"--data",
+            &stream,
+            &"--out",
+            &dir,
+            &"--quiet",
+        ]);
+        assert_eq!(code, Some(0), "{rec}: {stderr}");
+        let md = std::fs::read_to_string(dir.join("sweep.md")).unwrap();
+        let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+        let rate: f64 = md
+            .split(" Hz through")
+            .next()
+            .and_then(|h| h.rsplit(' ').next())
+            .unwrap()
+            .parse()
+            .unwrap();
+        let verdict = md
+            .split("## Verdict per sensor")
+            .nth(1)
+            .unwrap_or_else(|| panic!("{rec}: no verdict in\n{md}"));
+        let rows_of: Vec<Vec<&str>> = verdict
+            .lines()
+            .filter(|l| l.starts_with("| l"))
+            .map(|l| l.split('|').map(str::trim).collect())
+            .collect();
+        assert_eq!(rows_of.len(), 8, "{rec}: a row per sensor\n{verdict}");
+        for cells in &rows_of {
+            let sensor = cells[1];
+            let expected = reliable_step(&csv, sensor, rate)
+                .map_or("none swept".to_string(), |s| format!("{s} sd"));
+            assert_eq!(cells[2], expected, "{rec} {sensor}: {cells:?}");
+            assert!(
+                cells[7].ends_with(" sd") || cells[7] == "undetectable",
+                "{cells:?}"
+            );
+            assert!(
+                !cells[8].is_empty() && cells[8] != "-",
+                "{rec} {sensor}: no advice"
+            );
+            assert_eq!(
+                cells[8].contains("record 200 calibration poses"),
+                rows.is_some(),
+                "{rec} {sensor}: {}",
+                cells[8]
+            );
+        }
+    }
+}

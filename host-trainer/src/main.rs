@@ -493,27 +493,20 @@ fn print_reliability(
     set: &estimator_core::ModelSet<'_>,
 ) -> std::io::Result<()> {
     use host_trainer::reliability::{
-        on_shapes, parity_at, spread_poses, Linearised, SHAPE_PARAMETERS, Z_POWER_90,
+        at_centre, on_shapes, parity_at, spread_poses, Linearised, SHAPE_PARAMETERS, Z_POWER_90,
     };
     let h = set.header();
-    let Some((parity, rows)) = set.parity() else {
-        return writeln!(
-            so,
-            "  minimal detectable bias: the blob has no forward model"
-        );
+    let c = match at_centre(set) {
+        Ok(c) => c,
+        Err(why) => return writeln!(so, "  minimal detectable bias: {why}"),
     };
-    if !(parity.valid() && parity.level < f32::MAX) {
-        return writeln!(
-            so,
-            "  minimal detectable bias: the parity check is not calibrated (it never fires)"
-        );
-    }
-    let centre = parity.pose_offset.map(f64::from);
-    let (lin, sigma) = parity_at(parity, rows, &centre);
+    // at_centre found the forward model.
+    let Some((parity, rows)) = set.parity() else {
+        return Ok(());
+    };
+    let (centre, lin, sigma, level, delta) = (c.centre, &c.free, &c.sigma, c.level, c.delta);
     let alpha = f64::from(h.false_alarm_rate);
     let gauss = host_trainer::quantile::normal_quantile_upper(alpha / 2.0);
-    let level = f64::from(parity.level);
-    let delta = level + Z_POWER_90;
     writeln!(
         so,
         "  minimal detectable bias of the parity check (Baarda), linearised at the calibration centre: δ₀ = level {level:.2} σ (the check's own threshold, with its tail allowance; the Gaussian quantile at false-alarm rate {:e}, two-sided, is {gauss:.2}: the tails cost {:.2}x) + z_β {Z_POWER_90:.2} for 90 % power; σ = the residual spread of stage {}",

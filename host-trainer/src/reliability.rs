@@ -440,3 +440,60 @@ mod tests {
         }
     }
 }
+
+/// Why a blob has no minimal detectable bias.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum NoParityCheck {
+    /// The blob carries no forward model.
+    #[error("the blob has no forward model")]
+    Missing,
+    /// The forward model's detection level was not calibrated: the check never fires.
+    #[error("the parity check is not calibrated (it never fires)")]
+    Uncalibrated,
+}
+
+/// A blob's parity check linearised at its calibration centre, with the level a bias must
+/// reach to be seen with 90 % power.
+pub struct AtCentre {
+    /// The calibration centre (mm, deg).
+    pub centre: [f64; N_DOF],
+    /// The whitened Jacobian there, the pose free in its six components ([`parity_at`]).
+    pub free: Linearised,
+    /// The residual spreads it is whitened by (standardised units).
+    pub sigma: [f64; N_SENSORS],
+    /// The check's own threshold, in spreads.
+    pub level: f64,
+    /// `level + z_β` for 90 % power ([`Z_POWER_90`]): the MDB's `δ₀`.
+    pub delta: f64,
+}
+
+/// The parity check of `set` at its calibration centre.
+pub fn at_centre(set: &ModelSet<'_>) -> Result<AtCentre, NoParityCheck> {
+    let (parity, rows) = set.parity().ok_or(NoParityCheck::Missing)?;
+    if !(parity.valid() && parity.level < f32::MAX) {
+        return Err(NoParityCheck::Uncalibrated);
+    }
+    let centre = parity.pose_offset.map(f64::from);
+    let (free, sigma) = parity_at(parity, rows, &centre);
+    let level = f64::from(parity.level);
+    Ok(AtCentre {
+        centre,
+        free,
+        sigma,
+        level,
+        delta: level + Z_POWER_90,
+    })
+}
+
+/// Each sensor's minimal detectable bias in standard deviations of its channel over the
+/// calibration (the blob's standardisation, the unit of `sweep --data`), at the calibration
+/// centre with the pose on the neck's shapes (free in six where the shapes cannot be found:
+/// a larger, pessimistic figure); `None` where the pose absorbs a bias of the sensor.
+pub fn sensor_mdb_sd(set: &ModelSet<'_>) -> Result<[Option<f64>; N_SENSORS], NoParityCheck> {
+    let c = at_centre(set)?;
+    let shapes = on_shapes(set, &c.centre, &c.free);
+    let lin = shapes.as_ref().map_or(&c.free, |s| &s.lin);
+    Ok(std::array::from_fn(|j| {
+        lin.mdb(&[j], c.delta).map(|m| m.bias[j].abs() * c.sigma[j])
+    }))
+}

@@ -272,6 +272,9 @@ pub struct Sweep {
     pub clean: CleanStats,
     /// Every case.
     pub cases: Vec<CaseResult>,
+    /// On a recording, each sensor's minimal detectable bias under the blob's parity check
+    /// ([`Source::unit`]; `None` inside: undetectable); `None` on a design or without a check.
+    pub mdb: Option<[Option<f64>; 8]>,
 }
 
 fn trusted(e: &Estimate) -> bool {
@@ -396,6 +399,7 @@ impl Sweep {
             without: Vec::new(),
             clean: CleanStats::default(),
             cases: Vec::new(),
+            mdb: None,
         };
         for (seed, r) in results {
             sweep.clean_max.push((seed, r.clean_max));
@@ -416,6 +420,7 @@ mod set_run;
 mod set_summary;
 mod sets;
 mod summary;
+mod verdict;
 use motion::{is_moving, moving_recorded, onsets};
 pub use recorded::{run_recorded, Recording};
 use run::sweep_seed;
@@ -426,6 +431,7 @@ pub use sets::{
     group_sets, pair_sets, sets_of, subsets, triple_sets, Family, Faults, SetFault, SetSizes,
 };
 pub use summary::{Row, SWEEP_COLUMNS};
+pub use verdict::{SensorVerdict, LAYOUT_LIMIT_RATIO, RELIABLE_SHARE, RELIABLE_WITHIN_S};
 
 #[cfg(test)]
 mod tests {

@@ -38,7 +38,8 @@ fn recorded_units(set: &ModelSet<'_>, rec: &Recording) -> [Units; 8] {
 /// of `opts` (sizes in standard deviations of each channel, [`Source::Recorded`]) injected on
 /// the recorded readings at onsets spread over the stream, half where the neck holds (or
 /// moves slowly) and half where it moves; the recording itself is the clean stream. Its sample
-/// times are `i / opts.rate_hz`.
+/// times are `i / opts.rate_hz`. The sweep carries each sensor's minimal detectable bias under
+/// the blob's parity check, for its verdict ([`Sweep::verdicts`]).
 pub fn run_recorded(
     opts: &SweepOptions,
     set: &ModelSet<'_>,
@@ -58,5 +59,8 @@ pub fn run_recorded(
         moving: moving_recorded(&rec.poses[..n]),
     };
     let result = run_cases(opts, &prepared, config, &progress);
-    Sweep::gather(opts, vec![(0, result)])
+    Sweep {
+        mdb: host_trainer::reliability::sensor_mdb_sd(set).ok(),
+        ..Sweep::gather(opts, vec![(0, result)])
+    }
 }

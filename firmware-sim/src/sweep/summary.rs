@@ -46,7 +46,7 @@ pub struct Row {
 
 impl Sweep {
     /// Clean max of a seed.
-    fn clean_of(&self, seed: u64) -> (f64, f64) {
+    pub(super) fn clean_of(&self, seed: u64) -> (f64, f64) {
         self.clean_max
             .iter()
             .find(|(s, _)| *s == seed)
@@ -54,7 +54,7 @@ impl Sweep {
     }
 
     /// Clean max of a seed with `sensor` left out.
-    fn without_of(&self, seed: u64, sensor: usize) -> (f64, f64) {
+    pub(super) fn without_of(&self, seed: u64, sensor: usize) -> (f64, f64) {
         self.without
             .iter()
             .find(|(s, _)| *s == seed)
@@ -158,7 +158,8 @@ impl Sweep {
         g
     }
 
-    /// Markdown: the summary table, then the goals (a recording: its headline figures).
+    /// Markdown: the summary table, then the goals (a recording: its headline figures and the
+    /// verdict per sensor).
     pub fn markdown(&self) -> String {
         let mut s = self.preamble();
         s.push_str(&self.case_table());
@@ -175,6 +176,9 @@ impl Sweep {
             self.clean.flagged,
             causes.join(", ")
         );
+        if matches!(self.options.source, Source::Recorded { .. }) {
+            s.push_str(&self.verdict_table());
+        }
         s
     }
 
