@@ -527,8 +527,8 @@ fn print_reliability(
         fmt(&lin.singular_values),
         lin.sensors() - lin.rank()
     )?;
-    mdb_table(so, h, &lin, &sigma, delta, &|p| p.to_vec(), &[])?;
-    let Some(shapes) = on_shapes(set, &centre, &lin) else {
+    mdb_table(so, h, lin, sigma, delta, &|p| p.to_vec(), &[])?;
+    let Some(shapes) = on_shapes(set, &centre, lin) else {
         return Ok(());
     };
     // The same at ± one calibration sd of the readings along each shape direction.
@@ -555,7 +555,7 @@ fn print_reliability(
         so,
         h,
         shaped,
-        &sigma,
+        sigma,
         delta,
         &|p| {
             (b * nalgebra::DVector::from_column_slice(p))
