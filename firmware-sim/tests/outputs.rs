@@ -98,6 +98,7 @@ fn sweep_csv_bytes_are_unchanged() {
             case(Kind::Freeze, None, None),
             case(Kind::Zero, Some(0), Some(0)),
         ],
+        mdb: None,
     };
     let csv = sweep.csv();
     assert_eq!(csv, csv_by_format(&sweep));
