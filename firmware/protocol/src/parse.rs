@@ -409,6 +409,7 @@ mod tests {
             influence_score: 0.0,
             step_score: 0.0,
             search_stage: 0,
+            parity_ratio: 0.0,
             reset_count: 0,
             sample: 0,
             evaluations: 210,
