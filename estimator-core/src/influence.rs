@@ -208,7 +208,7 @@ impl Influence {
         self.scale_at(d2)
     }
 
-    /// [`Influence::scale`] at pose `q` (mm, deg): how far a pose lies beyond the calibration
+    /// The run-time extrapolation scale at pose `q` (mm, deg): how far a pose lies beyond the calibration
     /// poses, as the trainer's calibrations of other tests need it.
     #[cfg(feature = "host")]
     pub fn scale_of(&self, q: &[f32; N_DOF]) -> f32 {
