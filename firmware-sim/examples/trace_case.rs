@@ -1,6 +1,6 @@
 //! Traces one sweep case sample by sample: status, flagged sensors, the influence and step
-//! scores, the hypothesis scores of the stage searched and the pose error, from 50 ms before the onset
-//! to 1 s after it.
+//! scores, the parity ratio, the hypothesis scores of the stage searched and the pose error, from
+//! 50 ms before the onset to 1 s after it (3 s for a drift).
 //!
 //! `cargo run --release -p firmware-sim --example trace_case -- DESIGN RATE SEED SENSOR KIND SIZE ONSET`
 //! with SENSOR 0-based (or several, comma-separated, biased with alternating signs as in
@@ -38,15 +38,17 @@ fn main() {
     let faults = alternating(sensors, size, mode, onset);
     let st = Stream::from_samples(&b.trajectory, &faults, &b.neck.units(), seed);
     let mut est = Estimator::with_config(&set, config_at(rate).unwrap());
+    // Drifts are scored over 3 s, like the sweep's window for them.
+    let window = if a[5] == "drift" { 3.0 } else { 1.0 };
     for (i, row) in st.readings.iter().enumerate() {
         let r: [f32; 8] = row.map(|v| v as f32);
         let e = est.step(&r);
         let t = st.t[i];
-        if t >= onset - 0.05 && t <= onset + 1.0 {
+        if t >= onset - 0.05 && t <= onset + window {
             let pose = e.pose.map(f64::from);
             let (pe, oe) = neck_host::metrics::pose_error(&pose, &st.true_pose[i]);
             println!(
-                "{:7.4} st {:?} stage {} f {:08b} sat {:08b} infl {:7.2} step {:6.2} hyp [{}] err {:.2} mm {:.2} deg",
+                "{:7.4} st {:?} stage {} f {:08b} sat {:08b} infl {:7.2} step {:6.2} parity {:6.2} hyp [{}] err {:.2} mm {:.2} deg",
                 t,
                 e.status,
                 e.stage,
@@ -54,6 +56,7 @@ fn main() {
                 e.saturated,
                 e.influence_score,
                 e.step_score,
+                e.parity_ratio,
                 e.hypothesis_score
                     .iter()
                     .map(|v| format!("{:.2}", v))

@@ -121,6 +121,15 @@ impl Linearised {
         m - &self.basis * (self.basis.transpose() * m)
     }
 
+    /// `|(I − P)·d|`: how much of the whitened bias `d` (spreads per sensor) no pose absorbs.
+    pub fn residual_norm(&self, d: &[f64]) -> f64 {
+        if d.len() != self.sensors() {
+            return 0.0;
+        }
+        self.unexplained(&DMatrix::from_column_slice(d.len(), 1, d))
+            .norm()
+    }
+
     /// The minimal detectable bias of the sensors `set` (0-based) at detection level `delta`
     /// (`k_α + z_β`, in spreads); `None` when the pose absorbs a bias of the set entirely.
     pub fn mdb(&self, set: &[usize], delta: f64) -> Option<Mdb> {
@@ -428,6 +437,29 @@ mod tests {
     }
 
     #[test]
+    fn a_bias_at_its_minimal_detectable_size_is_one_mdb() {
+        // Eight sensors on one coordinate, spreads of 0.5 reading units: a bias of one sensor
+        // at its MDB, in reading units, is 1 MDB along its own direction; twice it, 2; the
+        // same bias on all eight is absorbed by the pose (0).
+        let lin = Linearised::new(DMatrix::from_element(N_SENSORS, 1, 1.0));
+        let layout = Layout {
+            lin,
+            spread: [0.5; N_SENSORS],
+            sigma: [1.0; N_SENSORS],
+            delta: DELTA,
+        };
+        let m = layout.lin.mdb(&[3], DELTA).unwrap();
+        let mut b = [0.0; N_SENSORS];
+        b[3] = m.bias[3] * 0.5;
+        assert!((layout.size_in_mdb(&b) - 1.0).abs() < 1e-9);
+        b[3] *= 2.0;
+        assert!((layout.size_in_mdb(&b) - 2.0).abs() < 1e-9);
+        assert!(layout.size_in_mdb(&[1.0; N_SENSORS]) < 1e-9);
+        // The MDB of one sensor in channel sds: its bias in spreads times σ.
+        assert_eq!(layout.sensor_mdb_sd()[3], Some(m.bias[3]));
+    }
+
+    #[test]
     fn central_differences_are_exact_on_a_quadratic() {
         let j = jacobian(
             |q| vec![q[0] * q[0] + 3.0 * q[1], q[0] * q[1]],
@@ -485,15 +517,56 @@ pub fn at_centre(set: &ModelSet<'_>) -> Result<AtCentre, NoParityCheck> {
     })
 }
 
-/// Each sensor's minimal detectable bias in standard deviations of its channel over the
-/// calibration (the blob's standardisation, the unit of `sweep --data`), at the calibration
-/// centre with the pose on the neck's shapes (free in six where the shapes cannot be found:
-/// a larger, pessimistic figure); `None` where the pose absorbs a bias of the sensor.
+/// What a layout lets the parity check see, at the calibration centre with the pose on the
+/// neck's shapes (free in six where the shapes cannot be found: a larger, pessimistic MDB).
+pub struct Layout {
+    /// The whitened Jacobian.
+    pub lin: Linearised,
+    /// Reading units per spread of each sensor (its residual spread times the blob's
+    /// standardisation scale).
+    pub spread: [f64; N_SENSORS],
+    /// The residual spreads in standardised units (standard deviations of each channel).
+    pub sigma: [f64; N_SENSORS],
+    /// `δ₀`: the check's level plus `z_β` for 90 % power.
+    pub delta: f64,
+}
+
+impl Layout {
+    /// The layout of `set`'s parity check.
+    pub fn of(set: &ModelSet<'_>) -> Result<Layout, NoParityCheck> {
+        let c = at_centre(set)?;
+        let scale = set.header().scale;
+        let lin = on_shapes(set, &c.centre, &c.free).map_or(c.free, |s| s.lin);
+        Ok(Layout {
+            lin,
+            spread: std::array::from_fn(|j| c.sigma[j] * f64::from(scale[j])),
+            sigma: c.sigma,
+            delta: c.delta,
+        })
+    }
+
+    /// Each sensor's minimal detectable bias in standard deviations of its channel over the
+    /// calibration (the blob's standardisation, the unit of `sweep --data`); `None` where the
+    /// pose absorbs a bias of the sensor.
+    pub fn sensor_mdb_sd(&self) -> [Option<f64>; N_SENSORS] {
+        std::array::from_fn(|j| {
+            self.lin
+                .mdb(&[j], self.delta)
+                .map(|m| m.bias[j].abs() * self.sigma[j])
+        })
+    }
+
+    /// A bias `b` (reading units per sensor) in minimal detectable biases along its own
+    /// direction: `|(I − P)·W·b| / δ₀`. From 1, the check at its level sees it with at least
+    /// 90 % power; below, no test at that false-alarm rate reliably can.
+    pub fn size_in_mdb(&self, b: &[f64; N_SENSORS]) -> f64 {
+        let d: Vec<f64> = b.iter().zip(&self.spread).map(|(b, s)| b / s).collect();
+        self.lin.residual_norm(&d) / self.delta
+    }
+}
+
+/// Each sensor's minimal detectable bias under `set`'s parity check, in standard deviations
+/// of its channel ([`Layout::sensor_mdb_sd`]).
 pub fn sensor_mdb_sd(set: &ModelSet<'_>) -> Result<[Option<f64>; N_SENSORS], NoParityCheck> {
-    let c = at_centre(set)?;
-    let shapes = on_shapes(set, &c.centre, &c.free);
-    let lin = shapes.as_ref().map_or(&c.free, |s| &s.lin);
-    Ok(std::array::from_fn(|j| {
-        lin.mdb(&[j], c.delta).map(|m| m.bias[j].abs() * c.sigma[j])
-    }))
+    Layout::of(set).map(|l| l.sensor_mdb_sd())
 }

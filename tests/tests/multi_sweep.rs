@@ -146,6 +146,8 @@ fn hand_made(late: &[(f64, f64)]) -> SetSweep {
         unreliable: 0,
         samples: 300,
         other_flagged: 0,
+        size_in_mdb: Some(2.0),
+        trusted_late_above_mdb: trusted_late,
     };
     let mut opts = SetOptions::new(Design::Default, RATE_HZ, Faults::Pairs);
     opts.sweep.train_rows = 200;
@@ -195,4 +197,34 @@ fn the_bound_is_twice_the_larger_of_the_clean_max_and_the_clean_max_without_the_
     assert!(!fine.beyond_bound(&fine.cases[0]));
     let md = fine.markdown();
     assert!(md.contains("| step pair | trusted beyond 2 × max(clean max, clean max with the set left out) from 0.5 s | 0 of 1 cases"), "{md}");
+}
+
+#[test]
+fn a_case_beyond_the_bound_only_while_its_bias_was_within_the_layouts_limit_is_the_layouts() {
+    // GIVEN three cases beyond the bound (0.61 mm > 2 × 0.3): the first beyond it on samples
+    // where its bias was above 1.5 MDBs, the second only where it was within (its error on
+    // the samples above 1.5 MDBs is inside the bound), the third not a bias at all (a freeze:
+    // no MDB, the detector's). THEN the first and third are the detector's, the second a limit
+    // of the layout, and the goal row says so.
+    let mut s = hand_made(&[(0.61, 0.1), (0.61, 0.1), (0.61, 0.1)]);
+    s.cases[1].size_in_mdb = Some(1.2);
+    s.cases[1].trusted_late_above_mdb = (0.2, 0.1);
+    s.cases[2].size_in_mdb = None;
+    let ours: Vec<bool> = s
+        .cases
+        .iter()
+        .map(|c| s.beyond_bound_above_mdb(c))
+        .collect();
+    assert_eq!(ours, [true, false, true]);
+    let goal = s
+        .goals()
+        .into_iter()
+        .find(|g| g.family == "step pair" && g.figure.starts_with("of those"))
+        .expect("the layout's figure of the family");
+    assert_eq!(goal.met, Some(false));
+    assert!(
+        goal.measured.starts_with("2 of 3; the 1 others only while"),
+        "{}",
+        goal.measured
+    );
 }

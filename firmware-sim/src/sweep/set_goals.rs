@@ -66,10 +66,12 @@ impl SetSweep {
             let name = family.name().to_string();
             g.push(self.isolation_goal(&name, family, &cs));
             g.push(self.bound_goal(&name, &cs));
+            g.push(self.layout_goal(&name, &cs));
             g.push(self.healthy_goal(&name, &cs));
         }
         let all: Vec<&SetResult> = self.cases.iter().collect();
         g.push(self.bound_goal("all", &all));
+        g.push(self.layout_goal("all", &all));
         g.push(self.healthy_goal("all", &all));
         let (f, n) = (self.clean.flagged, self.clean.samples);
         g.push(SetGoal {
@@ -183,6 +185,30 @@ impl SetSweep {
             ),
             goal: "none".into(),
             met: Some(beyond == 0),
+        }
+    }
+
+    /// Of the cases trusted beyond the bound, those beyond it on a sample where their bias was
+    /// more than [`LAYOUT_LIMIT_RATIO`] minimal detectable biases of the seed's parity check
+    /// (the detector's to fix); the others are limits of the layout.
+    fn layout_goal(&self, name: &str, cs: &[&SetResult]) -> SetGoal {
+        let beyond: Vec<&&SetResult> = cs.iter().filter(|c| self.beyond_bound(c)).collect();
+        let ours = beyond
+            .iter()
+            .filter(|c| self.beyond_bound_above_mdb(c))
+            .count();
+        SetGoal {
+            family: name.to_string(),
+            figure: format!(
+                "of those, beyond it with a bias above {LAYOUT_LIMIT_RATIO} × the set's minimal detectable bias"
+            ),
+            measured: format!(
+                "{ours} of {}; the {} others only while their bias was within it (a limit of the layout)",
+                beyond.len(),
+                beyond.len() - ours
+            ),
+            goal: "none".into(),
+            met: Some(ours == 0),
         }
     }
 

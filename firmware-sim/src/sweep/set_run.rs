@@ -14,6 +14,7 @@ use super::pool::run_all;
 use super::run::{clean_pass, CleanPass, Prepared};
 use super::sets::{sets_of, Faults, SetFault, SetSizes};
 use super::*;
+use host_trainer::reliability::Layout;
 
 /// What the multi-fault sweep runs: the single sweep's options (design, rate, seeds, onsets,
 /// calibration size, sensors, extra clean seconds, a sensor left out) and the fault sets.
@@ -111,6 +112,16 @@ pub struct SetResult {
     pub samples: usize,
     /// Samples flagging a sensor outside the set.
     pub other_flagged: usize,
+    /// The set's bias in minimal detectable biases of the seed's parity check along its own
+    /// direction (`host_trainer::reliability::Layout::size_in_mdb`), the largest over the
+    /// late window; `None` for a set with a freeze, a zero or a NaN (not a bias), or a blob
+    /// without the check.
+    pub size_in_mdb: Option<f64>,
+    /// The worst trusted error from [`LATE_S`] on the samples where the bias was more than
+    /// [`LAYOUT_LIMIT_RATIO`] minimal detectable biases (every late sample where
+    /// `size_in_mdb` is `None`): beyond the bound, the detector's to fix; the rest of
+    /// [`SetResult::trusted_late`] is a limit of the layout.
+    pub trusted_late_above_mdb: (f64, f64),
 }
 
 /// A multi-fault sweep's results with the clean references of each seed.
@@ -224,6 +235,7 @@ pub fn run_sets(opts: &SetOptions, config: Config, progress: Option<OnProgress<'
                 .expect("a blob the trainer wrote is valid")
         })
         .collect();
+    let layouts: Vec<Option<Layout>> = sets.iter().map(|s| Layout::of(s).ok()).collect();
     let streams: Vec<Prepared<'_, '_>> = seeds
         .iter()
         .zip(&seeded)
@@ -251,7 +263,15 @@ pub fn run_sets(opts: &SetOptions, config: Config, progress: Option<OnProgress<'
                     onset: *onset,
                     moving,
                 };
-                Done::Case(Box::new(run_set(o, &streams[i], est, at, &faults[f])))
+                let layout = layouts[i].as_ref();
+                Done::Case(Box::new(run_set(
+                    o,
+                    &streams[i],
+                    est,
+                    at,
+                    &faults[f],
+                    layout,
+                )))
             }
             Job::Long(i) => Done::Long(long_clean(o, &streams[i], config, &seeded[i].long)),
         };
@@ -384,13 +404,15 @@ fn due_one(
     }
 }
 
-/// Runs one fault set from the snapshot at its onset and scores it.
+/// Runs one fault set from the snapshot at its onset and scores it; `layout` is the seed's
+/// parity check, for the set's size in minimal detectable biases.
 fn run_set(
     o: &SweepOptions,
     p: &Prepared<'_, '_>,
     snap: &Estimator<'_, '_>,
     at: At,
     fault: &SetFault,
+    layout: Option<&Layout>,
 ) -> SetResult {
     let onset = at.onset;
     let window = if fault.slow() {
@@ -423,9 +445,18 @@ fn run_set(
         unreliable: 0,
         samples: n,
         other_flagged: 0,
+        size_in_mdb: None,
+        trusted_late_above_mdb: (0.0, 0.0),
     };
     let (set, known) = (fault.sensors.bits(), o.known());
     let late = (LATE_S * o.rate_hz).round() as usize;
+    let biases = fault.modes.iter().all(|(_, m)| {
+        matches!(
+            m,
+            FaultMode::Bias(_) | FaultMode::Drift(_) | FaultMode::Gain(_)
+        )
+    });
+    let layout = layout.filter(|_| biases);
     let mut e = snap.clone();
     for (k, reading) in faulty.iter().enumerate() {
         let x = e.step(&o.deliver(reading));
@@ -441,11 +472,22 @@ fn run_set(
         }
         r.unreliable += usize::from(unreliable);
         r.other_flagged += usize::from(x.faulty & !set & !known != 0);
+        // The bias as delivered (rounded and clipped like the readings), in MDBs.
+        let size = layout.filter(|_| k >= late).map(|l| {
+            let b: [f64; 8] = std::array::from_fn(|j| reading[j] - p.clean[onset + k][j]);
+            l.size_in_mdb(&b)
+        });
+        if let Some(m) = size {
+            r.size_in_mdb = Some(r.size_in_mdb.map_or(m, |s| s.max(m)));
+        }
         if trusted(&x) {
             let err = error(&x, &p.truth[onset + k]);
             r.trusted_max = max2(r.trusted_max, err);
             if k >= late {
                 r.trusted_late = max2(r.trusted_late, err);
+                if size.is_none_or(|m| m > LAYOUT_LIMIT_RATIO) {
+                    r.trusted_late_above_mdb = max2(r.trusted_late_above_mdb, err);
+                }
             }
         }
     }

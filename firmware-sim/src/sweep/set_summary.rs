@@ -15,7 +15,7 @@ use super::*;
 pub const BOUND_FACTOR: f64 = 2.0;
 
 /// The columns of the multi-fault `sweep.csv`, in order.
-pub const SET_COLUMNS: [&str; 24] = [
+pub const SET_COLUMNS: [&str; 27] = [
     "seed",
     "family",
     "sensors",
@@ -40,6 +40,9 @@ pub const SET_COLUMNS: [&str; 24] = [
     "left_out_max_mm",
     "left_out_max_deg",
     "beyond_bound",
+    "size_in_mdb",
+    "trusted_late_above_mdb_mm",
+    "trusted_late_above_mdb_deg",
 ];
 
 /// One row of the summary: every case of a family, size and detail.
@@ -93,6 +96,15 @@ impl SetSweep {
     pub fn beyond_bound(&self, c: &SetResult) -> bool {
         let r = self.late_ratio(c);
         r.0 > BOUND_FACTOR || r.1 > BOUND_FACTOR
+    }
+
+    /// Whether a case was trusted beyond the bound on a sample where its bias was more than
+    /// [`LAYOUT_LIMIT_RATIO`] minimal detectable biases ([`SetResult::trusted_late_above_mdb`]):
+    /// the detector's to fix, not a limit of the layout.
+    pub fn beyond_bound_above_mdb(&self, c: &SetResult) -> bool {
+        let r = self.reference(c);
+        let e = c.trusted_late_above_mdb;
+        e.0 > BOUND_FACTOR * r.0 || e.1 > BOUND_FACTOR * r.1
     }
 
     /// Within 0.5 s, in samples.
@@ -297,7 +309,10 @@ impl SetSweep {
                     .fixed(cm.1, 4)
                     .fixed(lo.0, 4)
                     .fixed(lo.1, 4)
-                    .cell(self.beyond_bound(c));
+                    .cell(self.beyond_bound(c))
+                    .cell(c.size_in_mdb.map_or(String::new(), |m| format!("{m:.3}")))
+                    .fixed(c.trusted_late_above_mdb.0, 4)
+                    .fixed(c.trusted_late_above_mdb.1, 4);
                 w.row(&r)?;
             }
             Ok(())
