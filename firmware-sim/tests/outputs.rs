@@ -360,3 +360,33 @@ fn sweep_faults_groups_writes_its_own_summary_and_a_row_per_case() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2), "{o:?}");
 }
+
+#[test]
+fn report_takes_a_list_of_seeds_or_a_count() {
+    // GIVEN `report --seeds 3,5`, THEN it runs two necks; `--seed-count N` is the count and
+    // cannot be given with a list; `matrix --variant` is gone (`--design variant`).
+    let d = scratch("report-seeds");
+    let o = Command::new(BIN)
+        .args([
+            "report",
+            "--seeds",
+            "3,5",
+            "--dynamic-seconds",
+            "1",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&d)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(d.join("report.md")).unwrap();
+    assert!(md.contains("\n2 seeds (necks)"), "{md}");
+    for args in [
+        &["report", "--seeds", "1,2", "--seed-count", "2"][..],
+        &["matrix", "--variant"],
+    ] {
+        let o = Command::new(BIN).args(args).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+    }
+}
