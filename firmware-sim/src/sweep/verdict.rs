@@ -96,108 +96,119 @@ impl SensorVerdict {
 impl Sweep {
     /// The verdict on every sensor swept, in sensor order.
     pub fn verdicts(&self) -> Vec<SensorVerdict> {
-        let rate = self.options.rate_hz;
-        let within = (RELIABLE_WITHIN_S * rate).floor() as usize;
-        let mut all_sizes: Vec<f64> = self.options.steps.iter().map(|s| s.abs()).collect();
-        all_sizes.sort_by(|a, b| a.total_cmp(b));
-        all_sizes.dedup();
+        let mut sizes: Vec<f64> = self.options.steps.iter().map(|s| s.abs()).collect();
+        sizes.sort_by(|a, b| a.total_cmp(b));
+        sizes.dedup();
         self.options
             .sensors
             .iter()
-            .map(|&j| {
-                let steps_of = |size: f64| -> Vec<&CaseResult> {
-                    self.cases
-                        .iter()
-                        .filter(|c| c.sensor == j && c.due.is_some())
-                        .filter(|c| matches!(c.kind, Kind::Step(s) if s.abs() == size))
-                        .collect()
-                };
-                // The sizes with a case due on this sensor (a step that keeps the reading at
-                // a rail throughout is never due).
-                let sizes: Vec<f64> = all_sizes
-                    .iter()
-                    .copied()
-                    .filter(|&s| !steps_of(s).is_empty())
-                    .collect();
-                let reliable = |size: f64| {
-                    let cs = steps_of(size);
-                    let ok = cs
-                        .iter()
-                        .filter(|c| c.latency.is_some_and(|l| l <= within))
-                        .count();
-                    ok as f64 >= RELIABLE_SHARE * cs.len() as f64
-                };
-                // The smallest size from which every larger size is reliable.
-                let reliable_step = sizes
-                    .iter()
-                    .rev()
-                    .take_while(|&&s| reliable(s))
-                    .last()
-                    .copied();
-                let mut latencies: Vec<f64> = sizes
-                    .iter()
-                    .filter(|&&s| reliable_step.is_some_and(|r| s >= r))
-                    .flat_map(|&s| steps_of(s))
-                    .map(|c| c.latency.map_or(f64::INFINITY, |l| l as f64 / rate))
-                    .collect();
-                latencies.sort_by(|a, b| a.total_cmp(b));
-                let latency_p90_s = ((0.9 * latencies.len() as f64).ceil() as usize)
-                    .checked_sub(1)
-                    .and_then(|i| latencies.get(i).copied())
-                    .filter(|l| l.is_finite());
-                let below: Vec<&CaseResult> = sizes
-                    .iter()
-                    .filter(|&&s| reliable_step.is_none_or(|r| s < r))
-                    .flat_map(|&s| steps_of(s))
-                    .collect();
-                // The late error as a multiple of what losing the sensor costs.
-                let late_ratio = |c: &CaseResult| {
-                    let lost = max2(self.clean_of(c.seed), self.without_of(c.seed, j));
-                    (
-                        c.trusted_late.0 / lost.0.max(1e-9),
-                        c.trusted_late.1 / lost.1.max(1e-9),
-                    )
-                };
-                let within_bound = |c: &CaseResult| {
-                    let r = late_ratio(c);
-                    r.0 <= BOUND_FACTOR && r.1 <= BOUND_FACTOR
-                };
-                let mut below_late_ratio = (0.0, 0.0);
-                let (mut unreliable, mut samples) = (0, 0);
-                for c in &below {
-                    below_late_ratio = max2(below_late_ratio, late_ratio(c));
-                    unreliable += c.unreliable;
-                    samples += c.samples;
-                }
-                let kinds: [fn(&Kind) -> bool; 3] = [
-                    |k: &Kind| matches!(k, Kind::Drift(_)),
-                    |k: &Kind| *k == Kind::Freeze,
-                    |k: &Kind| *k == Kind::Zero,
-                ];
-                let slow = kinds.map(|is| {
-                    let due: Vec<_> = self
-                        .cases
-                        .iter()
-                        .filter(|c| c.sensor == j && is(&c.kind) && c.due.is_some())
-                        .collect();
-                    let isolated = due.iter().filter(|c| c.latency.is_some()).count();
-                    let harmless = due
-                        .iter()
-                        .filter(|c| c.latency.is_none() && within_bound(c))
-                        .count();
-                    (isolated, harmless, due.len())
-                });
-                SensorVerdict {
-                    sensor: j,
-                    reliable_step,
-                    latency_p90_s,
-                    below_late_ratio,
-                    below_unreliable: unreliable as f64 / samples.max(1) as f64,
-                    slow,
-                    mdb: self.mdb.map(|m| m.get(j).copied().flatten()),
-                }
-            })
+            .map(|&j| self.verdict(j, &sizes))
             .collect()
+    }
+
+    /// The step cases of `sensor` of magnitude `size` that became due.
+    fn due_steps(&self, sensor: usize, size: f64) -> Vec<&CaseResult> {
+        self.cases
+            .iter()
+            .filter(|c| c.sensor == sensor && c.due.is_some())
+            .filter(|c| matches!(c.kind, Kind::Step(s) if s.abs() == size))
+            .collect()
+    }
+
+    /// A case's late error as a multiple of what losing its sensor costs (the larger of the
+    /// clean max and the clean max without the sensor), position and orientation.
+    fn lost_ratio(&self, c: &CaseResult) -> (f64, f64) {
+        let lost = max2(self.clean_of(c.seed), self.without_of(c.seed, c.sensor));
+        (
+            c.trusted_late.0 / lost.0.max(1e-9),
+            c.trusted_late.1 / lost.1.max(1e-9),
+        )
+    }
+
+    /// The verdict on sensor `j`, its steps of the magnitudes `all_sizes` (ascending).
+    fn verdict(&self, j: usize, all_sizes: &[f64]) -> SensorVerdict {
+        let rate = self.options.rate_hz;
+        let within = (RELIABLE_WITHIN_S * rate).floor() as usize;
+        // The sizes with a case due (a step that keeps the reading at a rail throughout is
+        // never due).
+        let sizes: Vec<f64> = all_sizes
+            .iter()
+            .copied()
+            .filter(|&s| !self.due_steps(j, s).is_empty())
+            .collect();
+        let reliable = |size: f64| {
+            let cs = self.due_steps(j, size);
+            let ok = cs
+                .iter()
+                .filter(|c| c.latency.is_some_and(|l| l <= within))
+                .count();
+            ok as f64 >= RELIABLE_SHARE * cs.len() as f64
+        };
+        // The smallest size from which every larger size is reliable.
+        let reliable_step = sizes
+            .iter()
+            .rev()
+            .take_while(|&&s| reliable(s))
+            .last()
+            .copied();
+        let at_or_above = |above: bool| -> Vec<&CaseResult> {
+            sizes
+                .iter()
+                .filter(|&&s| reliable_step.map_or(!above, |r| (s >= r) == above))
+                .flat_map(|&s| self.due_steps(j, s))
+                .collect()
+        };
+        let mut latencies: Vec<f64> = at_or_above(true)
+            .iter()
+            .map(|c| c.latency.map_or(f64::INFINITY, |l| l as f64 / rate))
+            .collect();
+        latencies.sort_by(|a, b| a.total_cmp(b));
+        let latency_p90_s = ((0.9 * latencies.len() as f64).ceil() as usize)
+            .checked_sub(1)
+            .and_then(|i| latencies.get(i).copied())
+            .filter(|l| l.is_finite());
+        let below = at_or_above(false);
+        let below_late_ratio = below
+            .iter()
+            .fold((0.0, 0.0), |m, c| max2(m, self.lost_ratio(c)));
+        let unreliable: usize = below.iter().map(|c| c.unreliable).sum();
+        let samples: usize = below.iter().map(|c| c.samples).sum();
+        SensorVerdict {
+            sensor: j,
+            reliable_step,
+            latency_p90_s,
+            below_late_ratio,
+            below_unreliable: unreliable as f64 / samples.max(1) as f64,
+            slow: self.slow_faults(j),
+            mdb: self.mdb.map(|m| m.get(j).copied().flatten()),
+        }
+    }
+
+    /// Drifts, freezes and zeros of sensor `j` that became due: isolated, not isolated but
+    /// within the bound (harmless), and due.
+    fn slow_faults(&self, j: usize) -> [(usize, usize, usize); 3] {
+        let kinds: [fn(&Kind) -> bool; 3] = [
+            |k: &Kind| matches!(k, Kind::Drift(_)),
+            |k: &Kind| *k == Kind::Freeze,
+            |k: &Kind| *k == Kind::Zero,
+        ];
+        kinds.map(|is| {
+            let due: Vec<&CaseResult> = self
+                .cases
+                .iter()
+                .filter(|c| c.sensor == j && is(&c.kind) && c.due.is_some())
+                .collect();
+            let isolated = due.iter().filter(|c| c.latency.is_some()).count();
+            let harmless = due
+                .iter()
+                .filter(|c| c.latency.is_none())
+                .filter(|c| {
+                    let r = self.lost_ratio(c);
+                    r.0 <= BOUND_FACTOR && r.1 <= BOUND_FACTOR
+                })
+                .count();
+            (isolated, harmless, due.len())
+        })
     }
 
     /// The verdict as markdown: a row per sensor, then how to read it.
