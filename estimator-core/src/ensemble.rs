@@ -56,6 +56,7 @@ impl SubEnsemble {
 /// `d` is filled in evaluation order (a `heapless::Vec`: creating it writes nothing, so a step
 /// does not pay for clearing 1.7 KB it may never use) and `at` maps a model's slot within its
 /// stage to its place in `d` (`NOT_YET` until evaluated).
+#[derive(Clone)]
 pub(crate) struct StageCache {
     /// Stage cached (0: none yet).
     stage: u8,
@@ -75,6 +76,14 @@ impl StageCache {
         }
     }
 
+    /// Forgets every prediction (a new step's readings).
+    #[inline(always)]
+    pub(crate) fn reset(&mut self) {
+        self.stage = 0;
+        self.at = [NOT_YET; MAX_STAGE_LEN];
+        self.d.clear();
+    }
+
     /// Makes `stage` the cached one (forgetting another stage's predictions).
     #[inline(always)]
     fn select(&mut self, stage: Stage) {
@@ -86,13 +95,15 @@ impl StageCache {
     }
 }
 
-/// One step's view of the ensemble: standardised readings, reference pose, thresholds.
+/// One step's view of the ensemble: standardised readings, reference pose, thresholds, and
+/// the step's cache of predictions (kept in the estimator's state, not on the stack: at 70
+/// predictions of a stage it is the largest item of a step).
 pub(crate) struct Ensemble<'s, 'a> {
     pub(crate) set: &'s ModelSet<'a>,
     pub(crate) z: [f32; N_SENSORS],
     pub(crate) reference: [f32; N_DOF],
     pub(crate) inv_threshold: [[f32; N_DOF]; N_STAGES],
-    pub(crate) cache: StageCache,
+    pub(crate) cache: &'s mut StageCache,
     /// Model evaluations this step (for profiling and tests).
     pub(crate) evaluations: u16,
 }

@@ -166,6 +166,8 @@ pub struct Estimator<'s, 'a> {
     search: (SensorSet, Progress),
     /// The last sample's trusted pose failed the parity check ([`crate::detector::verify`]).
     parity_alarm: bool,
+    /// The step's predictions, reused by its search and re-admission check (reset each step).
+    cache: StageCache,
     events: Deque<Event, EVENT_CAPACITY>,
     dropped: u32,
 }
@@ -220,6 +222,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
             trackers: Trackers::new(set, config.sample_period_s()),
             search: (SensorSet::EMPTY, Progress::DONE),
             parity_alarm: false,
+            cache: StageCache::new(),
             events: Deque::new(),
             dropped: 0,
         }
@@ -291,12 +294,13 @@ impl<'s, 'a> Estimator<'s, 'a> {
             Some(r) => r,
             None => finite_or_zero(self.set.prediction(0, &z)),
         };
+        self.cache.reset();
         let mut ens = Ensemble {
             set: self.set,
             z,
             reference,
             inv_threshold: self.inv_threshold,
-            cache: StageCache::new(),
+            cache: &mut self.cache,
             evaluations: 0,
         };
         let decision = search(
@@ -343,11 +347,14 @@ impl<'s, 'a> Estimator<'s, 'a> {
             faulty
         }
         .difference(self.latched);
-        self.latch(newly, invalid, stale, sample, chosen.stage);
-        if newly.is_empty() {
-            self.readmission(&mut ens, sample, invalid.union(stale).union(saturated));
-        }
         let evaluations = ens.evaluations;
+        self.latch(newly, invalid, stale, sample, chosen.stage);
+        let evaluations = if newly.is_empty() {
+            let bad_now = invalid.union(stale).union(saturated);
+            self.readmission(z, reference, evaluations, sample, bad_now)
+        } else {
+            evaluations
+        };
 
         // The set of sensors in use changes with faults and with rails alike.
         self.note_changes(faulty.union(saturated), status, sample);
@@ -447,8 +454,16 @@ impl<'s, 'a> Estimator<'s, 'a> {
 
     /// Checks one latched sensor per step (round robin) for consistency with the sensors in
     /// use, and re-admits it once it has been consistent for `readmit_samples`
-    /// ([`Config::readmit_samples`]).
-    fn readmission(&mut self, ens: &mut Ensemble<'_, '_>, sample: u32, bad_now: SensorSet) {
+    /// ([`Config::readmit_samples`]). It goes on with the step's ensemble (readings `z`,
+    /// `reference`, the cached predictions, `evaluations` so far); the evaluations after it.
+    fn readmission(
+        &mut self,
+        z: [f32; N_SENSORS],
+        reference: [f32; N_DOF],
+        evaluations: u16,
+        sample: u32,
+        bad_now: SensorSet,
+    ) -> u16 {
         for (i, s) in (0u8..).zip(self.sensors.iter_mut()) {
             if bad_now.contains(i) {
                 s.clean_since = None;
@@ -457,14 +472,14 @@ impl<'s, 'a> Estimator<'s, 'a> {
         let latched = self.latched;
         let n = latched.len();
         if n == 0 {
-            return;
+            return evaluations;
         }
         self.turn = self.turn.wrapping_add(1);
         let Some(candidate) = latched.iter().nth(usize::from(self.turn % n)) else {
-            return;
+            return evaluations;
         };
         if bad_now.contains(candidate) {
-            return;
+            return evaluations;
         }
         // A redundant sub-ensemble that reads the candidate must pass the strict test: the one
         // of the other latched sensors (all its models but one read the candidate), or with
@@ -472,13 +487,21 @@ impl<'s, 'a> Estimator<'s, 'a> {
         // models read it; a faulty candidate makes all of them fail).
         let rest = latched.difference(SensorSet::single(candidate));
         let ratio = self.config.readmit_ratio();
+        let mut ens = Ensemble {
+            set: self.set,
+            z,
+            reference,
+            inv_threshold: self.inv_threshold,
+            cache: &mut self.cache,
+            evaluations,
+        };
         let consistent = if rest.is_empty() {
             // ... and the influence test, which reads every sensor, must not detect a fault on
             // this unsmoothed sample (the re-admission time is its hysteresis): a bias the
             // variances cannot see keeps the sensor out. (It needs every other reading; with
             // one invalid or saturated the variances decide alone.)
             (!bad_now.difference(SensorSet::single(candidate)).is_empty()
-                || influence_alone(ens, self.trackers.signatures()).score < 1.0)
+                || influence_alone(&mut ens, self.trackers.signatures()).score < 1.0)
                 && (0..N_SENSORS as u8)
                     .filter(|&i| i != candidate)
                     .any(|i| ens.evaluate(SensorSet::single(i)).score <= ratio)
@@ -490,12 +513,13 @@ impl<'s, 'a> Estimator<'s, 'a> {
             // checks them all again.
             true
         };
+        let evaluations = ens.evaluations;
         let Some(state) = self.sensors.get_mut(usize::from(candidate)) else {
-            return;
+            return evaluations;
         };
         if !consistent {
             state.clean_since = None;
-            return;
+            return evaluations;
         }
         let since = *state.clean_since.get_or_insert(sample);
         if sample.wrapping_sub(since).saturating_add(1) >= self.readmit_samples {
@@ -506,6 +530,7 @@ impl<'s, 'a> Estimator<'s, 'a> {
                 sensor: candidate,
             });
         }
+        evaluations
     }
 }
 

@@ -157,7 +157,8 @@ pub(crate) fn ensemble<'s, 'a>(
         z,
         reference: set.prediction(0, &z),
         inv_threshold,
-        cache: StageCache::new(),
+        // A test's ensemble lives as long as the test: its cache may too.
+        cache: std::boxed::Box::leak(std::boxed::Box::new(StageCache::new())),
         evaluations: 0,
     }
 }

@@ -72,7 +72,9 @@ fn window(body: Body, ctx: &mut Ctx<'_, '_>) {
 
 /// Per scenario, one step window and one empty window from the same state, before anything
 /// else is measured: what `host-check trace --board` prices with the cycle model from QEMU's
-/// single-step trace of this ELF (it stops reading after these windows).
+/// single-step trace of this ELF (it stops reading after these windows). Not inlined: its
+/// estimators must not share `main`'s frame with those of the other passes.
+#[inline(never)]
 fn traced_windows(set: &ModelSet<'_>) {
     for sc in SCENARIOS.iter() {
         let mut est = Estimator::with_config(set, config());
@@ -133,7 +135,9 @@ fn main() -> ! {
     halt();
 }
 
-/// Every scenario on `set`; returns the largest step stack.
+/// Every scenario on `set`; returns the largest step stack. Not inlined (as
+/// [`traced_windows`]).
+#[inline(never)]
 fn scenarios(set: &ModelSet<'_>, blob: &str, cycles: Cycles, out: &mut Out) -> u32 {
     let mut peak = 0;
     for sc in SCENARIOS.iter() {
@@ -144,7 +148,9 @@ fn scenarios(set: &ModelSet<'_>, blob: &str, cycles: Cycles, out: &mut Out) -> u
         }
         let snap = est.clone();
         let mut e = est.step(&sc.step);
-        let mut work = snap.clone();
+        // Two estimators on this frame, not three: the state is 3.7 KiB.
+        let mut work = est;
+        work.clone_from(&snap);
         let used = stack::peak(STACK_PROBE, || {
             e = work.step(&sc.step);
         });
@@ -175,7 +181,8 @@ fn scenarios(set: &ModelSet<'_>, blob: &str, cycles: Cycles, out: &mut Out) -> u
 }
 
 /// The golden stream on `set`, from a fresh estimator: the digest, and every estimate if
-/// `print`.
+/// `print`. Not inlined (as [`traced_windows`]).
+#[inline(never)]
 fn golden_pass(set: &ModelSet<'_>, print: bool, out: &mut Out) {
     let mut est = Estimator::with_config(set, config());
     let mut digest = Digest::new();
