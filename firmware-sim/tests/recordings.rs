@@ -27,13 +27,14 @@ const RECORDINGS: [&str; 4] = [
     "sim-recording",
 ];
 
-/// A blob fitted on the recording's calibration and the path of its clean stream.
-fn setup(rec: &str) -> (PathBuf, PathBuf, PathBuf) {
+/// A scratch directory of its own for `test` (the tests run in parallel), a blob fitted on the
+/// recording's calibration in it, and the path of the recording's clean stream.
+fn setup(rec: &str, test: &str) -> (PathBuf, PathBuf, PathBuf) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../data")
         .join(rec);
     let calib = neck_io::Calibration::read(&root.join("calib.csv")).unwrap();
-    let d = CLI.scratch(&rec.replace('/', "-"));
+    let d = CLI.scratch(&format!("{test}-{}", rec.replace('/', "-")));
     let models = d.join("models.bin");
     std::fs::write(&models, fit_blob(&calib, ModelKind::Quadratic, 0).unwrap()).unwrap();
     (d, models, root.join("stream.csv"))
@@ -52,7 +53,7 @@ fn column(csv: &str, col: &str) -> Vec<String> {
 #[test]
 fn a_clean_recording_flags_no_sensor() {
     for rec in RECORDINGS {
-        let (d, models, stream) = setup(rec);
+        let (d, models, stream) = setup(rec, "clean");
         let out = d.join("estimates.csv");
         let (code, stderr) = CLI.run(&[
             &"replay",
@@ -85,7 +86,7 @@ fn a_clean_recording_flags_no_sensor() {
 #[test]
 fn steps_injected_into_a_recording_are_found() {
     for rec in RECORDINGS {
-        let (d, models, stream) = setup(rec);
+        let (d, models, stream) = setup(rec, "steps");
         let dir = d.join("sweep");
         let (code, stderr) = CLI.run(&[
             &"sweep",
@@ -167,7 +168,7 @@ fn the_sweep_of_a_recording_ends_with_a_verdict_per_sensor() {
         ("joint-capsule/choice-a", None),
         ("sim-recording", Some(40)),
     ] {
-        let (d, mut models, stream) = setup(rec);
+        let (d, mut models, stream) = setup(rec, &format!("verdict-{}", rows.unwrap_or(200)));
         if let Some(n) = rows {
             let root = Path::new(env!("CARGO_MANIFEST_DIR"))
                 .join("../data")
