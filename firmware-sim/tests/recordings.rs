@@ -40,6 +40,27 @@ fn setup(rec: &str, test: &str) -> (PathBuf, PathBuf, PathBuf) {
     (d, models, root.join("stream.csv"))
 }
 
+/// `sweep --models MODELS --data STREAM --out DIR --quiet` with `extra` options, which must
+/// succeed; the sweep.md it wrote.
+fn sweep(rec: &str, models: &Path, stream: &Path, dir: &Path, extra: &[&str]) -> String {
+    let mut args: Vec<&dyn AsRef<std::ffi::OsStr>> = vec![
+        &"sweep",
+        &"--models",
+        &models,
+        &"--data",
+        &stream,
+        &"--out",
+        &dir,
+        &"--quiet",
+    ];
+    for a in extra {
+        args.push(a);
+    }
+    let (code, stderr) = CLI.run(&args);
+    assert_eq!(code, Some(0), "{rec}: {stderr}");
+    std::fs::read_to_string(dir.join("sweep.md")).unwrap()
+}
+
 /// The integer value of `col` in every row of an estimate CSV.
 fn column(csv: &str, col: &str) -> Vec<String> {
     let mut lines = csv.lines();
@@ -87,21 +108,7 @@ fn a_clean_recording_flags_no_sensor() {
 fn steps_injected_into_a_recording_are_found() {
     for rec in RECORDINGS {
         let (d, models, stream) = setup(rec, "steps");
-        let dir = d.join("sweep");
-        let (code, stderr) = CLI.run(&[
-            &"sweep",
-            &"--models",
-            &models,
-            &"--data",
-            &stream,
-            &"--steps",
-            &"3",
-            &"--out",
-            &dir,
-            &"--quiet",
-        ]);
-        assert_eq!(code, Some(0), "{rec}: {stderr}");
-        let md = std::fs::read_to_string(dir.join("sweep.md")).unwrap();
+        let md = sweep(rec, &models, &stream, &d.join("sweep"), &["--steps", "3"]);
         let row = md
             .lines()
             .find(|l| l.starts_with("| step 3 sd |"))
@@ -182,18 +189,7 @@ fn the_sweep_of_a_recording_ends_with_a_verdict_per_sensor() {
             std::fs::write(&models, fit_blob(&calib, ModelKind::Quadratic, 0).unwrap()).unwrap();
         }
         let dir = d.join(format!("verdict-{}", rows.unwrap_or(200)));
-        let (code, stderr) = CLI.run(&[
-            &"sweep",
-            &"--models",
-            &models,
-            &"--data",
-            &stream,
-            &"--out",
-            &dir,
-            &"--quiet",
-        ]);
-        assert_eq!(code, Some(0), "{rec}: {stderr}");
-        let md = std::fs::read_to_string(dir.join("sweep.md")).unwrap();
+        let md = sweep(rec, &models, &stream, &dir, &[]);
         let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
         let rate: f64 = md
             .split(" Hz through")

@@ -339,6 +339,98 @@ pub fn jacobian(f: impl Fn(&[f64]) -> Vec<f64>, q: &[f64], step: &[f64]) -> DMat
     j
 }
 
+/// Why a blob has no minimal detectable bias.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum NoParityCheck {
+    /// The blob carries no forward model.
+    #[error("the blob has no forward model")]
+    Missing,
+    /// The forward model's detection level was not calibrated: the check never fires.
+    #[error("the parity check is not calibrated (it never fires)")]
+    Uncalibrated,
+}
+
+/// A blob's parity check linearised at its calibration centre, with the level a bias must
+/// reach to be seen with 90 % power.
+pub struct AtCentre {
+    /// The calibration centre (mm, deg).
+    pub centre: [f64; N_DOF],
+    /// The whitened Jacobian there, the pose free in its six components ([`parity_at`]).
+    pub free: Linearised,
+    /// The residual spreads it is whitened by (standardised units).
+    pub sigma: [f64; N_SENSORS],
+    /// The check's own threshold, in spreads.
+    pub level: f64,
+    /// `level + z_β` for 90 % power ([`Z_POWER_90`]): the MDB's `δ₀`.
+    pub delta: f64,
+}
+
+/// The parity check of `set` at its calibration centre.
+pub fn at_centre(set: &ModelSet<'_>) -> Result<AtCentre, NoParityCheck> {
+    let (parity, rows) = set.parity().ok_or(NoParityCheck::Missing)?;
+    if !(parity.valid() && parity.level < f32::MAX) {
+        return Err(NoParityCheck::Uncalibrated);
+    }
+    let centre = parity.pose_offset.map(f64::from);
+    let (free, sigma) = parity_at(parity, rows, &centre);
+    let level = f64::from(parity.level);
+    Ok(AtCentre {
+        centre,
+        free,
+        sigma,
+        level,
+        delta: level + Z_POWER_90,
+    })
+}
+
+/// What a layout lets the parity check see, at the calibration centre with the pose on the
+/// neck's shapes (free in six where the shapes cannot be found: a larger, pessimistic MDB).
+pub struct Layout {
+    /// The whitened Jacobian.
+    pub lin: Linearised,
+    /// Reading units per spread of each sensor (its residual spread times the blob's
+    /// standardisation scale).
+    pub spread: [f64; N_SENSORS],
+    /// The residual spreads in standardised units (standard deviations of each channel).
+    pub sigma: [f64; N_SENSORS],
+    /// `δ₀`: the check's level plus `z_β` for 90 % power.
+    pub delta: f64,
+}
+
+impl Layout {
+    /// The layout of `set`'s parity check.
+    pub fn of(set: &ModelSet<'_>) -> Result<Layout, NoParityCheck> {
+        let c = at_centre(set)?;
+        let scale = set.header().scale;
+        let lin = on_shapes(set, &c.centre, &c.free).map_or(c.free, |s| s.lin);
+        Ok(Layout {
+            lin,
+            spread: std::array::from_fn(|j| c.sigma[j] * f64::from(scale[j])),
+            sigma: c.sigma,
+            delta: c.delta,
+        })
+    }
+
+    /// Each sensor's minimal detectable bias in standard deviations of its channel over the
+    /// calibration (the blob's standardisation, the unit of `sweep --data`); `None` where the
+    /// pose absorbs a bias of the sensor.
+    pub fn sensor_mdb_sd(&self) -> [Option<f64>; N_SENSORS] {
+        std::array::from_fn(|j| {
+            self.lin
+                .mdb(&[j], self.delta)
+                .map(|m| m.bias[j].abs() * self.sigma[j])
+        })
+    }
+
+    /// A bias `b` (reading units per sensor) in minimal detectable biases along its own
+    /// direction: `|(I − P)·W·b| / δ₀`. From 1, the check at its level sees it with at least
+    /// 90 % power; below, no test at that false-alarm rate reliably can.
+    pub fn size_in_mdb(&self, b: &[f64; N_SENSORS]) -> f64 {
+        let d: Vec<f64> = b.iter().zip(&self.spread).map(|(b, s)| b / s).collect();
+        self.lin.residual_norm(&d) / self.delta
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -471,102 +563,4 @@ mod tests {
             assert!((got - want).abs() < 1e-12, "{j}");
         }
     }
-}
-
-/// Why a blob has no minimal detectable bias.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
-pub enum NoParityCheck {
-    /// The blob carries no forward model.
-    #[error("the blob has no forward model")]
-    Missing,
-    /// The forward model's detection level was not calibrated: the check never fires.
-    #[error("the parity check is not calibrated (it never fires)")]
-    Uncalibrated,
-}
-
-/// A blob's parity check linearised at its calibration centre, with the level a bias must
-/// reach to be seen with 90 % power.
-pub struct AtCentre {
-    /// The calibration centre (mm, deg).
-    pub centre: [f64; N_DOF],
-    /// The whitened Jacobian there, the pose free in its six components ([`parity_at`]).
-    pub free: Linearised,
-    /// The residual spreads it is whitened by (standardised units).
-    pub sigma: [f64; N_SENSORS],
-    /// The check's own threshold, in spreads.
-    pub level: f64,
-    /// `level + z_β` for 90 % power ([`Z_POWER_90`]): the MDB's `δ₀`.
-    pub delta: f64,
-}
-
-/// The parity check of `set` at its calibration centre.
-pub fn at_centre(set: &ModelSet<'_>) -> Result<AtCentre, NoParityCheck> {
-    let (parity, rows) = set.parity().ok_or(NoParityCheck::Missing)?;
-    if !(parity.valid() && parity.level < f32::MAX) {
-        return Err(NoParityCheck::Uncalibrated);
-    }
-    let centre = parity.pose_offset.map(f64::from);
-    let (free, sigma) = parity_at(parity, rows, &centre);
-    let level = f64::from(parity.level);
-    Ok(AtCentre {
-        centre,
-        free,
-        sigma,
-        level,
-        delta: level + Z_POWER_90,
-    })
-}
-
-/// What a layout lets the parity check see, at the calibration centre with the pose on the
-/// neck's shapes (free in six where the shapes cannot be found: a larger, pessimistic MDB).
-pub struct Layout {
-    /// The whitened Jacobian.
-    pub lin: Linearised,
-    /// Reading units per spread of each sensor (its residual spread times the blob's
-    /// standardisation scale).
-    pub spread: [f64; N_SENSORS],
-    /// The residual spreads in standardised units (standard deviations of each channel).
-    pub sigma: [f64; N_SENSORS],
-    /// `δ₀`: the check's level plus `z_β` for 90 % power.
-    pub delta: f64,
-}
-
-impl Layout {
-    /// The layout of `set`'s parity check.
-    pub fn of(set: &ModelSet<'_>) -> Result<Layout, NoParityCheck> {
-        let c = at_centre(set)?;
-        let scale = set.header().scale;
-        let lin = on_shapes(set, &c.centre, &c.free).map_or(c.free, |s| s.lin);
-        Ok(Layout {
-            lin,
-            spread: std::array::from_fn(|j| c.sigma[j] * f64::from(scale[j])),
-            sigma: c.sigma,
-            delta: c.delta,
-        })
-    }
-
-    /// Each sensor's minimal detectable bias in standard deviations of its channel over the
-    /// calibration (the blob's standardisation, the unit of `sweep --data`); `None` where the
-    /// pose absorbs a bias of the sensor.
-    pub fn sensor_mdb_sd(&self) -> [Option<f64>; N_SENSORS] {
-        std::array::from_fn(|j| {
-            self.lin
-                .mdb(&[j], self.delta)
-                .map(|m| m.bias[j].abs() * self.sigma[j])
-        })
-    }
-
-    /// A bias `b` (reading units per sensor) in minimal detectable biases along its own
-    /// direction: `|(I − P)·W·b| / δ₀`. From 1, the check at its level sees it with at least
-    /// 90 % power; below, no test at that false-alarm rate reliably can.
-    pub fn size_in_mdb(&self, b: &[f64; N_SENSORS]) -> f64 {
-        let d: Vec<f64> = b.iter().zip(&self.spread).map(|(b, s)| b / s).collect();
-        self.lin.residual_norm(&d) / self.delta
-    }
-}
-
-/// Each sensor's minimal detectable bias under `set`'s parity check, in standard deviations
-/// of its channel ([`Layout::sensor_mdb_sd`]).
-pub fn sensor_mdb_sd(set: &ModelSet<'_>) -> Result<[Option<f64>; N_SENSORS], NoParityCheck> {
-    Layout::of(set).map(|l| l.sensor_mdb_sd())
 }

@@ -60,7 +60,9 @@ pub fn run_recorded(
     };
     let result = run_cases(opts, &prepared, config, &progress);
     Sweep {
-        mdb: host_trainer::reliability::sensor_mdb_sd(set).ok(),
+        mdb: host_trainer::reliability::Layout::of(set)
+            .ok()
+            .map(|l| l.sensor_mdb_sd()),
         ..Sweep::gather(opts, vec![(0, result)])
     }
 }
