@@ -68,6 +68,13 @@ impl Outcome {
     pub fn over(e: PoseError, clean: &Outcome) -> bool {
         e.0 > 2.0 * clean.worst.0 || e.1 > 2.0 * clean.worst.1
     }
+
+    /// Whether an error exceeds the late-error bound of a fault set: twice the larger of
+    /// `clean`'s worst and `left_out`, the worst of the clean stream with the set's sensors
+    /// reading NaN throughout ([`MultiBias::left_out`]), in position or orientation.
+    pub fn beyond_bound(e: PoseError, clean: &Outcome, left_out: PoseError) -> bool {
+        e.0 > 2.0 * clean.worst.0.max(left_out.0) || e.1 > 2.0 * clean.worst.1.max(left_out.1)
+    }
 }
 
 /// One seed's fitted neck for several-bias runs.
@@ -91,6 +98,34 @@ impl MultiBias {
     /// The clean stream (`sensors` 0), scored over its whole length.
     pub fn clean(&self) -> Result<Outcome, SimError> {
         self.stream(&self.models()?, 0, 0.0)
+    }
+
+    /// The worst trusted error of the clean stream with the sensors of the mask `sensors`
+    /// reading NaN throughout, as sensors left out of the pose from the start.
+    pub fn left_out(&self, sensors: u8) -> Result<PoseError, SimError> {
+        let set = self.models()?;
+        let st = Stream::from_samples(
+            &self.neck.trajectory,
+            &[],
+            &self.neck.neck.units(),
+            self.seed,
+        );
+        let mut est = Estimator::with_config(&set, self.config);
+        let mut worst = (0.0f64, 0.0f64);
+        for (row, truth) in st.readings.iter().zip(&st.true_pose) {
+            let mut r = row.map(|v| v as f32);
+            for (i, v) in r.iter_mut().enumerate() {
+                if sensors & (1 << i) != 0 {
+                    *v = f32::NAN;
+                }
+            }
+            let e = est.step(&r);
+            if e.status != Status::Unreliable {
+                let (p, o) = pose_error(&e.pose.map(f64::from), truth);
+                worst = (worst.0.max(p), worst.1.max(o));
+            }
+        }
+        Ok(worst)
     }
 
     /// Every set of `k` sensors biased by `size_mm`.

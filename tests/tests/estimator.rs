@@ -282,14 +282,13 @@ fn a_search_that_finds_nothing_consistent_carries_on_over_the_next_steps() {
     let steps: Vec<_> = (0..4).map(|_| est.step(&r)).collect();
     // Stage 3 on the first step, nothing consistent: `unreliable` while the search carries on
     // at stage 4 on the second step, where several sub-ensembles are consistent and none
-    // stands out: no one to blame, nominal (as a search in one step found). From stage 3
-    // again on the third step, nominal meanwhile since the last search that went as deep
-    // blamed no one (no alternating verdict on a condition that persists).
+    // stands out. The disagreement of stage 2 is far beyond what one sensor explains (the
+    // influence test's alarm), so no one to blame is not a pose to trust: still unreliable,
+    // and so on every step while the condition persists.
     let stages: Vec<u8> = steps.iter().map(|e| e.search_stage).collect();
     assert_eq!(stages, [4, 0, 4, 0], "{steps:?}");
     let status: Vec<Status> = steps.iter().map(|e| e.status).collect();
-    use Status::{Nominal, Unreliable};
-    assert_eq!(status, [Unreliable, Nominal, Nominal, Nominal]);
+    assert_eq!(status, [Status::Unreliable; 4], "{steps:?}");
     for e in &steps {
         assert_eq!(e.faulty, 0, "{e:?}");
         assert!(e.pose.iter().all(|v| v.is_finite()));
@@ -298,7 +297,7 @@ fn a_search_that_finds_nothing_consistent_carries_on_over_the_next_steps() {
     let settled = Estimator::new(&set).settle(&r);
     assert_eq!(
         (settled.status, settled.pose, settled.search_stage),
-        (Nominal, steps[1].pose, 0)
+        (Status::Unreliable, steps[1].pose, 0)
     );
     // 28 stage-2 models on every step, then the 56 of stage 3 or the 70 of stage 4.
     let cost: Vec<u16> = steps.iter().map(|e| e.evaluations).collect();

@@ -1,26 +1,27 @@
-//! Several biases at once ([`firmware_sim::multi`], docs/detection.md fifth and sixth rounds).
+//! Several biases at once ([`firmware_sim::multi`], docs/detection.md, "Several faults at once").
 //!
 //! GIVEN a blob fitted on 20 static poses of each design (seed 1) and its 300 Hz trajectory,
 //! WHEN every pair and every triple of sensors is biased by 4 mm at once (signs alternating),
-//! THEN the samples a controller would trust from 0.5 s to 1 s after the onset are more than
-//! twice the clean stream's worst off in no more cases than the detector lets through today.
+//! THEN the samples a controller would trust from 0.5 s to 1 s after the onset are beyond the
+//! late-error bound (twice the larger of the clean stream's worst and that of the clean stream
+//! with the set's sensors left out) in no more cases than the detector lets through today.
 //!
 //! Several biases at once are a known limit with 20 calibration poses (the README says so);
-//! these ceilings guard against a change that trusts more of them, as the pair isolation tried
-//! in the sixth round did: on `default` it turned three 4 mm biases, never trusted, into a
-//! `degraded` pose 12° off. Each ceiling is today's count plus 2, but `default`'s triples: 0.
+//! these ceilings guard against a change that trusts more of them (a pair isolation tried once
+//! turned three 4 mm biases on `default`, never trusted, into a `degraded` pose 12° off). Each
+//! ceiling is today's count plus 2, but `default`'s, which are 0.
 
 use firmware_sim::multi::{MultiBias, Outcome};
 use firmware_sim::replay::config_at;
 use neck_sim::design::Design;
 
-/// (design, ceiling of the 28 pairs, ceiling of the 56 triples) over 2× the clean max late.
+/// (design, ceiling of the 28 pairs, ceiling of the 56 triples) beyond the bound late.
 const CEILINGS: [(Design, usize, usize); 5] = [
-    (Design::Default, 3, 0),
+    (Design::Default, 0, 0),
     (Design::Variant, 4, 8),
-    (Design::IncrementalAdc, 5, 13),
-    (Design::WeakTorsion, 14, 30),
-    (Design::Hysteresis, 16, 33),
+    (Design::IncrementalAdc, 5, 14),
+    (Design::WeakTorsion, 11, 26),
+    (Design::Hysteresis, 10, 29),
 ];
 
 #[test]
@@ -42,12 +43,15 @@ fn four_mm_biases_on_several_sensors_are_trusted_no_more_often_than_today() {
         );
         for (k, ceiling) in [(2, pairs), (3, triples)] {
             let cases = bench.cases(k, 4.0).expect("the biased streams run");
-            let over: Vec<&Outcome> = cases
-                .iter()
-                .filter(|c| Outcome::over(c.late, &clean))
-                .collect();
+            let mut over: Vec<&Outcome> = Vec::new();
+            for c in &cases {
+                let left_out = bench.left_out(c.sensors).expect("the stream runs");
+                if Outcome::beyond_bound(c.late, &clean, left_out) {
+                    over.push(c);
+                }
+            }
             report.push_str(&format!(
-                "{design}, {k} sensors at 4 mm: {} of {} trusted > 2x the clean max late\n",
+                "{design}, {k} sensors at 4 mm: {} of {} trusted beyond the bound late\n",
                 over.len(),
                 cases.len()
             ));

@@ -228,3 +228,51 @@ fn a_case_beyond_the_bound_only_while_its_bias_was_within_the_layouts_limit_is_t
         goal.measured
     );
 }
+
+/// GIVEN a blob fitted on 200 poses of the default design (seed 1, 300 Hz), WHEN every pair
+/// of sensors is biased by 8 mm at once (same and opposite signs, an onset during a hold and
+/// one during a move), THEN every case is isolated exactly or `unreliable` within 0.5 s, at
+/// least three in four are isolated exactly, and none is trusted beyond the bound: two large
+/// biases leave every stage-2 sub-ensemble inconsistent, and the search goes on to the pair's
+/// own one at stage 3 rather than failing closed for as long as the faults stand.
+#[test]
+fn two_large_biases_at_once_are_isolated_as_a_pair() {
+    let mut opts = SetOptions::new(Design::Default, RATE_HZ, Faults::Pairs);
+    opts.sweep.seeds = vec![1];
+    opts.sweep.train_rows = 200;
+    opts.sweep.onsets = 1;
+    opts.sizes = SetSizes {
+        steps: vec![8.0],
+        drifts: Vec::new(),
+        ..SetSizes::default()
+    };
+    let sweep = run_sets(&opts, config_at(RATE_HZ).expect("a valid rate"), None);
+    let pairs: Vec<&SetResult> = sweep
+        .cases
+        .iter()
+        .filter(|c| c.fault.family == Family::StepPair)
+        .collect();
+    assert_eq!(pairs.len(), 28 * 4 * 2);
+    let within = (LATE_S * RATE_HZ).round() as usize;
+    let contained = pairs
+        .iter()
+        .filter(|c| c.contained.is_some_and(|s| s <= within))
+        .count();
+    let isolated = pairs.iter().filter(|c| c.isolated).count();
+    let beyond: Vec<String> = pairs
+        .iter()
+        .filter(|c| sweep.beyond_bound(c))
+        .map(|c| format!("{:?} at {} s", c.fault.modes, c.onset_s))
+        .collect();
+    assert_eq!(
+        contained,
+        pairs.len(),
+        "isolated exactly or unreliable within 0.5 s"
+    );
+    assert!(
+        4 * isolated >= 3 * pairs.len(),
+        "{isolated} of {} isolated exactly within 0.5 s",
+        pairs.len()
+    );
+    assert!(beyond.is_empty(), "trusted beyond the bound: {beyond:?}");
+}

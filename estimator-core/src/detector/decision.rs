@@ -141,9 +141,13 @@ pub(crate) struct Progress {
     /// consistent sub-ensembles at a deeper stage, none standing out: nominal, as where the
     /// whole ensemble extrapolates beyond the calibrated workspace).
     pub(crate) blameless: bool,
-    /// With two or more sensors excluded (no influence test, the paper's variances alone), the
-    /// hypothesis the last step's search would have blamed (empty: none; `next` is then its
-    /// stage): a blame stands only when two consecutive samples make it.
+    /// A blame awaiting confirmation on the next step (empty: none). With two or more sensors
+    /// excluded (no influence test, the paper's variances alone), the hypothesis the last
+    /// step's search would have blamed (`next` is then its stage): a blame stands only when
+    /// two consecutive samples make it. With fewer, a set blamed beyond the first stage while
+    /// the influence test raised an alarm (`next` is then the stage after its own): it is
+    /// isolated only where no consistent hypothesis of that next stage is disjoint from it
+    /// ([`super::staged::confirmation`]).
     pub(crate) pending: SensorSet,
 }
 

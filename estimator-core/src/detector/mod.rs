@@ -20,11 +20,13 @@
 //!    disagreement where the paper's statistic confirms it, and settling `H = F`.
 //! 6. **The stage's verdict** (paper, [`Search::stage_verdict`]): the lowest-scoring
 //!    hypothesis, consistent and [`SEPARATION`] below the next, isolates its new sensors
-//!    `H \ F` (with the variances alone, on two consecutive samples: [`Search::blame`]);
-//!    a detection nobody explains fails closed ([`Search::fail_closed`]); consistent
-//!    hypotheses none of which stands out blame nobody ([`Search::no_blame`]: the
-//!    weighted nominal pose, or the least inconsistent one). Nothing consistent: the next
-//!    stage, and after stage 5 unreliable ([`Decision::nothing_consistent`]).
+//!    `H \ F` (with the variances alone, on two consecutive samples: [`Search::blame`]).
+//!    Nothing consistent: the next stage, and after stage 5 unreliable
+//!    ([`Decision::nothing_consistent`]); a fault on more sensors than the stage leaves out
+//!    is found deeper, also where the influence test raised an alarm. Consistent
+//!    hypotheses: a detection none of them explains alone fails closed
+//!    ([`Search::fail_closed`]), else none standing out blame nobody ([`Search::no_blame`]:
+//!    the weighted nominal pose, or the least inconsistent one).
 //!
 //! Every loop runs over a fixed table: the worst case evaluates all 210 models once (the
 //! estimator's re-admission check adds at most one stage-2 pass, on steps that isolate
@@ -152,6 +154,18 @@ pub(crate) fn search(
             first,
             in_context: first && tracker.is_some(),
         };
+        // A set blamed on the last sample under an alarm is confirmed at this stage.
+        let confirming = f < constants::VARIANCES_ALONE_FROM && !resume.pending.is_empty();
+        if !first && stage.get() == resume.next && confirming {
+            return staged::confirmation(
+                ens,
+                stage,
+                forced,
+                resume.pending,
+                run.evidence,
+                run.least,
+            );
+        }
         let scan = run.scan(ens, place, &mut ctx);
         if place.in_context {
             if let Some(tracker) = tracker.as_deref_mut() {

@@ -5,7 +5,7 @@
 
 use super::constants::{AGREEMENT, SEPARATION, VARIANCES_ALONE_FROM};
 use super::context::Context;
-use super::decision::{least_or_inconsistent, Decision, Progress, Verdict};
+use super::decision::{least_or_inconsistent, Decision, Evidence, Progress, Verdict};
 use super::{hypotheses, keep_better, Place, Search};
 use crate::ensemble::{stats, Ensemble, SubEnsemble};
 use crate::masks::Stage;
@@ -90,9 +90,6 @@ impl Search {
         ctx: &Context,
     ) -> Option<Decision> {
         let best = scan.best?;
-        if let Some(d) = self.fail_closed(scan, best, place.stage, ctx) {
-            return Some(d);
-        }
         // Only sensors at their rails excluded, and the influence test, which reads every other
         // sensor, detects nothing: the variances' disagreement is the models' where the
         // calibration rarely went (a rail is such a place), not a fault. No blame, no deeper
@@ -107,16 +104,22 @@ impl Search {
         if best.score > 1.0 && !blind {
             return None;
         }
+        if let Some(d) = self.fail_closed(scan, best, place.stage, ctx) {
+            return Some(d);
+        }
         if !quiet && self.stands_out(scan, best, place) {
-            return Some(self.blame(best, place.stage, resume));
+            return Some(self.blame(best, place, resume));
         }
         Some(self.no_blame(best, place, blind, ctx))
     }
 
     /// Fail closed (our extension, detection.md "The detector" point 7): the influence test
-    /// raised an alarm it could not pin, and the paper's rule does not single out one
-    /// consistent hypothesis by [`SEPARATION`] either: unreliable, the pose from the whole
-    /// context with nothing excluded, else from the least inconsistent sub-ensemble.
+    /// raised an alarm it could not pin, the stage has consistent hypotheses, and the
+    /// paper's rule does not single out one of them by [`SEPARATION`]: unreliable, the pose
+    /// from the whole context with nothing excluded, else from the least inconsistent
+    /// sub-ensemble. Where nothing at the stage is consistent the search goes deeper first
+    /// (two large biases at once leave every sub-ensemble of stage 2 inconsistent, and the
+    /// pair's own one consistent at stage 3).
     #[inline(always)]
     fn fail_closed(
         &self,
@@ -171,9 +174,23 @@ impl Search {
     /// deciding alone ([`VARIANCES_ALONE_FROM`] sensors excluded) it must be the same on two
     /// consecutive samples: on the first the estimate is unreliable and the search goes on at
     /// this stage on the next sample (the estimate's `search_stage` says so, and
-    /// `Estimator::settle` steps on).
+    /// `Estimator::settle` steps on). Beyond the first stage while the influence test raised
+    /// an alarm, the set is confirmed one stage deeper on the next sample
+    /// ([`confirmation`]), the estimate unreliable meanwhile: three biases at once
+    /// can read as two on other sensors, and the deeper stage is where the three show.
     #[inline(always)]
-    fn blame(&self, best: SubEnsemble, stage: Stage, resume: Progress) -> Decision {
+    fn blame(&self, best: SubEnsemble, place: Place, resume: Progress) -> Decision {
+        let stage = place.stage;
+        if !place.first && self.findings.alarm {
+            if let Some(deeper) = Stage::new(stage.get() + 1) {
+                return Decision::ended(Verdict::Unreliable, best, self.forced, &self.evidence)
+                    .carried(Progress {
+                        next: deeper.get(),
+                        pending: best.h,
+                        ..Progress::DONE
+                    });
+            }
+        }
         if self.f >= VARIANCES_ALONE_FROM && resume.pending != best.h {
             return Decision::ended(Verdict::Unreliable, best, self.forced, &self.evidence)
                 .carried(Progress {
@@ -253,5 +270,52 @@ impl Search {
         }
         let chosen = least_or_inconsistent(self.least, self.forced);
         Decision::ended(Verdict::Unreliable, chosen, self.forced, &self.evidence).carried(progress)
+    }
+}
+
+/// The confirmation of a set blamed on the last sample beyond the first stage under an alarm
+/// (`confirm`, the last step's [`Progress::pending`], [`Search::blame`]), at `stage`, the one after its own: isolated, the pose from
+/// the best consistent hypothesis that contains it, unless a consistent hypothesis shares
+/// none of its sensors beyond `forced`: another explanation of the readings stands beside
+/// it, and the estimate is unreliable, the pose from the least inconsistent sub-ensemble of
+/// `least` and this stage (the search starts afresh on the next sample). Its own pass over
+/// the stage's hypotheses, on this step only; out of line and given the search's state by
+/// value, so that the search's own loops keep that state in registers.
+#[inline(never)]
+pub(super) fn confirmation(
+    ens: &mut Ensemble<'_, '_>,
+    stage: Stage,
+    forced: SensorSet,
+    confirm: SensorSet,
+    evidence: Evidence,
+    mut least: Option<SubEnsemble>,
+) -> Decision {
+    let inv = stage.of(&ens.inv_threshold);
+    let mut holder: Option<SubEnsemble> = None;
+    let mut rival = false;
+    for &h in hypotheses(stage) {
+        if !forced.is_subset(h) {
+            continue;
+        }
+        let (s, ss, n) = ens.sums(h);
+        let e = stats(h, stage, &s, &ss, n, &inv);
+        keep_better(&mut least, &e);
+        if e.score > 1.0 {
+            continue;
+        }
+        if confirm.is_subset(h) {
+            keep_better(&mut holder, &e);
+        } else if h.intersection(confirm) == forced {
+            rival = true;
+        }
+    }
+    match holder {
+        Some(e) if !rival => Decision::ended(Verdict::Isolated, e, confirm, &evidence),
+        _ => Decision::ended(
+            Verdict::Unreliable,
+            least_or_inconsistent(least, forced),
+            forced,
+            &evidence,
+        ),
     }
 }
