@@ -42,6 +42,7 @@ use crate::detector::constants::{
 use crate::features::N_DOF;
 use crate::masks::N_SENSORS;
 use crate::real::Real;
+use crate::sensors::SensorSet;
 
 /// The part of the influence test's calibration that depends on the models it runs on: the
 /// 28 stage-2 models with nothing excluded ([`Influence::table`]), or the 21 stage-3 models
@@ -365,6 +366,48 @@ impl Signatures {
     }
 }
 
+/// The pair of sensors whose faults together explain a vector `v` of normalised influences
+/// best, and how much more of `|v|²` it explains than the best single sensor's fault: the
+/// generalised likelihood ratio of two faults against one (`E_pair − E_best`, in the
+/// normalised units, where each influence's noise has unit variance). `E_pair = bᵀG⁻¹b` with
+/// `b_f = a_f·v` and `G` the Gram matrix of the two signatures; a pair whose signatures are
+/// (nearly) collinear explains nothing more than one of them and is skipped (the empty set:
+/// no pair). 64 + 28 × 24 multiply-adds: run only where the level test is about to isolate.
+#[inline(never)]
+pub(crate) fn pair(sig: &Signatures, v: &[f32; N_SENSORS]) -> (SensorSet, f32) {
+    let (_, e_best, _, _, _) = sig.explain(v);
+    let mut b = [0.0f32; N_SENSORS];
+    for (b, a) in b.iter_mut().zip(&sig.a) {
+        *b = a.iter().zip(v).map(|(a, r)| a * r).sum();
+    }
+    let mut best = (SensorSet::EMPTY, e_best);
+    for f in 0..N_SENSORS {
+        for h in f + 1..N_SENSORS {
+            let (Some(af), Some(ah)) = (sig.a.get(f), sig.a.get(h)) else {
+                continue;
+            };
+            let gff: f32 = af.iter().map(|x| x * x).sum();
+            let ghh: f32 = ah.iter().map(|x| x * x).sum();
+            let gfh: f32 = af.iter().zip(ah).map(|(x, y)| x * y).sum();
+            let det = gff * ghh - gfh * gfh;
+            // Collinear signatures, an inert row (the excluded sensor's) or a NaN: no pair.
+            if det.is_nan() || det <= 1e-3 * gff * ghh {
+                continue;
+            }
+            let (bf, bh) = (
+                b.get(f).copied().unwrap_or(0.0),
+                b.get(h).copied().unwrap_or(0.0),
+            );
+            let e = (ghh * bf * bf - 2.0 * gfh * bf * bh + gff * bh * bh) / det;
+            if e > best.1 {
+                best = (SensorSet::from_bits((1u8 << f) | (1u8 << h)), e);
+            }
+        }
+    }
+    let gain = best.1 - e_best;
+    (best.0, if gain.is_nan() { 0.0 } else { gain })
+}
+
 /// The influences `Δ_g = P − A_g` of a context (the 28 stage-2 models, or the 21 stage-3
 /// models that do not read the excluded sensor) from its sub-ensembles' sums: `sums` yields,
 /// sensor by sensor, the sum of the predictions of the members of sub-ensemble `g` (the models
@@ -496,6 +539,11 @@ impl Tracker {
     /// The table's signatures.
     pub(crate) fn signatures(&self) -> &Signatures {
         &self.signatures
+    }
+
+    /// The smoothed influences the level test last ran on (`None` after a fresh start).
+    pub(crate) fn level(&self) -> Option<&[f32; N_SENSORS]> {
+        self.level.as_ref()
     }
 
     /// The influences were not computed at this sample (sensors excluded): start afresh.

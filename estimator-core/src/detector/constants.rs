@@ -97,6 +97,15 @@ pub const RESIDUAL_WEIGHT: f32 = 3.0;
 /// (detection.md, "What was tried", isolation gap).
 pub const ISOLATION_GAP: f32 = 0.25;
 
+/// How much more of the normalised influences (in their noise variance: one degree of
+/// freedom's worth) a pair of sensors that leaves the level test's best sensor out must
+/// explain for that sensor not to be isolated: two drifts on l3 and l5 on `default` read as
+/// a fault of healthy l2, whose isolation left the pair to pull the pose 11° off unseen.
+/// Over the 24 design × rate × poses pair sweeps, cases beyond the bound 19,156 → 18,936 and
+/// cases flagging a healthy sensor 4,331 → 3,396; a margin of 0 measured the same
+/// (docs/history/detection-rounds.md, eleventh round).
+pub const PAIR_MARGIN: f32 = 1.0;
+
 /// Time constant of the smoothing of the influences before the level test (s): sensor noise
 /// averages out, a fault stays. It took ≥ 2 mm steps isolated within 10 samples on
 /// `weak-torsion` from 85 to 96.7 % (detection.md, "What was tried", jump test).

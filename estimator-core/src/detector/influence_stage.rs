@@ -2,7 +2,9 @@
 //! points 4–8 and 10): in the first stage of a search with nothing or one sensor excluded, the
 //! influence test reads the context's disagreement before the paper's rule does.
 
-use super::constants::{CONFIRMATION, ISOLATION_GAP, SEPARATION, UNRELIABLE_RAW, UNRELIABLE_SCORE};
+use super::constants::{
+    CONFIRMATION, ISOLATION_GAP, PAIR_MARGIN, SEPARATION, UNRELIABLE_RAW, UNRELIABLE_SCORE,
+};
 use super::context::{variance_penalty, Context};
 use super::decision::{Decision, Verdict};
 use super::Search;
@@ -104,6 +106,9 @@ impl Search {
         } else {
             look_alike(t, &self.evidence.hyp_score).map(|g| (g, SEPARATION))
         }?;
+        if t.score >= 1.0 && self.pair_outside(tracker, g) {
+            return None;
+        }
         let forced = self.forced;
         let e = ens.evaluate(forced.with(g));
         let lowest = (0u8..)
@@ -119,6 +124,25 @@ impl Search {
             ));
         }
         None
+    }
+
+    /// Two faults at once (our extension): whether a pair of sensors that leaves `g` out
+    /// explains the smoothed influences better than `g` alone by more than [`PAIR_MARGIN`]
+    /// (nothing excluded only). Two biases at once can read as the fault of a third, healthy
+    /// sensor; latching it leaves the two faulty ones to a layout with one redundant direction
+    /// less, where they pull the pose off unseen. So the level test does not isolate `g`; the
+    /// pair is found by the stages (the paper's variances and the fault set search) as it
+    /// grows.
+    #[inline(never)]
+    fn pair_outside(&self, tracker: &Tracker, g: u8) -> bool {
+        if !self.forced.is_empty() {
+            return false;
+        }
+        let Some(level) = tracker.level() else {
+            return false;
+        };
+        let (pair, gain) = influence::pair(tracker.signatures(), level);
+        !pair.is_empty() && !pair.contains(g) && gain > PAIR_MARGIN
     }
 
     /// Point 10, `H = F` with one sensor excluded, consistent and no alarm: degraded, no new

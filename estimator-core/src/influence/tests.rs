@@ -119,3 +119,46 @@ fn the_influences_are_the_context_mean_minus_each_sub_ensembles_mean_in_f32_and_
         assert_eq!(f64::from(*a), *b, "the same formula in both precisions");
     }
 }
+
+/// The table of [`table`] with sensor 7's fault showing as much in `r_2` and `r_4` as in its
+/// own `r_7`: two faults at once on sensors 2 and 4 read, one sensor at a time, as a fault
+/// on 7.
+fn third_looks_like_a_pair() -> Influence {
+    let mut t = table();
+    t.table.signature[7] = [0.0, 0.0, 0.7, 0.0, 0.7, 0.0, 0.0, 0.5];
+    t
+}
+
+fn rho(t: &Influence, d: &[[f32; N_DOF]; N_SENSORS]) -> (Signatures, [f32; N_SENSORS]) {
+    let sig = t.signatures();
+    let r = normalised(&sig, d, 1.0);
+    (sig, r)
+}
+
+#[test]
+fn two_faults_that_read_as_a_third_sensor_are_explained_better_by_their_pair() {
+    let t = third_looks_like_a_pair();
+    let mut d = delta_on(2, 10.0);
+    d[4][0] = 10.0;
+    let (sig, r) = rho(&t, &d);
+    // One sensor at a time, healthy sensor 7 explains the two faults best ...
+    assert_eq!(test(&sig, &r).best, 7);
+    // ... and the pair of the two faulty ones explains all of it, more than sensor 7 alone.
+    let (pair, gain) = pair(&sig, &r);
+    assert_eq!(pair, SensorSet::from_bits(0b0001_0100));
+    assert!(gain > 10.0, "{gain}");
+}
+
+#[test]
+fn a_single_fault_is_explained_by_no_pair_without_it() {
+    let t = third_looks_like_a_pair();
+    // A fault on sensor 7 moves r_2, r_4 and r_7 along its signature.
+    let mut d = [[0.0; N_DOF]; N_SENSORS];
+    for (g, v) in [(2, 7.0), (4, 7.0), (7, 5.0)] {
+        d[g][0] = v;
+    }
+    let (sig, r) = rho(&t, &d);
+    assert_eq!(test(&sig, &r).best, 7);
+    let (pair, gain) = pair(&sig, &r);
+    assert!(pair.contains(7) || gain <= 0.0, "{pair:?} {gain}");
+}
