@@ -274,13 +274,14 @@ impl Search {
 }
 
 /// The confirmation of a set blamed on the last sample beyond the first stage under an alarm
-/// (`confirm`, the last step's [`Progress::pending`], [`Search::blame`]), at `stage`, the one after its own: isolated, the pose from
-/// the best consistent hypothesis that contains it, unless a consistent hypothesis shares
-/// none of its sensors beyond `forced`: another explanation of the readings stands beside
-/// it, and the estimate is unreliable, the pose from the least inconsistent sub-ensemble of
-/// `least` and this stage (the search starts afresh on the next sample). Its own pass over
-/// the stage's hypotheses, on this step only; out of line and given the search's state by
-/// value, so that the search's own loops keep that state in registers.
+/// (`confirm`, the last step's [`Progress::pending`]; [`Search::blame`]), at `stage`, the one
+/// after its own: isolated, the pose from the best consistent hypothesis that contains it,
+/// unless a consistent hypothesis shares none of its sensors beyond `forced`: another
+/// explanation of the readings stands beside it, and the estimate is unreliable, the pose
+/// from the least inconsistent sub-ensemble of `least` and this stage (the search starts
+/// afresh on the next sample). Its own pass over the stage's hypotheses, on this step only;
+/// out of line and given the search's state by value, so that the search's own loops keep
+/// that state in registers.
 #[inline(never)]
 pub(super) fn confirmation(
     ens: &mut Ensemble<'_, '_>,
