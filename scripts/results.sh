@@ -12,8 +12,8 @@
 #   scripts/results.sh --check    regenerate into a temporary file; fail if either differs
 set -euo pipefail
 cd "$(dirname "$0")/.."
-# Lines left out of the comparison: stamps, times per call (µs) and fit times (ms).
-STAMPED='^_Stamped_|µs|in [0-9.]+ ms'
+# Lines left out of the comparison: stamps, times per call (µs), fit times (ms) and the report's run time (s).
+STAMPED='^_Stamped_|µs|in [0-9.]+ ms|Computed in [0-9]+ s'
 check=false
 [ "${1:-}" = --check ] && check=true
 t0=$(date +%s)
@@ -126,6 +126,16 @@ else
   echo "The sweep of this checkout has no \`--faults\` option (\`firmware-sim sweep --help\`): several"
   echo "faults at once are covered by the fault matrix (\`firmware-sim matrix\`) and the tests until it has."
 fi
+
+echo
+echo "## False flags on long clean streams"
+echo
+echo "Samples flagged (a sensor reported faulty, or the estimate \`unreliable\`) on fault-free streams"
+echo "of each design: 10⁶ samples at 300 Hz and 10⁵ at 10 Hz, blobs fitted on 200 and on 20"
+echo "calibration poses (seed 1). A detection level is kept only with none of them flagged."
+show "scripts/clean-long.sh"
+./scripts/clean-long.sh "$work/clean-long" >/dev/null
+cat "$work/clean-long/table.md"
 
 echo
 echo "## Recordings"

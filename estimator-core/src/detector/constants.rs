@@ -1,11 +1,13 @@
 //! Every number the detector decides by, with what it means and where it was measured.
 //!
-//! "detection.md" is docs/detection.md: "The detector" is its numbered description of the
-//! method, "What was tried" its measurements of the alternatives, and `§ "…"` the section of
-//! its measurements whose title ends so (each figure there names the sweep it came from). The detection level `K` itself is not here: the trainer calibrates it
-//! into the blob (`threshold = K²`, `K = 10` by default, `fit --influence-k`; detection.md,
-//! "The detector" point 4 and § "where the reading lies", the table of `K` against
-//! the extrapolation scale), as it does the scale's ceiling (`fit --max-extrapolation`, 4).
+//! Where a comment cites `detection.md, "The detector" point N`, that is point N of the
+//! numbered list in docs/detection.md, "The influence test" (the method); "What was tried"
+//! and `§ "…"` (the section whose title ends so) are the measurements of the alternatives in
+//! docs/history/detection-rounds.md, each figure there naming the sweep it came from. The
+//! detection level `K` itself is not here: the trainer calibrates it into the blob
+//! (`threshold = K²`, `K = 10` by default, `fit --influence-k`; "The detector" point 4, and
+//! § "where the reading lies" for the table of `K` against the extrapolation scale), as it
+//! does the scale's ceiling (`fit --max-extrapolation`, 4).
 
 // ---- The paper's staged variance search (§4.3) ----
 
