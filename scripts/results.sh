@@ -30,11 +30,8 @@ machine="$(uname -sm), $(nproc) cores"
 stamp() { printf '_Stamped_ (commit %s, %s): %s\n' "$commit" "$machine" "$*"; }
 # A command as shown on the page.
 show() { printf '\n```sh\n%s\n```\n\n' "$*"; }
-designs=$("$fs" sweep --help | grep -o 'Neck design: [^[]*' | sed 's/Neck design: //; s/,//g')
-# The sweep's own list of designs may lag: every design neck-sim knows.
-for d in sensor-board; do
-  case " $designs " in *" $d "*) ;; *) "$fs" sweep --design "$d" --help >/dev/null 2>&1 && designs="$designs $d" ;; esac
-done
+# Every design the sweep offers (`--design`'s possible values).
+designs=$("$fs" sweep -h | grep -A1 -- '--design' | grep -o 'possible values: [^]]*' | sed 's/possible values: //; s/,//g')
 
 {
 echo "# Results"

@@ -293,8 +293,6 @@ impl<'a> ModelSet<'a> {
         Self::from_bytes(blob)
     }
 
-    /// The influence test's table for excluded sensor `e` (0-based), in place in the blob
-    /// (layout of [`TABLE_ROWS`]; `None` for `e ≥ 8`).
     /// The parity check: its calibration and forward model.
     pub fn parity(&self) -> Option<(&Parity, &'a [[f32; N_DOF]; PARITY_ROWS])> {
         Some((&self.header.parity, self.parity_rows()?))
@@ -306,6 +304,8 @@ impl<'a> ModelSet<'a> {
         self.coef.get(start..)?.first_chunk::<PARITY_ROWS>()
     }
 
+    /// The influence test's table for excluded sensor `e` (0-based), in place in the blob
+    /// (layout of [`TABLE_ROWS`]; `None` for `e ≥ 8`).
     pub(crate) fn exclusion(&self, e: usize) -> Option<&'a [[f32; N_DOF]; TABLE_ROWS]> {
         if e >= N_SENSORS {
             return None;

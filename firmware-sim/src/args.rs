@@ -7,6 +7,32 @@ use clap::{Args, ValueEnum};
 
 use firmware_sim::demo::STREAM_SECONDS;
 use firmware_sim::sweep::Faults;
+use neck_sim::design::Design;
+
+/// A neck design on the command line, by its name (`--help` lists them).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct DesignArg(pub(crate) Design);
+
+/// Every design, as the command line offers them.
+const DESIGNS: [DesignArg; Design::ALL.len()] = {
+    let mut all = [DesignArg(Design::ALL[0]); Design::ALL.len()];
+    let mut i = 1;
+    while i < all.len() {
+        all[i] = DesignArg(Design::ALL[i]);
+        i += 1;
+    }
+    all
+};
+
+impl ValueEnum for DesignArg {
+    fn value_variants<'a>() -> &'a [Self] {
+        &DESIGNS
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        Some(clap::builder::PossibleValue::new(self.0.name()))
+    }
+}
 
 /// The options of `firmware-sim simulate`.
 #[derive(Args)]
@@ -23,9 +49,9 @@ pub(crate) struct SimulateArgs {
     /// Length of each stream (s).
     #[arg(long, default_value_t = STREAM_SECONDS)]
     pub(crate) duration: f64,
-    /// Neck design: default, variant, incremental-adc, weak-torsion, hysteresis, sensor-board.
-    #[arg(long, default_value = "default")]
-    pub(crate) design: String,
+    /// Neck design
+    #[arg(long, value_enum, default_value = "default")]
+    pub(crate) design: DesignArg,
     /// Sample rate of the streams (Hz).
     #[arg(long, default_value_t = 300.0)]
     pub(crate) rate: f64,
@@ -75,9 +101,9 @@ pub(crate) struct MatrixArgs {
     pub(crate) clean_seconds: f64,
     #[command(flatten)]
     pub(crate) train_rows: TrainRows,
-    /// Neck design: default, variant, incremental-adc, weak-torsion, hysteresis, sensor-board.
-    #[arg(long, default_value = "default")]
-    pub(crate) design: String,
+    /// Neck design
+    #[arg(long, value_enum, default_value = "default")]
+    pub(crate) design: DesignArg,
     /// Also write the table to this file (replaced if it exists).
     #[arg(long)]
     pub(crate) out: Option<PathBuf>,
@@ -101,9 +127,9 @@ pub(crate) struct ReportArgs {
     /// Length of the dynamic test trajectory at 300 Hz (s).
     #[arg(long, default_value_t = 20.0)]
     pub(crate) dynamic_seconds: f64,
-    /// Neck design: default, variant, incremental-adc, weak-torsion, hysteresis, sensor-board.
-    #[arg(long, default_value = "default")]
-    pub(crate) design: String,
+    /// Neck design
+    #[arg(long, value_enum, default_value = "default")]
+    pub(crate) design: DesignArg,
     #[command(flatten)]
     pub(crate) display: ProgressDisplay,
 }
@@ -141,9 +167,9 @@ pub(crate) struct SweepArgs {
     /// (simulated necks only). The multi-fault sweep writes its own summary and CSV.
     #[arg(long, value_enum, default_value_t = FaultsArg::Singles, conflicts_with = "models")]
     pub(crate) faults: FaultsArg,
-    /// Neck design: default, variant, incremental-adc, weak-torsion, hysteresis, sensor-board.
-    #[arg(long, default_value = "default", conflicts_with = "models")]
-    pub(crate) design: String,
+    /// Neck design
+    #[arg(long, value_enum, default_value = "default", conflicts_with = "models")]
+    pub(crate) design: DesignArg,
     /// Sample rate of the streams (Hz) [default: 300; a recording: from its `t` column,
     /// else 300].
     #[arg(long)]

@@ -149,7 +149,7 @@ pub(crate) fn matrix_cmd(a: &MatrixArgs) -> Result<(), SimError> {
         (&a.seeds, a.clean_seconds, a.out.as_deref(), a.display.quiet);
     use firmware_sim::matrix::fitted_neck_with;
     use firmware_sim::matrix::{clean_run_on, markdown, run_matrix_on, summarize};
-    let design = design_named(&a.design)?;
+    let design = a.design.0;
     let params = design.params();
     let mut results = Vec::new();
     let mut text = String::new();
@@ -198,7 +198,7 @@ pub(crate) fn matrix_cmd(a: &MatrixArgs) -> Result<(), SimError> {
 /// `simulate`: a calibration set and the demo's fault streams of a design at a rate.
 pub(crate) fn simulate_cmd(a: &SimulateArgs) -> Result<(), SimError> {
     let (out, seed, poses, duration, design, rate) =
-        (&a.out, a.seed, a.poses, a.duration, &a.design, a.rate);
+        (&a.out, a.seed, a.poses, a.duration, a.design, a.rate);
     use firmware_sim::simulation::{simulate_with, write_simulation};
     if poses < 3 || !(duration > 0.0 && duration <= 3600.0) {
         return Err(usage(format!(
@@ -206,7 +206,7 @@ pub(crate) fn simulate_cmd(a: &SimulateArgs) -> Result<(), SimError> {
         )));
     }
     checked_rate(rate)?;
-    let d = design_named(design)?;
+    let d = design.0;
     let sim = simulate_with(d.params(), seed, poses, duration, rate);
     write_simulation(&sim, out)?;
     say!(
@@ -231,18 +231,6 @@ fn checked_rate(rate: f64) -> Result<Config, SimError> {
             "--rate must be in [1, 10000] Hz, got {rate}"
         )))
     }
-}
-
-/// The design of a `--design` name, or a usage error listing the names.
-fn design_named(name: &str) -> Result<neck_sim::design::Design, SimError> {
-    use neck_sim::design::Design;
-    Design::from_name(name).ok_or_else(|| {
-        let names: Vec<&str> = Design::ALL.iter().map(|d| d.name()).collect();
-        usage(format!(
-            "--design must be one of {}, got {name:?}",
-            names.join(", ")
-        ))
-    })
 }
 
 pub(crate) fn sweep_cmd(a: &SweepArgs) -> Result<(), SimError> {
@@ -280,7 +268,7 @@ pub(crate) fn sweep_cmd(a: &SweepArgs) -> Result<(), SimError> {
         }
         _ => {
             let (seeds, clean_seconds) = (a.seeds.clone(), a.clean_seconds);
-            let design = design_named(&a.design)?;
+            let design = a.design.0;
             let (rate, config) = given.unwrap_or((neck_host::RATE_HZ, sim_config()));
             let config = a.config.apply(config)?;
             if seeds.is_empty() {
@@ -533,7 +521,7 @@ pub(crate) fn report_cmd(a: &ReportArgs) -> Result<(), SimError> {
         seeds,
         out,
         dynamic_seconds,
-        params: design_named(&a.design)?.params(),
+        params: a.design.0.params(),
         ..ReportOptions::default()
     };
     let bar = progress(Some(work(&opts)), quiet, "report");

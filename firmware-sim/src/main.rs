@@ -105,14 +105,16 @@ mod tests {
         let mut seen = 0;
         for sub in cli.get_subcommands() {
             for arg in sub.get_arguments().filter(|a| a.get_id() == "design") {
-                let help = arg.get_help().map(|h| h.to_string()).unwrap_or_default();
-                for d in neck_sim::design::Design::ALL {
-                    assert!(
-                        help.contains(d.name()),
-                        "{} --design: {help}",
-                        sub.get_name()
-                    );
-                }
+                let values: Vec<String> = arg
+                    .get_possible_values()
+                    .iter()
+                    .map(|v| v.get_name().to_string())
+                    .collect();
+                let names: Vec<&str> = neck_sim::design::Design::ALL
+                    .iter()
+                    .map(|d| d.name())
+                    .collect();
+                assert_eq!(values, names, "{} --design", sub.get_name());
                 seen += 1;
             }
         }

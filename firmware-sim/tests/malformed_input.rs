@@ -404,9 +404,11 @@ fn bad_options_are_usage_errors() {
     assert!(msg.contains("--poses"), "{msg}");
     let msg = CLI.fails(&[&"simulate", &"--out", &d, &"--duration=-1"]);
     assert!(msg.contains("--duration"), "{msg}");
-    let msg = CLI.fails(&[&"simulate", &"--out", &d, &"--design", &"nope"]);
+    // A design the simulator does not have: clap's own error (exit 2), naming the designs.
+    let (code, msg) = CLI.run(&[&"simulate", &"--out", &d, &"--design", &"nope"]);
+    assert_eq!(code, Some(2), "{msg}");
     assert!(
-        msg.contains("--design must be one of default, variant"),
+        msg.contains("'nope'") && msg.contains("possible values: default, variant"),
         "{msg}"
     );
     let msg = CLI.fails(&[&"simulate", &"--out", &d, &"--rate", &"0"]);

@@ -183,8 +183,7 @@ fn a_failed_report_leaves_the_old_files_and_no_partial_one() {
 #[test]
 fn usage_errors_exit_2() {
     for args in [
-        &["sweep", "--design", "nope", "--quiet"][..],
-        &["sweep", "--rate", "0"],
+        &["sweep", "--rate", "0"][..],
         &["report", "--seed-count", "0"],
         &["report", "--dynamic-seconds", "0"],
         &["matrix", "--train-rows", "1"],
@@ -196,6 +195,16 @@ fn usage_errors_exit_2() {
             err.starts_with("firmware-sim: error: --"),
             "{args:?}: {err}"
         );
+    }
+    // A design the simulator does not have: clap's error, naming the designs it has.
+    let o = Command::new(BIN)
+        .args(["sweep", "--design", "nope", "--quiet"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    for d in Design::ALL {
+        assert!(err.contains(d.name()), "{err}");
     }
 }
 
