@@ -139,6 +139,8 @@ echo "the cycle model's estimate of this ELF: $out/cycles.txt (host-check beside
 
 step "sizes and budget (firmware/board/budget.toml)"
 arm-none-eabi-size -A -x "$elf" >"$out/size.txt"
-"$hc" board-budget --budget budget.toml --size "$out/size.txt" --run "$out/firmware.txt" --bench "$out/bench.txt"
+# The table is kept in budget.txt for scripts/results.sh (docs/results.md), with cycles.txt and the logs.
+"$hc" board-budget --budget budget.toml --size "$out/size.txt" --run "$out/firmware.txt" --bench "$out/bench.txt" |
+  tee "$out/budget.txt"
 
 step "board check passed"

@@ -204,6 +204,36 @@ else
 fi
 
 echo
+echo "## On the board (STM32F405)"
+echo
+echo "This section depends on whether \`scripts/board-check.sh\` has run on the machine: it is left out of the comparison."
+echo
+brd=firmware/board/target/check
+if [ -s "$brd/cycles.txt" ] && [ -s "$brd/budget.txt" ]; then
+  show "scripts/board-check.sh"
+  echo "From \`$brd/\` as \`scripts/board-check.sh\` last wrote it, the board's ELFs under QEMU's"
+  echo "\`netduinoplus2\` (see [board.md](board.md)): the bench's \`blob\`, stack and \`sizes\` lines; the cycle model's"
+  echo "estimate per step (\`cycles.txt\`: scenario, instructions, cycles at 0 wait states, cycles from"
+  echo "flash at 5 wait states with the ART); the firmware's 300 Hz loop on the golden stream (its digest"
+  echo "and its last \`second\` report: misses are counted from boot); the first \`refused\` line of a blob"
+  echo "with one flipped bit, of no blob and of another format version; the size budget (\`budget.txt\`)."
+  echo
+  echo '```text'
+  grep -E '^(blob|sizes)|^info loop' "$brd/bench.txt" || true
+  cat "$brd/cycles.txt"
+  grep '^info stack' "$brd/firmware.txt" || true
+  grep -m1 '^golden' "$brd/firmware.txt" || true
+  grep '^second' "$brd/firmware.txt" | tail -1 || true
+  for f in refused no-blob version; do grep -m1 '^refused' "$brd/$f.txt" || true; done
+  cat "$brd/budget.txt"
+  echo '```'
+  stamp "read from $brd/ of $(date -u -r "$brd/budget.txt" +%F)."
+else
+  echo "Not measured on this machine: run \`scripts/board-check.sh\` (it needs qemu-system-arm, the"
+  echo "thumbv7em-none-eabihf target and flip-link; it writes \`$brd/\`), then this script again. What the figures mean: [board.md](board.md)."
+fi
+
+echo
 echo "## Run times"
 echo
 if [ -s target/test-time.txt ]; then
@@ -222,10 +252,10 @@ awk -v table="$work/headline.md" '
   /^<!-- \/results.sh -->$/ { skip = 0 }
   !skip { print }' README.md >"$readme"
 
-# What --check compares: all but the stamped lines and the microcontroller section (whether
-# scripts/mcu-check.sh has run depends on the machine).
+# What --check compares: all but the stamped lines and the microcontroller and board sections
+# (whether scripts/mcu-check.sh and scripts/board-check.sh have run depends on the machine).
 compared() {
-  awk '/^## On the microcontroller$/ { skip = 1; next } /^## / { skip = 0 } !skip' | grep -Ev "$STAMPED"
+  awk '/^## On the (microcontroller|board \(STM32F405\))$/ { skip = 1; next } /^## / { skip = 0 } !skip' | grep -Ev "$STAMPED"
 }
 # The README's picture: the demo's replay of two faults.
 img=docs/img/two_faults.png
