@@ -375,10 +375,24 @@ impl Signatures {
 /// no pair). 64 + 28 × 24 multiply-adds: run only where the level test is about to isolate.
 #[inline(never)]
 pub(crate) fn pair(sig: &Signatures, v: &[f32; N_SENSORS]) -> (SensorSet, f32) {
-    let (_, e_best, _, _, _) = sig.explain(v);
+    // `b_f = a_f·v` and `|a_f|²` once; `E_f = b_f²/|a_f|²` as the level test has it (a NaN
+    // explains everything: no pair explains more).
     let mut b = [0.0f32; N_SENSORS];
-    for (b, a) in b.iter_mut().zip(&sig.a) {
+    let mut n2 = [0.0f32; N_SENSORS];
+    let mut e_best = 0.0f32;
+    for (((b, n2), a), inv) in b
+        .iter_mut()
+        .zip(n2.iter_mut())
+        .zip(&sig.a)
+        .zip(&sig.inv_norm2)
+    {
         *b = a.iter().zip(v).map(|(a, r)| a * r).sum();
+        *n2 = a.iter().map(|x| x * x).sum();
+        let e = *b * *b * inv;
+        let e = if e.is_nan() { f32::INFINITY } else { e };
+        if e > e_best {
+            e_best = e;
+        }
     }
     let mut best = (SensorSet::EMPTY, e_best);
     for f in 0..N_SENSORS {
@@ -386,8 +400,10 @@ pub(crate) fn pair(sig: &Signatures, v: &[f32; N_SENSORS]) -> (SensorSet, f32) {
             let (Some(af), Some(ah)) = (sig.a.get(f), sig.a.get(h)) else {
                 continue;
             };
-            let gff: f32 = af.iter().map(|x| x * x).sum();
-            let ghh: f32 = ah.iter().map(|x| x * x).sum();
+            let (gff, ghh) = (
+                n2.get(f).copied().unwrap_or(0.0),
+                n2.get(h).copied().unwrap_or(0.0),
+            );
             let gfh: f32 = af.iter().zip(ah).map(|(x, y)| x * y).sum();
             let det = gff * ghh - gfh * gfh;
             // Collinear signatures, an inert row (the excluded sensor's) or a NaN: no pair.

@@ -291,15 +291,13 @@ pub(super) fn confirmation(
     evidence: Evidence,
     mut least: Option<SubEnsemble>,
 ) -> Decision {
-    let inv = stage.of(&ens.inv_threshold);
     let mut holder: Option<SubEnsemble> = None;
     let mut rival = false;
     for &h in hypotheses(stage) {
         if !forced.is_subset(h) {
             continue;
         }
-        let (s, ss, n) = ens.sums(h);
-        let e = stats(h, stage, &s, &ss, n, &inv);
+        let e = ens.evaluate(h);
         keep_better(&mut least, &e);
         if e.score > 1.0 {
             continue;
