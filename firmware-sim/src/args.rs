@@ -245,7 +245,7 @@ pub(crate) struct ConfigArgs {
     #[arg(long, allow_negative_numbers = true)]
     pub(crate) moving_sensors: Option<i64>,
     /// How far a sensor must move to count as moving, as a fraction of its calibrated span
-    /// (≥ 0) [default: 0.002].
+    /// (≥ 0) [default: 0.01].
     #[arg(long, allow_negative_numbers = true)]
     pub(crate) moving_fraction: Option<f32>,
     /// Largest test ratio of the re-admission check (in (0, 1]) [default: 0.5].

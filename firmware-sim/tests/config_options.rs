@@ -121,7 +121,7 @@ fn replay_takes_every_config_field_and_writes_what_it_ran_with_beside_the_estima
         &"--moving-sensors",
         &"3",
         &"--moving-fraction",
-        &"0.002",
+        &"0.01",
         &"--readmit-ratio",
         &"0.5",
         &"--range-margin",

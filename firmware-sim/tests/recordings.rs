@@ -4,7 +4,8 @@
 //!
 //! GIVEN the clean part of a recording, THEN no sensor is ever flagged (not faulty, not
 //! invalid, not stale): channels resting on a plateau below full scale are left out of the
-//! pose, channels holding still while the others flicker are not stuck. AND `sweep --data`
+//! pose, channels holding still while the others flicker are not stuck, and the pose is
+//! trusted wherever more than four channels are off their plateau. AND `sweep --data`
 //! still finds steps injected into it.
 
 use std::path::{Path, PathBuf};
@@ -92,15 +93,17 @@ fn a_clean_recording_flags_no_sensor() {
             let flagged = column(&csv, col).iter().filter(|v| *v != "0").count();
             assert_eq!(flagged, 0, "{rec}: {flagged} samples with a {col}");
         }
+        // A trusted pose on every sample, except where four or more channels rest on their
+        // plateau at once (`saturated_mask`): the four or fewer left cannot check a pose.
         let status = column(&csv, "status");
-        let nominal = status.iter().filter(|s| *s == "nominal").count();
-        // Most of the stream is a trusted pose; the rest says why not (`unreliable`, with the
-        // channels out of calibration in `saturated_mask`).
-        assert!(
-            nominal * 4 >= status.len() * 3,
-            "{rec}: {nominal} of {} nominal",
-            status.len()
-        );
+        let saturated = column(&csv, "saturated_mask");
+        for (i, (s, m)) in status.iter().zip(&saturated).enumerate() {
+            let resting = m.parse::<u8>().unwrap().count_ones();
+            assert!(
+                s == "nominal" || resting >= 4,
+                "{rec}: sample {i} {s} with {resting} channels on their plateau"
+            );
+        }
     }
 }
 

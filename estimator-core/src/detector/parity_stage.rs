@@ -11,8 +11,10 @@
 //! samples, the fault sets that extend the sensors excluded before the search by one or two
 //! more are tried, smallest first ([`search_sets`]); where none explains the readings, the
 //! estimate is `unreliable`: failing closed is the answer to a fault the layout cannot
-//! isolate. All this only from [`UNRELIABLE_PARITY`] times the detection level: below it a
-//! fault too small to tell its sensor moves the pose little.
+//! isolate. All this only from [`UNRELIABLE_PARITY`] times the detection level (below it a
+//! fault too small to tell its sensor moves the pose little), or, with nothing excluded, from
+//! the level itself where the influence test detects a fault and two readings are
+//! unexplained.
 
 use crate::ensemble::{Ensemble, SubEnsemble};
 use crate::features::N_DOF;
@@ -54,10 +56,13 @@ pub(crate) fn verify(
         return pass;
     }
     let res = residuals(ens, &decision.chosen, decision.faulty, decision.spread);
-    // Within [`UNRELIABLE_PARITY`] times the detection level, a fault too small to tell its sensor moves the
-    // pose little, and the check's own tails (a calibration of 20 poses, a workspace edge)
-    // reach that far now and then: the decision stands.
-    if res.max <= UNRELIABLE_PARITY {
+    // Within [`UNRELIABLE_PARITY`] times the detection level, a fault too small to tell its
+    // sensor moves the pose little, and the check's own tails (a calibration of 20 poses, a
+    // workspace edge) reach that far now and then: the decision stands. Unless, with nothing
+    // excluded, the influence test detects a fault and two readings are unexplained: one
+    // fault the pose is weighted away from leaves only its own reading unexplained.
+    let several = forced.is_empty() && decision.influence >= 1.0 && unexplained(&res) >= 2;
+    if res.max <= UNRELIABLE_PARITY && !several {
         return Verified {
             ratio: res.max,
             ..pass
@@ -84,6 +89,11 @@ pub(crate) fn verify(
         alarm: true,
         ratio: res.max,
     }
+}
+
+/// How many readings the pose leaves unexplained (parity ratio above 1).
+fn unexplained(res: &Residuals) -> usize {
+    res.ratio.iter().filter(|&&r| r > 1.0).count()
 }
 
 /// The sensors of `candidates` whose readings `chosen`'s pose explains within their noise

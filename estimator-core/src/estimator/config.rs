@@ -52,7 +52,7 @@ impl Default for Config {
             sample_period_s: 1.0 / 300.0,
             stale_s: 0.5,
             moving_sensors: 3,
-            moving_fraction: 0.002,
+            moving_fraction: 0.01,
             readmit_s: 1.0,
             readmit_ratio: 0.5,
             range_margin: 1.0,
@@ -105,9 +105,10 @@ impl Config {
     }
     /// How far a sensor must move to count as moving, as a fraction of its calibrated span
     /// (`range_hi − range_lo` of the blob): a sensor is moving while it moved by more than
-    /// this within the last stale window, so a 1-count flicker of an integer ADC does not
-    /// count (a 12-bit ADC spanning twice the calibrated range reads 4 counts per 0.2 %).
-    /// Default 0.002.
+    /// this within the last stale window, so a converter's flicker around a still value does
+    /// not count: ±2 counts of a 10-bit converter whose calibrated span is 400 counts (40 % of
+    /// its full scale, as on a recorded neck) is 4 counts peak to peak, 1 % of the span.
+    /// Default 0.01.
     pub fn moving_fraction(&self) -> f32 {
         self.moving_fraction
     }
