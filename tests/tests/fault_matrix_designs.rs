@@ -18,8 +18,9 @@ fn single_faults_on_every_design() {
     let mut failures = Vec::new();
     let mut report = String::new();
     // `sensor-board` (converter counts, plateaus, still channels, shared converters) is the
-    // design these goals are not met on yet (20 poses: 4,628 of 36,000 clean samples flag
-    // l4; 200 poses: 591): its figures are the sweep's in docs/results.md.
+    // design these goals are not met on yet (20 poses: its clean stream is not flagged, but a
+    // 5 mm bias on l2 is never flagged and four faults at once flag a healthy sensor): its
+    // figures are the sweep's in docs/results.md.
     for design in Design::ALL
         .into_iter()
         .filter(|d| *d != Design::SensorBoard)
