@@ -1,6 +1,6 @@
 //! The run-time screens in time and at the rails: the stale window in seconds at any sample
-//! rate, robustness to quantised readings, and saturated (railed) sensors excluded without
-//! being faults.
+//! rate, robustness to quantised readings, saturated (railed) sensors excluded without
+//! being faults, and readings beyond a plateau that are.
 
 mod common;
 
@@ -251,6 +251,49 @@ fn a_converters_reading_outside_its_calibration_is_left_out_but_not_a_fault() {
             "{v}: {e:?}"
         );
         assert_eq!(est.latched(), 1 << 2, "{v}");
+    }
+}
+
+#[test]
+fn a_reading_beyond_a_plateau_is_a_fault_one_on_it_is_not() {
+    // l3 as a converter channel that saturates on a plateau below full scale, at both ends:
+    // the calibration read it up to `band` past each plateau's inner edge (the trainer's
+    // plateau band), the converter's rails far outside.
+    let plain = quadratic();
+    let (lo, hi) = (plain.header().range_lo[2], plain.header().range_hi[2]);
+    let band = 0.02 * (hi - lo);
+    let blob = with_header(|h| {
+        (h.rail_lo[2], h.rail_hi[2]) = (lo + band, hi - band);
+    });
+    let set = ModelSet::from_bytes(blob.bytes()).unwrap();
+    let last = |v: f32| {
+        let mut est = Estimator::new(&set);
+        let e = l3_reads(v)
+            .iter()
+            .take(101)
+            .map(|r| est.step(r))
+            .last()
+            .unwrap();
+        (e, est.latched())
+    };
+    // On the plateau, its jitter past the calibration's end included: left out, no fault.
+    for v in [hi, hi + 0.5 * band, lo, lo - 0.5 * band] {
+        let (e, latched) = last(v);
+        assert_eq!(
+            (e.saturated, e.invalid, e.faulty, latched),
+            (1 << 2, 0, 0, 0),
+            "{v}: {e:?}"
+        );
+    }
+    // Beyond the plateau's band: no channel that saturates there delivers it (a converter
+    // offset does): invalid at once, a fault.
+    for v in [hi + 2.0 * band, lo - 2.0 * band] {
+        let (e, latched) = last(v);
+        assert_eq!(
+            (e.invalid, e.faulty, e.saturated, latched),
+            (1 << 2, 1 << 2, 0, 1 << 2),
+            "{v}: {e:?}"
+        );
     }
 }
 

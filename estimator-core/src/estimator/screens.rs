@@ -45,7 +45,7 @@ impl Estimator<'_, '_> {
     /// Screens the readings.
     ///
     /// - **Invalid**: NaN, ±∞, or outside the calibrated range widened by `range_margin`,
-    ///   unless out of calibration (below).
+    ///   unless out of calibration (below); or beyond a plateau ([`beyond_plateau`]).
     /// - **Saturated**: valid, and at or beyond the sensor's rail (`≤ rail_lo`, `≥ rail_hi`).
     /// - **Out of calibration**, reported as saturated: a finite reading of a sensor with
     ///   finite rails on both sides (a converter channel: its counts lie between them),
@@ -76,7 +76,10 @@ impl Estimator<'_, '_> {
             // Between finite rails, a converter's own reading (NaN fails both comparisons).
             let converted =
                 rail_lo.is_finite() && rail_hi.is_finite() && r >= rail_lo && r <= rail_hi;
-            if !(r.is_finite() && (calibrated || converted)) {
+            let range = (at(&h.range_lo, 0.0), at(&h.range_hi, 0.0));
+            if !(r.is_finite() && (calibrated || converted))
+                || beyond_plateau(r, (rail_lo, rail_hi), range)
+            {
                 invalid |= bit;
             } else if !calibrated || r >= rail_hi || r <= rail_lo {
                 saturated |= bit;
@@ -114,4 +117,18 @@ impl Estimator<'_, '_> {
             saturated: SensorSet::from(saturated),
         }
     }
+}
+
+/// Whether reading `r` lies beyond a plateau below full scale: a rail the calibration went
+/// past (its calibrated `range` ends beyond it, the band of the plateau's jitter), and `r`
+/// beyond the range's end by more than that band is wide. The channel saturates on its
+/// plateau, so no healthy reading lies there; a rail the calibration reached exactly (a
+/// converter's full scale, a mechanical stop) has no such band.
+fn beyond_plateau(
+    r: f32,
+    (rail_lo, rail_hi): (f32, f32),
+    (range_lo, range_hi): (f32, f32),
+) -> bool {
+    let (hi, lo) = (range_hi - rail_hi, rail_lo - range_lo);
+    (hi > 0.0 && r > range_hi + hi) || (lo > 0.0 && r < range_lo - lo)
 }
