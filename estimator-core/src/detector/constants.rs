@@ -37,8 +37,7 @@ pub const AGREEMENT: f32 = 0.5;
 /// Sensors excluded from which the paper's variances decide alone (the influence test runs
 /// with nothing or one sensor excluded). From there a blame stands only when two consecutive
 /// samples make it, the first `unreliable`: on one sample the noise can carry a tight
-/// threshold (20 calibration poses) over 1 (detection.md, "The detector", the staged search
-/// after point 10).
+/// threshold (20 calibration poses) over 1 (detection.md, "One step", the search's point 6).
 pub const VARIANCES_ALONE_FROM: u8 = 2;
 
 // ---- Failing closed ----

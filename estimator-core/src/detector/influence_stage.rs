@@ -1,5 +1,5 @@
 //! Step 5, the influence verdict (our extension of §4.3, docs/detection.md "The detector"
-//! points 4–8 and 10): in the first stage of a search with nothing or one sensor excluded, the
+//! points 4–9): in the first stage of a search with nothing or one sensor excluded, the
 //! influence test reads the context's disagreement before the paper's rule does.
 
 use super::constants::{
@@ -145,7 +145,7 @@ impl Search {
         !pair.is_empty() && !pair.contains(g) && gain > PAIR_MARGIN
     }
 
-    /// Point 10, `H = F` with one sensor excluded, consistent and no alarm: degraded, no new
+    /// Point 9, `H = F` with one sensor excluded, consistent and no alarm: degraded, no new
     /// fault (unless this sample's disagreement alone is too large to trust). Where the
     /// influence test detects a fault it cannot pin, the pose comes from the context's
     /// sub-ensembles weighted away from the suspects, as with nothing excluded (`H = F`'s

@@ -12,9 +12,9 @@
 //! more are tried, smallest first ([`search_sets`]); where none explains the readings, the
 //! estimate is `unreliable`: failing closed is the answer to a fault the layout cannot
 //! isolate. All this only from [`UNRELIABLE_PARITY`] times the detection level (below it a
-//! fault too small to tell its sensor moves the pose little), or, with nothing excluded, from
-//! the level itself where the influence test detects a fault and two readings are
-//! unexplained.
+//! fault too small to tell its sensor moves the pose little), or from the level itself where
+//! another test detects a fault: the influence test, with nothing excluded, and two readings
+//! unexplained; or the paper's variances, every hypothesis of the first stage inconsistent.
 
 use crate::ensemble::{Ensemble, SubEnsemble};
 use crate::features::N_DOF;
@@ -31,8 +31,9 @@ use super::{Decision, Verdict};
 pub(crate) struct Verified {
     /// The decision as it stands.
     pub(crate) decision: Decision,
-    /// The trusted pose failed the check on this sample (the next sample's check searches
-    /// for the fault set where it fails again).
+    /// The trusted pose failed the check on this sample, or on the last sample checked where
+    /// this one trusts nothing (the next sample's check searches for the fault set where it
+    /// fails again).
     pub(crate) alarm: bool,
     /// The largest parity ratio of the pose the decision reports (0 where not checked).
     pub(crate) ratio: f32,
@@ -40,7 +41,7 @@ pub(crate) struct Verified {
 
 /// Checks the decision of a search that started from `forced` excluded: its pose must
 /// explain the reading of every sensor it does not exclude. `alarm` says whether the last
-/// sample's check failed.
+/// sample checked failed.
 pub(crate) fn verify(
     ens: &mut Ensemble<'_, '_>,
     decision: Decision,
@@ -52,16 +53,24 @@ pub(crate) fn verify(
         alarm: false,
         ratio: 0.0,
     };
+    // Nothing trusted, nothing checked: a failed check stays failed until a trusted pose
+    // passes one.
     if decision.verdict == Verdict::Unreliable {
-        return pass;
+        return Verified { alarm, ..pass };
     }
     let res = residuals(ens, &decision.chosen, decision.faulty, decision.spread);
     // Within [`UNRELIABLE_PARITY`] times the detection level, a fault too small to tell its
     // sensor moves the pose little, and the check's own tails (a calibration of 20 poses, a
-    // workspace edge) reach that far now and then: the decision stands. Unless, with nothing
-    // excluded, the influence test detects a fault and two readings are unexplained: one
-    // fault the pose is weighted away from leaves only its own reading unexplained.
-    let several = forced.is_empty() && decision.influence >= 1.0 && unexplained(&res) >= 2;
+    // workspace edge) reach that far now and then: the decision stands. Unless another test
+    // says there is a fault the pose does not explain: with nothing excluded, the influence
+    // test detects one and two readings are unexplained (one fault the pose is weighted away
+    // from leaves only its own reading unexplained); or every hypothesis of the search's
+    // first stage is inconsistent (the paper's variances establish a fault) and a reading is.
+    let established = (0u8..)
+        .zip(&decision.hyp_score)
+        .all(|(i, &s)| forced.contains(i) || s > 1.0);
+    let several = (forced.is_empty() && decision.influence >= 1.0 && unexplained(&res) >= 2)
+        || (established && res.max > 1.0);
     if res.max <= UNRELIABLE_PARITY && !several {
         return Verified {
             ratio: res.max,

@@ -94,7 +94,7 @@ impl Search {
         // sensor, detects nothing: the variances' disagreement is the models' where the
         // calibration rarely went (a rail is such a place), not a fault. No blame, no deeper
         // search: the pose from the context's models, weighted as with nothing excluded
-        // (detection.md, "The detector" point 10).
+        // (detection.md, "The detector" point 9).
         let quiet = place.in_context
             && self.f > 0
             && self.forced == self.rails
