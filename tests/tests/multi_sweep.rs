@@ -276,3 +276,28 @@ fn two_large_biases_at_once_are_isolated_as_a_pair() {
     );
     assert!(beyond.is_empty(), "trusted beyond the bound: {beyond:?}");
 }
+
+#[test]
+fn two_large_biases_of_one_sign_at_10_hz_are_not_trusted_as_a_motion() {
+    // On `weak-torsion` at 10 Hz (200 poses) two 8 mm biases of one sign leave every stage-2
+    // hypothesis inconsistent while the stage-3 ones agree on a pose 9–10° off, and the
+    // influence test sees little: the parity check must act on the variances' verdict.
+    let rate = 10.0;
+    let mut opts = SetOptions::new(Design::WeakTorsion, rate, Faults::Pairs);
+    opts.sweep.seeds = vec![1];
+    opts.sweep.train_rows = 200;
+    opts.sizes = SetSizes {
+        steps: vec![8.0],
+        drifts: Vec::new(),
+        ..SetSizes::default()
+    };
+    let sweep = run_sets(&opts, config_at(rate).expect("a valid rate"), None);
+    let beyond: Vec<String> = sweep
+        .cases
+        .iter()
+        .filter(|c| c.fault.family == Family::StepPair && sweep.beyond_bound(c))
+        .map(|c| format!("{:?} at {} s", c.fault.modes, c.onset_s))
+        .collect();
+    // Measured: 3 of 224 (26 while the check acted only from four times its level).
+    assert!(beyond.len() <= 3, "trusted beyond the bound: {beyond:?}");
+}
