@@ -235,18 +235,26 @@ fn a_case_beyond_the_bound_only_while_its_bias_was_within_the_layouts_limit_is_t
 /// least three in four are isolated exactly, and none is trusted beyond the bound: two large
 /// biases leave every stage-2 sub-ensemble inconsistent, and the search goes on to the pair's
 /// own one at stage 3 rather than failing closed for as long as the faults stand.
-#[test]
-fn two_large_biases_at_once_are_isolated_as_a_pair() {
-    let mut opts = SetOptions::new(Design::Default, RATE_HZ, Faults::Pairs);
+/// The pair sweep of `design` at `rate_hz` with 8 mm steps only: seed 1, 200 poses, `onsets`
+/// per seed (the sweep's default where `None`).
+fn pairs_of_8_mm(design: Design, rate_hz: f64, onsets: Option<usize>) -> SetSweep {
+    let mut opts = SetOptions::new(design, rate_hz, Faults::Pairs);
     opts.sweep.seeds = vec![1];
     opts.sweep.train_rows = 200;
-    opts.sweep.onsets = 1;
+    if let Some(n) = onsets {
+        opts.sweep.onsets = n;
+    }
     opts.sizes = SetSizes {
         steps: vec![8.0],
         drifts: Vec::new(),
         ..SetSizes::default()
     };
-    let sweep = run_sets(&opts, config_at(RATE_HZ).expect("a valid rate"), None);
+    run_sets(&opts, config_at(rate_hz).expect("a valid rate"), None)
+}
+
+#[test]
+fn two_large_biases_at_once_are_isolated_as_a_pair() {
+    let sweep = pairs_of_8_mm(Design::Default, RATE_HZ, Some(1));
     let pairs: Vec<&SetResult> = sweep
         .cases
         .iter()
@@ -282,16 +290,7 @@ fn two_large_biases_of_one_sign_at_10_hz_are_not_trusted_as_a_motion() {
     // On `weak-torsion` at 10 Hz (200 poses) two 8 mm biases of one sign leave every stage-2
     // hypothesis inconsistent while the stage-3 ones agree on a pose 9–10° off, and the
     // influence test sees little: the parity check must act on the variances' verdict.
-    let rate = 10.0;
-    let mut opts = SetOptions::new(Design::WeakTorsion, rate, Faults::Pairs);
-    opts.sweep.seeds = vec![1];
-    opts.sweep.train_rows = 200;
-    opts.sizes = SetSizes {
-        steps: vec![8.0],
-        drifts: Vec::new(),
-        ..SetSizes::default()
-    };
-    let sweep = run_sets(&opts, config_at(rate).expect("a valid rate"), None);
+    let sweep = pairs_of_8_mm(Design::WeakTorsion, 10.0, None);
     let beyond: Vec<String> = sweep
         .cases
         .iter()

@@ -192,6 +192,17 @@ fn l3_reads(v: f32) -> Vec<[f32; 8]> {
         .collect()
 }
 
+/// The estimate at sample 100 of [`l3_reads`]`(v)`, the first with `l3` read as `v`.
+fn l3_at_100(est: &mut Estimator<'_, '_>, v: f32) -> Estimate {
+    let stream = l3_reads(v);
+    stream
+        .iter()
+        .take(101)
+        .map(|r| est.step(r))
+        .last()
+        .expect("101 samples")
+}
+
 #[test]
 fn a_converters_reading_outside_its_calibration_is_left_out_but_not_a_fault() {
     // l3 as a 10-bit converter channel: rails 0 and 1023, far outside its calibrated range.
@@ -224,12 +235,7 @@ fn a_converters_reading_outside_its_calibration_is_left_out_but_not_a_fault() {
     // Below the range as well, and at the rail itself.
     for v in [lo - 1.5 * margin * (hi - lo), 0.0, 1023.0] {
         let mut est = Estimator::new(&set);
-        let e = l3_reads(v)
-            .iter()
-            .take(101)
-            .map(|r| est.step(r))
-            .last()
-            .unwrap();
+        let e = l3_at_100(&mut est, v);
         assert_eq!(
             (e.saturated, e.invalid, e.faulty),
             (1 << 2, 0, 0),
@@ -239,12 +245,7 @@ fn a_converters_reading_outside_its_calibration_is_left_out_but_not_a_fault() {
     // Not what a converter delivers (NaN, ±∞, beyond its rails): invalid, a fault.
     for v in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 1024.0, -1.0] {
         let mut est = Estimator::new(&set);
-        let e = l3_reads(v)
-            .iter()
-            .take(101)
-            .map(|r| est.step(r))
-            .last()
-            .unwrap();
+        let e = l3_at_100(&mut est, v);
         assert_eq!(
             (e.invalid, e.faulty, e.saturated),
             (1 << 2, 1 << 2, 0),
@@ -268,12 +269,7 @@ fn a_reading_beyond_a_plateau_is_a_fault_one_on_it_is_not() {
     let set = ModelSet::from_bytes(blob.bytes()).unwrap();
     let last = |v: f32| {
         let mut est = Estimator::new(&set);
-        let e = l3_reads(v)
-            .iter()
-            .take(101)
-            .map(|r| est.step(r))
-            .last()
-            .unwrap();
+        let e = l3_at_100(&mut est, v);
         (e, est.latched())
     };
     // On the plateau, its jitter past the calibration's end included: left out, no fault.
@@ -307,12 +303,7 @@ fn without_rails_a_reading_outside_the_widened_range_is_invalid() {
     let margin = Config::default().range_margin();
     for v in [hi + 1.5 * margin * (hi - lo), lo - 1.5 * margin * (hi - lo)] {
         let mut est = Estimator::new(&set);
-        let e = l3_reads(v)
-            .iter()
-            .take(101)
-            .map(|r| est.step(r))
-            .last()
-            .unwrap();
+        let e = l3_at_100(&mut est, v);
         assert_eq!(
             (e.invalid, e.faulty, e.saturated),
             (1 << 2, 1 << 2, 0),
@@ -336,11 +327,6 @@ fn without_rails_a_reading_outside_the_widened_range_is_invalid() {
     let blob = with_header(|h| h.rail_hi[2] = 1023.0);
     let set = ModelSet::from_bytes(blob.bytes()).unwrap();
     let mut est = Estimator::new(&set);
-    let e = l3_reads(hi + 1.5 * margin * (hi - lo))
-        .iter()
-        .take(101)
-        .map(|r| est.step(r))
-        .last()
-        .unwrap();
+    let e = l3_at_100(&mut est, hi + 1.5 * margin * (hi - lo));
     assert_eq!((e.invalid, e.saturated), (1 << 2, 0), "{e:?}");
 }
